@@ -1,0 +1,85 @@
+cmake_minimum_required(VERSION 3.22)
+project(dsr VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(DSR_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DSR_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+# x86-64-v3 (AVX2, FMA, BMI2) runs on every machine dsr targets; SIMD beyond it is dispatched at run time.
+set(DSR_ARCH_FLAGS "-march=x86-64-v3" CACHE STRING "Architecture baseline flags")
+
+include(GNUInstallDirs)
+
+include(cmake/DsrDependencies.cmake)
+find_package(CLI11 REQUIRED)
+
+add_library(dsr_warnings INTERFACE)
+target_compile_options(dsr_warnings INTERFACE -Wall -Wextra ${DSR_ARCH_FLAGS})
+
+add_library(dsr
+  src/scene/load_gltf.cpp
+  src/scene/accessor.cpp
+  src/scene/image_decode.cpp
+  src/scene/scene_info.cpp
+  src/camera/camera.cpp
+  src/texture/texture.cpp
+  src/gbuffer/gbuffer.cpp
+  src/geometry/geometry_pass.cpp
+  src/geometry/clip.cpp
+  src/output/exr_writer.cpp
+  src/output/png_preview.cpp
+  src/output/stats.cpp
+  src/output/atomic_file.cpp
+  src/render/render.cpp
+)
+add_library(dsr::dsr ALIAS dsr)
+target_include_directories(dsr PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(dsr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(dsr PRIVATE DSR_VERSION="${PROJECT_VERSION}")
+target_link_libraries(dsr
+  PUBLIC glm::glm
+  PRIVATE $<BUILD_INTERFACE:dsr_warnings> TBB::tbb OpenEXR::OpenEXR OpenImageIO::OpenImageIO
+          TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+
+add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp)
+set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
+target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(dsr_cli PRIVATE dsr dsr_warnings nlohmann_json::nlohmann_json)
+target_link_libraries(dsr_cli PRIVATE CLI11::CLI11)
+
+add_library(dsr_scene_gen STATIC tools/scene_gen/scene_gen.cpp)
+target_include_directories(dsr_scene_gen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+target_link_libraries(dsr_scene_gen PUBLIC glm::glm PRIVATE dsr_warnings nlohmann_json::nlohmann_json)
+add_executable(dsr-gen tools/dsr_gen.cpp)
+target_link_libraries(dsr-gen PRIVATE dsr_scene_gen dsr_warnings CLI11::CLI11)
+
+install(TARGETS dsr EXPORT dsrTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS dsr_cli dsr-gen RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/dsr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT dsrTargets NAMESPACE dsr:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dsr)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/dsrConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/dsrConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dsr)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/dsrConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dsrConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/dsrConfigVersion.cmake
+  cmake/DsrDependencies.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dsr)
+
+if(DSR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DSR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

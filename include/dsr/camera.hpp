@@ -1,0 +1,46 @@
+// The render camera: Direct3D clip space (z in [0, w]), NDC +y up, image row 0 at the top (DESIGN.md §2).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "dsr/scene.hpp"
+
+namespace dsr {
+
+struct Camera {
+  glm::mat4 world_to_camera{1.0f};
+  glm::mat4 projection{1.0f}; // camera -> clip
+  ProjectionType type = ProjectionType::Perspective;
+  float znear = 0.1f;
+  float zfar = 1000.0f; // infinity: infinite perspective projection
+  bool reversed_z = false;
+  std::string source; // "glTF camera 'name'", "command line" or "auto-framed"
+
+  glm::mat4 world_to_clip() const { return projection * world_to_camera; }
+  glm::vec3 eye() const;
+};
+
+// The camera choices of the command line, resolved against a scene by make_camera().
+struct CameraRequest {
+  std::optional<std::string> gltf_camera; // index or name
+  std::optional<glm::vec3> eye, target;
+  glm::vec3 up{0.0f, 1.0f, 0.0f};
+  float yfov_degrees = 45.0f;
+  std::optional<float> znear, zfar;
+  bool reversed_z = false;
+};
+
+// Direction from which an auto-framed camera looks at the scene's bounding sphere:
+// 30 degrees to the right of +Z and 20 degrees above the horizon.
+glm::vec3 auto_frame_direction();
+
+glm::mat4 perspective_d3d(float yfov, float aspect, float znear, float zfar, bool reversed_z);
+glm::mat4 orthographic_d3d(float xmag, float ymag, float znear, float zfar, bool reversed_z);
+
+// Picks a glTF camera, the eye/target camera, or frames the scene's bounds (in that order).
+Camera make_camera(const Scene &scene, const CameraRequest &request, int width, int height);
+
+} // namespace dsr

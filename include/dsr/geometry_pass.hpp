@@ -1,0 +1,43 @@
+// The geometry pass: Scene + Camera -> G-buffer, through the conformant tile rasterizer of
+// DESIGN.md §3 (clipping, 8-bit sub-pixel snapping, top-left rule, float32 depth).
+#pragma once
+
+#include <cstdint>
+
+#include "dsr/camera.hpp"
+#include "dsr/gbuffer.hpp"
+#include "dsr/scene.hpp"
+#include "dsr/settings.hpp"
+
+namespace dsr {
+
+struct GeometryCounters {
+  uint64_t instances_total = 0;
+  uint64_t instances_culled = 0; // world bounds outside the view frustum
+  uint64_t triangles_submitted = 0;
+  uint64_t triangles_culled = 0; // in culled instances, back faces, or outside the view
+  uint64_t triangles_backface = 0;
+  uint64_t triangles_outside = 0;    // rejected or clipped away entirely
+  uint64_t triangles_clipped = 0;    // needed clipping (near, far or guard band)
+  uint64_t triangles_degenerate = 0; // zero area after snapping
+  uint64_t triangles_no_sample = 0;  // bounding box holds no sample position
+  uint64_t triangles_nonfinite = 0;  // a vertex is NaN or infinite in clip space
+  uint64_t triangles_binned = 0;
+  uint64_t pixels_covered = 0;
+  uint64_t samples_alpha_discarded = 0;   // alpha MASK
+  uint64_t blend_primitives_deferred = 0; // alpha BLEND instances, left for the forward pass
+  uint64_t nonfinite_replaced = 0;
+};
+
+// The layers the G-buffer holds for a render that asks for `requested`: the request plus what
+// the beauty needs, less what is meaningless for the scene (no uv without TEXCOORD_0, no emission
+// when nothing emits).
+LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested);
+
+// Rasterizes every opaque and alpha-MASK instance of `scene` into `gbuffer` (reallocated to
+// the settings' size and `layers`; its storage is reused when it already has them). Uses the
+// calling thread's TBB arena; the output is identical for any thread count.
+void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
+                    GBuffer &gbuffer, GeometryCounters &counters);
+
+} // namespace dsr

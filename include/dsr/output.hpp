@@ -1,0 +1,26 @@
+// Writing a render: the multi-layer OpenEXR file (DESIGN.md §6) and the PNG preview.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "dsr/render.hpp"
+
+namespace dsr {
+
+struct ExrOptions {
+  bool half_beauty = false;
+  LayerSet layers;           // G-buffer layers to write (those the G-buffer holds)
+  std::string scene_file;    // recorded in the header
+  std::string settings_json; // recorded in the header
+};
+
+// Written atomically: a temporary file beside `file`, renamed over it when complete.
+void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options);
+
+// sRGB-encoded 8-bit preview of the beauty, clamped to [0, 1]; written atomically.
+void write_png_preview(const std::filesystem::path &file, const Image &beauty);
+
+std::string dsr_version();
+
+} // namespace dsr

@@ -1,0 +1,32 @@
+// Texture sampling with glTF sampler state, level of detail per the Vulkan specification
+// (§16 "Texel Filtering": rho = max of the two screen-space derivative lengths in texels,
+// lambda = log2 rho), mip chains made with a 2x2 box filter in linear space (DESIGN.md §4).
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include "dsr/scene.hpp"
+
+namespace dsr {
+
+// The exact piecewise sRGB electro-optical transfer function (IEC 61966-2-1), not a 2.2 gamma.
+double srgb_to_linear(double encoded);
+double linear_to_srgb(double linear);
+
+// Level 0 is `texels` (decoded to linear when `srgb`; alpha is always linear). Level sizes are
+// floor(size / 2) down to 1 x 1; each texel averages the 2x2 texels above it (an odd last row or
+// column is left out, as a plain box filter does).
+MipChain build_mip_chain(int width, int height, const std::vector<glm::vec4> &texels, bool srgb);
+
+// Texture-space derivatives of the texture coordinate with respect to window x and y.
+struct UvDerivatives {
+  glm::vec2 ddx{0.0f};
+  glm::vec2 ddy{0.0f};
+};
+
+float texture_lod(const MipChain &chain, const UvDerivatives &d);
+
+// Filtered RGBA at uv (glTF convention: (0,0) is the image's top-left corner).
+glm::vec4 sample_texture(const MipChain &chain, const Sampler &sampler, glm::vec2 uv, const UvDerivatives &d);
+
+} // namespace dsr

@@ -1,0 +1,35 @@
+// dsr command line: exit 0 on success, 1 when a check fails, 2 on bad input or usage (DESIGN.md §7).
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "app/commands.hpp"
+#include "dsr/error.hpp"
+
+int main(int argc, char **argv) {
+  CLI::App cli{"dsr: a CPU reference renderer for deferred shading (glTF 2.0 in, OpenEXR out)"};
+  cli.require_subcommand(1);
+  auto render = dsr::app::add_render_command(cli);
+  auto info = dsr::app::add_info_command(cli);
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::CallForHelp &e) {
+    return cli.exit(e);
+  } catch (const CLI::CallForAllHelp &e) {
+    return cli.exit(e);
+  } catch (const CLI::ParseError &e) {
+    std::cerr << "dsr: " << e.what() << '\n';
+    return 2;
+  }
+  try {
+    if (cli.got_subcommand("render")) return render();
+    if (cli.got_subcommand("info")) return info();
+  } catch (const dsr::Error &e) {
+    std::cerr << "dsr: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception &e) {
+    std::cerr << "dsr: internal error: " << e.what() << '\n';
+    return 2;
+  }
+  return 2;
+}

@@ -1,0 +1,154 @@
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "app/commands.hpp"
+#include "dsr/error.hpp"
+#include "dsr/load_gltf.hpp"
+#include "dsr/output.hpp"
+#include "dsr/render.hpp"
+
+namespace dsr::app {
+namespace {
+
+struct RenderArgs {
+  std::string scene_file;
+  std::string output;
+  std::optional<int> scene;
+  std::optional<std::string> camera;
+  std::string eye, target, up = "0,1,0";
+  float fov = 45.0f;
+  std::optional<float> znear, zfar;
+  bool reversed_z = false;
+  std::string aov;
+  int width = 1280, height = 720, threads = 0, tile = 32;
+  bool half = false;
+  std::string stats_file, png_file;
+};
+
+glm::vec3 parse_vec3(const std::string &text, const char *option) {
+  std::istringstream in(text);
+  glm::vec3 v;
+  char comma1 = 0, comma2 = 0;
+  in >> v.x >> comma1 >> v.y >> comma2 >> v.z;
+  if (!in || comma1 != ',' || comma2 != ',' || !(in >> std::ws).eof())
+    throw Error(option, "'" + text + "' is not X,Y,Z");
+  return v;
+}
+
+LayerSet parse_aovs(const std::string &text) {
+  if (text.empty()) return {};
+  if (text == "all") return LayerSet::all();
+  LayerSet set;
+  std::istringstream in(text);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    auto layer = layer_from_name(name);
+    if (!layer)
+      throw Error("--aov", "'" + name +
+                               "' is not a layer (Z, P, N, Ng, albedo, roughness, metallic, "
+                               "occlusion, emission, uv, id, coverage, or all)");
+    set.insert(*layer);
+  }
+  return set;
+}
+
+RenderSettings to_settings(const RenderArgs &a) {
+  RenderSettings s;
+  s.width = a.width;
+  s.height = a.height;
+  s.threads = a.threads;
+  s.aovs = parse_aovs(a.aov);
+  s.half = a.half;
+  s.raster_tile = a.tile;
+  s.camera.gltf_camera = a.camera;
+  if (!a.eye.empty()) s.camera.eye = parse_vec3(a.eye, "--eye");
+  if (!a.target.empty()) s.camera.target = parse_vec3(a.target, "--target");
+  if (s.camera.eye.has_value() != s.camera.target.has_value()) throw Error("--eye/--target", "give both or neither");
+  if (s.camera.gltf_camera && s.camera.eye) throw Error("--camera", "cannot be combined with --eye/--target");
+  s.camera.up = parse_vec3(a.up, "--up");
+  s.camera.yfov_degrees = a.fov;
+  s.camera.znear = a.znear;
+  s.camera.zfar = a.zfar;
+  s.camera.reversed_z = a.reversed_z;
+  return s;
+}
+
+std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
+  nlohmann::ordered_json j;
+  j["width"] = s.width;
+  j["height"] = s.height;
+  if (a.scene) j["scene"] = *a.scene;
+  if (a.camera) j["camera"] = *a.camera;
+  if (!a.eye.empty()) j["eye"] = a.eye, j["target"] = a.target, j["up"] = a.up, j["fov"] = a.fov;
+  if (a.znear) j["near"] = *a.znear;
+  if (a.zfar) j["far"] = *a.zfar;
+  j["reversed_z"] = a.reversed_z;
+  j["aov"] = s.aovs.to_string();
+  j["half"] = s.half;
+  j["tile_size"] = s.raster_tile;
+  return j.dump();
+}
+
+void render_to_files(const RenderArgs &args, RenderStats &stats) {
+  StageTimer total(stats, "total");
+  const RenderSettings settings = to_settings(args);
+  Scene scene;
+  {
+    StageTimer timer(stats, "load");
+    LoadOptions load;
+    load.scene = args.scene;
+    scene = load_gltf(args.scene_file, load);
+  }
+  RenderOutput out = render(scene, settings, stats);
+  if (out.camera.source == "auto-framed")
+    std::cerr << "dsr: no camera given: framing the scene's bounds from the default direction\n";
+  StageTimer timer(stats, "write");
+  ExrOptions exr;
+  exr.half_beauty = settings.half;
+  exr.layers = settings.aovs;
+  exr.scene_file = args.scene_file;
+  exr.settings_json = settings_json(args, settings);
+  write_exr(args.output, out, exr);
+  if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
+}
+
+int run_render(const RenderArgs &args) {
+  RenderStats stats;
+  render_to_files(args, stats);
+  if (!args.stats_file.empty()) write_stats_json(args.stats_file, stats);
+  return 0;
+}
+
+} // namespace
+
+std::function<int()> add_render_command(CLI::App &cli) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App *cmd = cli.add_subcommand("render", "Render a glTF scene to a multi-layer EXR. Until the lighting stage "
+                                               "lands, the beauty (RGBA) is the unlit base color plus emission.");
+  cmd->add_option("scene", args->scene_file, "glTF file (.gltf or .glb)")->required();
+  cmd->add_option("-o,--output", args->output, "output EXR file")->required();
+  cmd->add_option("--width", args->width, "image width in pixels (default 1280)")->check(CLI::Range(1, 16384));
+  cmd->add_option("--height", args->height, "image height in pixels (default 720)")->check(CLI::Range(1, 16384));
+  cmd->add_option("--scene", args->scene, "glTF scene index (default: the file's default scene)");
+  cmd->add_option("--camera", args->camera, "glTF camera, by index or by camera or node name");
+  cmd->add_option("--eye", args->eye, "camera position X,Y,Z (with --target)");
+  cmd->add_option("--target", args->target, "point the camera looks at X,Y,Z");
+  cmd->add_option("--up", args->up, "camera up vector X,Y,Z (default 0,1,0)");
+  cmd->add_option("--fov", args->fov, "vertical field of view in degrees (default 45)");
+  cmd->add_option("--near", args->znear, "near plane distance (default: fitted to the scene)");
+  cmd->add_option("--far", args->zfar, "far plane distance (default: fitted to the scene; 'inf' for infinite)");
+  cmd->add_flag("--reversed-z", args->reversed_z, "depth 1 at the near plane, test GREATER");
+  cmd->add_option("--aov", args->aov, "G-buffer layers to write: all, or a list such as Z,N,albedo,id");
+  cmd->add_option("--threads", args->threads, "worker threads (default: all)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--tile-size", args->tile, "rasterizer bin tile in pixels (default 32)")->check(CLI::Range(4, 256));
+  cmd->add_flag("--half", args->half, "write the beauty as half floats");
+  cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
+  cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
+  return [args] { return run_render(*args); };
+}
+
+} // namespace dsr::app

@@ -1,0 +1,609 @@
+#include "dsr/geometry_pass.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "dsr/error.hpp"
+#include "dsr/texture.hpp"
+#include "geometry/clip.hpp"
+
+namespace dsr {
+
+LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested) {
+  // The unlit beauty of this stage reads albedo and emission.
+  LayerSet layers = requested | LayerSet{Layer::Albedo, Layer::Emission, Layer::Id};
+  bool any_uv = false, any_emission = false;
+  for (const Instance &inst : scene.instances) {
+    const Primitive &prim = scene.primitives[size_t(inst.primitive)];
+    any_uv = any_uv || !prim.texcoords[0].empty();
+    const Material &m = scene.material_of(prim);
+    any_emission = any_emission || m.emits();
+  }
+  if (!any_uv) layers.erase(Layer::UV);
+  if (!any_emission) layers.erase(Layer::Emission);
+  return layers;
+}
+
+namespace {
+
+constexpr int kSubpixelBits = 8;
+constexpr int64_t kSubpixel = 1 << kSubpixelBits;
+constexpr int64_t kHalfSubpixel = kSubpixel / 2;
+// Records of one chunk are addressed by 16 bits; clipping makes at most 7 triangles of one.
+constexpr uint32_t kChunkIndexBits = 16;
+constexpr uint32_t kMaxTrianglesPerChunk = (1u << kChunkIndexBits) / 8;
+constexpr uint32_t kNoRecord = 0xFFFFFFFFu;
+
+enum RecordFlags : uint8_t {
+  kBackFace = 1 << 0,  // a back face of a double-sided material: normals are flipped
+  kSwapped = 1 << 1,   // vertices 1 and 2 were swapped to make the window-space area positive
+  kClipped = 1 << 2,   // barycentrics map through the record's clip_bary matrix
+  kAlphaMask = 1 << 3, // alpha MASK: the sample is discarded below the cutoff
+};
+
+// A triangle after clipping, projection and snapping, ready to rasterize: vertex order gives
+// a positive window-space area, so the interior is where all three edge functions are >= 0.
+struct TriangleRecord {
+  int32_t x[3], y[3]; // window coordinates in 1/256 pixel
+  float z[3];         // window depth
+  float inv_w[3];
+  int64_t area; // twice the window-space area, in (1/256 pixel)^2
+  uint32_t instance;
+  uint32_t triangle;
+  uint32_t clip_bary; // index into the chunk's clip_bary (3 columns) when kClipped
+  uint8_t flags;
+  int16_t px0, py0, px1, py1; // inclusive pixel bounds of the sample positions it may cover
+};
+
+struct Chunk {
+  uint32_t instance = 0;
+  uint32_t first_triangle = 0, triangle_end = 0;
+  std::vector<TriangleRecord> records;
+  std::vector<glm::mat3> clip_bary;   // columns: original barycentrics of each record vertex
+  std::vector<uint32_t> tile_offsets; // CSR over tiles
+  std::vector<uint16_t> tile_records;
+  GeometryCounters counters;
+};
+
+int64_t floor_div(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+int64_t ceil_div(int64_t a, int64_t b) { return -floor_div(-a, b); }
+
+struct Edge {
+  int64_t a, b, c; // E(px, py) = a * px + b * py + c, at sample positions in 1/256 pixel
+  bool top_left;
+};
+
+// E_ij(p) = (x_j - x_i)(p_y - y_i) - (y_j - y_i)(p_x - x_i): >= 0 inside for positive area.
+// Top-left rule (y down): left edges go up (dy < 0), top edges are horizontal going right.
+Edge make_edge(int32_t xi, int32_t yi, int32_t xj, int32_t yj) {
+  const int64_t dx = int64_t(xj) - xi, dy = int64_t(yj) - yi;
+  return {-dy, dx, dy * xi - dx * yi, dy < 0 || (dy == 0 && dx > 0)};
+}
+
+int64_t sample_coordinate(int pixel) { return int64_t(pixel) * kSubpixel + kHalfSubpixel; }
+
+struct Viewport {
+  int width, height, tile, tiles_x, tiles_y;
+  int tile_count() const { return tiles_x * tiles_y; }
+};
+
+// Screen-space interpolation of one sample: barycentrics of the ORIGINAL triangle's vertices,
+// perspective-correct, with their derivatives along window x and y.
+struct Interpolant {
+  glm::vec3 b, ddx, ddy;
+};
+
+Interpolant interpolate(const TriangleRecord &r, const Chunk &chunk, int px, int py) {
+  const int64_t sx = sample_coordinate(px), sy = sample_coordinate(py);
+  const Edge e0 = make_edge(r.x[1], r.y[1], r.x[2], r.y[2]);
+  const Edge e1 = make_edge(r.x[2], r.y[2], r.x[0], r.y[0]);
+  const Edge e2 = make_edge(r.x[0], r.y[0], r.x[1], r.y[1]);
+  const double inv_area = 1.0 / double(r.area);
+  const glm::dvec3 l(double(e0.a * sx + e0.b * sy + e0.c) * inv_area, double(e1.a * sx + e1.b * sy + e1.c) * inv_area,
+                     double(e2.a * sx + e2.b * sy + e2.c) * inv_area);
+  const double step = double(kSubpixel) * inv_area;
+  const glm::dvec3 ldx(double(e0.a) * step, double(e1.a) * step, double(e2.a) * step);
+  const glm::dvec3 ldy(double(e0.b) * step, double(e1.b) * step, double(e2.b) * step);
+  const glm::dvec3 q(r.inv_w[0], r.inv_w[1], r.inv_w[2]);
+  const double s = glm::dot(l, q), sdx = glm::dot(ldx, q), sdy = glm::dot(ldy, q);
+  const glm::dvec3 beta = l * q / s;
+  const glm::dvec3 bdx = (q * ldx - beta * sdx) / s;
+  const glm::dvec3 bdy = (q * ldy - beta * sdy) / s;
+  Interpolant out{glm::vec3(beta), glm::vec3(bdx), glm::vec3(bdy)};
+  if (r.flags & kClipped) {
+    const glm::mat3 &m = chunk.clip_bary[r.clip_bary];
+    out = {m * out.b, m * out.ddx, m * out.ddy};
+  } else if (r.flags & kSwapped) {
+    out = {glm::vec3(out.b.x, out.b.z, out.b.y), glm::vec3(out.ddx.x, out.ddx.z, out.ddx.y),
+           glm::vec3(out.ddy.x, out.ddy.z, out.ddy.y)};
+  }
+  return out;
+}
+
+template <typename T> T blend(const std::vector<T> &values, const uint32_t *tri, const glm::vec3 &w) {
+  return w.x * values[tri[0]] + w.y * values[tri[1]] + w.z * values[tri[2]];
+}
+
+struct TextureContext {
+  const Scene &scene;
+  const Primitive &prim;
+  const uint32_t *tri;
+  const Interpolant &ip;
+
+  bool has_texcoord(int set) const { return !prim.texcoords[size_t(set)].empty(); }
+
+  // The texture's value, or `fallback` when the texture or its TEXCOORD set is absent.
+  glm::vec4 sample(const TextureRef &ref, glm::vec4 fallback) const {
+    if (!ref.present() || !has_texcoord(ref.texcoord)) return fallback;
+    const auto &uv = prim.texcoords[size_t(ref.texcoord)];
+    glm::vec2 st = blend(uv, tri, ip.b);
+    UvDerivatives d{blend(uv, tri, ip.ddx), blend(uv, tri, ip.ddy)};
+    if (!ref.transform.identity) {
+      st = ref.transform.linear * st + ref.transform.offset;
+      d = {ref.transform.linear * d.ddx, ref.transform.linear * d.ddy};
+    }
+    static const Sampler default_sampler;
+    const Sampler &s = ref.sampler >= 0 ? scene.samplers[size_t(ref.sampler)] : default_sampler;
+    return sample_texture(scene.mip_chains[size_t(ref.mip_chain)], s, st, d);
+  }
+
+  glm::vec4 base_color(const Material &m) const {
+    glm::vec4 c = m.base_color_factor * sample(m.base_color, glm::vec4(1.0f));
+    if (!prim.colors.empty()) c *= blend(prim.colors, tri, ip.b);
+    return c;
+  }
+};
+
+struct InstanceView {
+  const Instance *inst;
+  const Primitive *prim;
+  const Material *material;
+  uint32_t material_id;
+  glm::mat4 object_to_clip;
+};
+
+class GeometryPass {
+public:
+  GeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers)
+      : scene_(scene), camera_(camera),
+        layers_(layers), view_{settings.width, settings.height, settings.raster_tile,
+                               (settings.width + settings.raster_tile - 1) / settings.raster_tile,
+                               (settings.height + settings.raster_tile - 1) / settings.raster_tile},
+        guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
+        triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)) {
+    if (settings.width <= 0 || settings.height <= 0 || settings.width > 16384 || settings.height > 16384)
+      throw Error("render settings", "image size must be within 1..16384 pixels per side");
+    if (settings.raster_tile < 4 || settings.raster_tile > 256)
+      throw Error("render settings", "raster tile size must be within 4..256 pixels");
+  }
+
+  void run(GBuffer &gb, GeometryCounters &counters) {
+    select_instances();
+    transform_vertices();
+    make_chunks();
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, chunks_.size(), 1),
+        [&](const tbb::blocked_range<size_t> &r) {
+          for (size_t c = r.begin(); c != r.end(); ++c)
+            setup_chunk(chunks_[c]);
+        },
+        tbb::simple_partitioner());
+    gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
+    std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, view_.tile_count(), 1),
+        [&](const tbb::blocked_range<int> &r) {
+          for (int t = r.begin(); t != r.end(); ++t)
+            render_tile(t, gb, tile_counters[size_t(t)]);
+        },
+        tbb::simple_partitioner());
+    counters = counters_;
+    for (const Chunk &c : chunks_)
+      accumulate(counters, c.counters);
+    for (const GeometryCounters &c : tile_counters)
+      accumulate(counters, c);
+    counters.triangles_culled = counters.triangles_culled + counters.triangles_backface + counters.triangles_outside;
+  }
+
+private:
+  static void accumulate(GeometryCounters &a, const GeometryCounters &b) {
+    a.triangles_backface += b.triangles_backface;
+    a.triangles_outside += b.triangles_outside;
+    a.triangles_clipped += b.triangles_clipped;
+    a.triangles_degenerate += b.triangles_degenerate;
+    a.triangles_no_sample += b.triangles_no_sample;
+    a.triangles_nonfinite += b.triangles_nonfinite;
+    a.triangles_binned += b.triangles_binned;
+    a.pixels_covered += b.pixels_covered;
+    a.samples_alpha_discarded += b.samples_alpha_discarded;
+    a.nonfinite_replaced += b.nonfinite_replaced;
+  }
+
+  // Frustum culling by world bounds, and alpha BLEND left to the forward pass.
+  void select_instances() {
+    counters_.instances_total = scene_.instances.size();
+    for (size_t i = 0; i < scene_.instances.size(); ++i) {
+      const Instance &inst = scene_.instances[i];
+      const Primitive &prim = scene_.primitives[size_t(inst.primitive)];
+      const Material &m = scene_.material_of(prim);
+      counters_.triangles_submitted += prim.triangle_count();
+      if (m.alpha_mode == AlphaMode::Blend) {
+        ++counters_.blend_primitives_deferred;
+        continue;
+      }
+      if (outside_frustum(inst.world_bounds)) {
+        ++counters_.instances_culled;
+        counters_.triangles_culled += prim.triangle_count();
+        continue;
+      }
+      visible_.push_back({&inst, &prim, &m, prim.material >= 0 ? uint32_t(prim.material) : kDefaultMaterialId,
+                          world_to_clip_ * inst.world});
+      visible_index_.push_back(uint32_t(i));
+    }
+  }
+
+  bool outside_frustum(const Bounds &b) const {
+    if (b.empty()) return true;
+    uint16_t all = 0xFFFF;
+    for (int i = 0; i < 8; ++i) {
+      const glm::vec3 corner((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
+      all &= outcode(world_to_clip_ * glm::vec4(corner, 1.0f), guard_);
+    }
+    return (all & kViewportBits) != 0 && !(all & kNonFinite);
+  }
+
+  void transform_vertices() {
+    vertex_base_.resize(visible_.size() + 1, 0);
+    for (size_t i = 0; i < visible_.size(); ++i)
+      vertex_base_[i + 1] = vertex_base_[i] + visible_[i].prim->positions.size();
+    clip_.resize(vertex_base_.back());
+    codes_.resize(vertex_base_.back());
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, vertex_base_.back(), 4096), [&](const tbb::blocked_range<size_t> &r) {
+          size_t inst =
+              size_t(std::upper_bound(vertex_base_.begin(), vertex_base_.end(), r.begin()) - vertex_base_.begin()) - 1;
+          for (size_t v = r.begin(); v != r.end(); ++v) {
+            while (v >= vertex_base_[inst + 1])
+              ++inst;
+            const glm::vec4 c =
+                visible_[inst].object_to_clip * glm::vec4(visible_[inst].prim->positions[v - vertex_base_[inst]], 1.0f);
+            clip_[v] = c;
+            codes_[v] = outcode(c, guard_);
+          }
+        });
+  }
+
+  void make_chunks() {
+    for (size_t i = 0; i < visible_.size(); ++i) {
+      const uint32_t n = visible_[i].prim->triangle_count();
+      for (uint32_t t = 0; t < n; t += triangles_per_chunk_) {
+        Chunk c;
+        c.instance = uint32_t(i);
+        c.first_triangle = t;
+        c.triangle_end = std::min(n, t + triangles_per_chunk_);
+        chunks_.push_back(std::move(c));
+      }
+    }
+    if (chunks_.size() >= (size_t(1) << (32 - kChunkIndexBits)))
+      throw Error("geometry pass", "too many triangles for one render (more than 2^16 chunks)");
+  }
+
+  void setup_chunk(Chunk &chunk) {
+    const InstanceView &iv = visible_[chunk.instance];
+    const size_t base = vertex_base_[chunk.instance];
+    const uint32_t *indices = iv.prim->indices.data();
+    std::vector<std::pair<uint32_t, uint16_t>> binned; // (tile, record)
+    for (uint32_t t = chunk.first_triangle; t < chunk.triangle_end; ++t) {
+      const uint32_t *tri = indices + 3 * size_t(t);
+      const size_t v0 = base + tri[0], v1 = base + tri[1], v2 = base + tri[2];
+      const uint16_t c0 = codes_[v0], c1 = codes_[v1], c2 = codes_[v2];
+      if ((c0 | c1 | c2) & kNonFinite) {
+        ++chunk.counters.triangles_nonfinite;
+        ++chunk.counters.triangles_outside;
+        continue;
+      }
+      if (c0 & c1 & c2 & kViewportBits) {
+        ++chunk.counters.triangles_outside;
+        continue;
+      }
+      const uint16_t must_clip = (c0 | c1 | c2) & kMustClipBits;
+      if (!must_clip) {
+        emit(chunk, binned, iv, t, {clip_[v0], clip_[v1], clip_[v2]}, nullptr);
+        continue;
+      }
+      ++chunk.counters.triangles_clipped;
+      const ClipPolygon poly = clip_triangle(clip_[v0], clip_[v1], clip_[v2], must_clip, guard_);
+      if (poly.count == 0) {
+        ++chunk.counters.triangles_outside;
+        continue;
+      }
+      for (int k = 1; k + 1 < poly.count; ++k) {
+        const ClipVertex &a = poly.v[0], &b = poly.v[size_t(k)], &c = poly.v[size_t(k + 1)];
+        const glm::mat3 bary(a.bary, b.bary, c.bary);
+        emit(chunk, binned, iv, t, {a.clip, b.clip, c.clip}, &bary);
+      }
+    }
+    // Counting sort by tile keeps each tile's records in submission order.
+    chunk.tile_offsets.assign(size_t(view_.tile_count()) + 1, 0);
+    for (const auto &[tile, rec] : binned)
+      ++chunk.tile_offsets[tile + 1];
+    std::partial_sum(chunk.tile_offsets.begin(), chunk.tile_offsets.end(), chunk.tile_offsets.begin());
+    chunk.tile_records.resize(binned.size());
+    std::vector<uint32_t> cursor(chunk.tile_offsets.begin(), chunk.tile_offsets.end() - 1);
+    for (const auto &[tile, rec] : binned)
+      chunk.tile_records[cursor[tile]++] = rec;
+  }
+
+  // Projects, snaps, culls and bins one (possibly clipped) triangle.
+  void emit(Chunk &chunk, std::vector<std::pair<uint32_t, uint16_t>> &binned, const InstanceView &iv, uint32_t triangle,
+            std::array<glm::vec4, 3> clip, const glm::mat3 *clip_bary) {
+    TriangleRecord r{};
+    const float half_w = 0.5f * float(view_.width), half_h = 0.5f * float(view_.height);
+    for (int k = 0; k < 3; ++k) {
+      const float inv_w = 1.0f / clip[size_t(k)].w;
+      const float wx = (clip[size_t(k)].x * inv_w) * half_w + half_w;
+      const float wy = half_h - (clip[size_t(k)].y * inv_w) * half_h;
+      r.x[k] = int32_t(std::nearbyint(wx * float(kSubpixel)));
+      r.y[k] = int32_t(std::nearbyint(wy * float(kSubpixel)));
+      r.z[k] = std::clamp(clip[size_t(k)].z * inv_w, 0.0f, 1.0f);
+      r.inv_w[k] = inv_w;
+    }
+    int64_t area = (int64_t(r.x[1]) - r.x[0]) * (int64_t(r.y[2]) - r.y[0]) -
+                   (int64_t(r.y[1]) - r.y[0]) * (int64_t(r.x[2]) - r.x[0]);
+    if (area == 0) {
+      ++chunk.counters.triangles_degenerate;
+      return;
+    }
+    // glTF front faces are counter-clockwise in NDC (y up), which is a negative area here (y down).
+    const bool front = (area < 0) != iv.inst->flips_winding;
+    if (!front && !iv.material->double_sided) {
+      ++chunk.counters.triangles_backface;
+      return;
+    }
+    r.flags = front ? 0 : kBackFace;
+    if (area < 0) {
+      std::swap(r.x[1], r.x[2]);
+      std::swap(r.y[1], r.y[2]);
+      std::swap(r.z[1], r.z[2]);
+      std::swap(r.inv_w[1], r.inv_w[2]);
+      r.flags |= kSwapped;
+      area = -area;
+    }
+    r.area = area;
+    const int64_t min_x = std::min({r.x[0], r.x[1], r.x[2]}), max_x = std::max({r.x[0], r.x[1], r.x[2]});
+    const int64_t min_y = std::min({r.y[0], r.y[1], r.y[2]}), max_y = std::max({r.y[0], r.y[1], r.y[2]});
+    const int64_t px0 = std::max<int64_t>(0, ceil_div(min_x - kHalfSubpixel, kSubpixel));
+    const int64_t px1 = std::min<int64_t>(view_.width - 1, floor_div(max_x - kHalfSubpixel, kSubpixel));
+    const int64_t py0 = std::max<int64_t>(0, ceil_div(min_y - kHalfSubpixel, kSubpixel));
+    const int64_t py1 = std::min<int64_t>(view_.height - 1, floor_div(max_y - kHalfSubpixel, kSubpixel));
+    if (px0 > px1 || py0 > py1) {
+      ++chunk.counters.triangles_no_sample;
+      return;
+    }
+    r.px0 = int16_t(px0), r.px1 = int16_t(px1), r.py0 = int16_t(py0), r.py1 = int16_t(py1);
+    r.instance = chunk.instance;
+    r.triangle = triangle;
+    if (iv.material->alpha_mode == AlphaMode::Mask) r.flags |= kAlphaMask;
+    if (clip_bary) {
+      glm::mat3 m = *clip_bary;
+      if (r.flags & kSwapped) std::swap(m[1], m[2]);
+      r.flags |= kClipped;
+      r.clip_bary = uint32_t(chunk.clip_bary.size());
+      chunk.clip_bary.push_back(m);
+    }
+    const auto index = uint16_t(chunk.records.size());
+    chunk.records.push_back(r);
+    ++chunk.counters.triangles_binned;
+    for (int64_t ty = py0 / view_.tile; ty <= py1 / view_.tile; ++ty)
+      for (int64_t tx = px0 / view_.tile; tx <= px1 / view_.tile; ++tx)
+        binned.emplace_back(uint32_t(ty * view_.tiles_x + tx), index);
+  }
+
+  bool alpha_passes(const TriangleRecord &r, const Chunk &chunk, int px, int py) const {
+    const InstanceView &iv = visible_[r.instance];
+    const Interpolant ip = interpolate(r, chunk, px, py);
+    const TextureContext tc{scene_, *iv.prim, iv.prim->indices.data() + 3 * size_t(r.triangle), ip};
+    return tc.base_color(*iv.material).a >= iv.material->alpha_cutoff;
+  }
+
+  void render_tile(int tile, GBuffer &gb, GeometryCounters &counters) const {
+    const int tx = tile % view_.tiles_x, ty = tile / view_.tiles_x;
+    const int x0 = tx * view_.tile, y0 = ty * view_.tile;
+    const int x1 = std::min(x0 + view_.tile, view_.width) - 1, y1 = std::min(y0 + view_.tile, view_.height) - 1;
+    const int tw = x1 - x0 + 1;
+    const size_t n = size_t(tw) * size_t(y1 - y0 + 1);
+    const bool reversed = camera_.reversed_z;
+    std::vector<float> depth(n, reversed ? 0.0f : 1.0f);
+    std::vector<uint32_t> winner(n, kNoRecord);
+    uint32_t *coverage = layers_.contains(Layer::Coverage) ? gb.coverage.data() : nullptr;
+    if (coverage)
+      for (int py = y0; py <= y1; ++py)
+        std::fill_n(coverage + size_t(py) * size_t(view_.width) + size_t(x0), tw, 0u);
+
+    for (size_t c = 0; c < chunks_.size(); ++c) {
+      const Chunk &chunk = chunks_[c];
+      for (uint32_t k = chunk.tile_offsets[size_t(tile)]; k < chunk.tile_offsets[size_t(tile) + 1]; ++k) {
+        const uint16_t index = chunk.tile_records[k];
+        const TriangleRecord &r = chunk.records[index];
+        const int bx0 = std::max<int>(r.px0, x0), bx1 = std::min<int>(r.px1, x1);
+        const int by0 = std::max<int>(r.py0, y0), by1 = std::min<int>(r.py1, y1);
+        const Edge e[3] = {make_edge(r.x[1], r.y[1], r.x[2], r.y[2]), make_edge(r.x[2], r.y[2], r.x[0], r.y[0]),
+                           make_edge(r.x[0], r.y[0], r.x[1], r.y[1])};
+        // Top-left rule: a sample on a non-top-left edge is outside (E >= 1 instead of E >= 0).
+        const int64_t bias[3] = {e[0].top_left ? 0 : 1, e[1].top_left ? 0 : 1, e[2].top_left ? 0 : 1};
+        const int64_t sx = sample_coordinate(bx0), sy = sample_coordinate(by0);
+        int64_t row[3];
+        for (int i = 0; i < 3; ++i)
+          row[i] = e[i].a * sx + e[i].b * sy + e[i].c - bias[i];
+        const float inv_area = 1.0f / float(r.area);
+        const float dz1 = r.z[1] - r.z[0], dz2 = r.z[2] - r.z[0];
+        const uint32_t ref = uint32_t(c << kChunkIndexBits) | index;
+        for (int py = by0; py <= by1; ++py) {
+          int64_t w0 = row[0], w1 = row[1], w2 = row[2];
+          for (int px = bx0; px <= bx1; ++px) {
+            if ((w0 | w1 | w2) >= 0) {
+              const size_t local = size_t(py - y0) * size_t(tw) + size_t(px - x0);
+              if (coverage) ++coverage[size_t(py) * size_t(view_.width) + size_t(px)];
+              const float l1 = float(w1 + bias[1]) * inv_area, l2 = float(w2 + bias[2]) * inv_area;
+              const float z = r.z[0] + l1 * dz1 + l2 * dz2;
+              const bool nearer = reversed ? z > depth[local] : z < depth[local];
+              if (nearer) {
+                if ((r.flags & kAlphaMask) && !alpha_passes(r, chunk, px, py)) {
+                  ++counters.samples_alpha_discarded;
+                } else {
+                  depth[local] = z;
+                  winner[local] = ref;
+                }
+              }
+            }
+            w0 += e[0].a * kSubpixel;
+            w1 += e[1].a * kSubpixel;
+            w2 += e[2].a * kSubpixel;
+          }
+          for (int i = 0; i < 3; ++i)
+            row[i] += e[i].b * kSubpixel;
+        }
+      }
+    }
+
+    for (int py = y0; py <= y1; ++py)
+      for (int px = x0; px <= x1; ++px) {
+        const size_t local = size_t(py - y0) * size_t(tw) + size_t(px - x0);
+        const size_t pixel = size_t(py) * size_t(view_.width) + size_t(px);
+        gb.depth[pixel] = depth[local];
+        if (winner[local] == kNoRecord) {
+          clear_pixel(gb, pixel);
+          continue;
+        }
+        ++counters.pixels_covered;
+        const Chunk &chunk = chunks_[winner[local] >> kChunkIndexBits];
+        resolve(chunk.records[winner[local] & 0xFFFFu], chunk, px, py, pixel, gb, counters);
+      }
+  }
+
+  void clear_pixel(GBuffer &gb, size_t pixel) const {
+    for (size_t l = 0; l < kLayerCount; ++l) {
+      const Layer layer = Layer(l);
+      if (!layers_.contains(layer) || layer_info(layer).is_uint) continue;
+      for (int c = 0; c < layer_info(layer).channel_count; ++c)
+        gb.plane(layer, c)[pixel] = clear_value(layer);
+    }
+    for (auto &plane : gb.id)
+      plane[pixel] = kNoHit;
+  }
+
+  // Writes the material and geometry values of the visible surface at one pixel; a layer the
+  // surface has no data for (uv without TEXCOORD_0) gets the clear value.
+  void resolve(const TriangleRecord &r, const Chunk &chunk, int px, int py, size_t pixel, GBuffer &gb,
+               GeometryCounters &counters) const {
+    const InstanceView &iv = visible_[r.instance];
+    const Primitive &prim = *iv.prim;
+    const Material &m = *iv.material;
+    const uint32_t *tri = prim.indices.data() + 3 * size_t(r.triangle);
+    const Interpolant ip = interpolate(r, chunk, px, py);
+    const TextureContext tc{scene_, prim, tri, ip};
+    const glm::mat4 &world = iv.inst->world;
+
+    gb.id[0][pixel] = r.triangle;
+    gb.id[1][pixel] = visible_index_[r.instance];
+    gb.id[2][pixel] = iv.material_id;
+
+    const glm::vec3 p_world = glm::vec3(world * glm::vec4(blend(prim.positions, tri, ip.b), 1.0f));
+    if (layers_.contains(Layer::P)) write3(gb, Layer::P, pixel, p_world, counters);
+    if (layers_.contains(Layer::Z)) {
+      const float z_view = (camera_.world_to_camera * glm::vec4(p_world, 1.0f)).z;
+      gb.plane(Layer::Z, 0)[pixel] = finite_or_zero(-z_view, counters);
+    }
+    const bool flip = r.flags & kBackFace;
+    const bool need_normals = layers_.contains(Layer::N) || layers_.contains(Layer::Ng);
+    if (need_normals) {
+      const glm::vec3 &a = prim.positions[tri[0]], &b = prim.positions[tri[1]], &c = prim.positions[tri[2]];
+      glm::vec3 ng = safe_normalize(iv.inst->normal_matrix * glm::cross(b - a, c - a));
+      glm::vec3 n = prim.normals.empty() ? ng : safe_normalize(iv.inst->normal_matrix * blend(prim.normals, tri, ip.b));
+      if (m.normal.present() && !prim.tangents.empty()) n = apply_normal_map(tc, m, prim, tri, ip, world, n);
+      if (flip) {
+        n = -n;
+        ng = -ng;
+      }
+      if (layers_.contains(Layer::N)) write3(gb, Layer::N, pixel, n, counters);
+      if (layers_.contains(Layer::Ng)) write3(gb, Layer::Ng, pixel, ng, counters);
+    }
+    if (layers_.contains(Layer::Albedo)) write3(gb, Layer::Albedo, pixel, glm::vec3(tc.base_color(m)), counters);
+    if (layers_.contains(Layer::Roughness) || layers_.contains(Layer::Metallic)) {
+      const glm::vec4 mr = tc.sample(m.metallic_roughness, glm::vec4(1.0f));
+      if (layers_.contains(Layer::Roughness))
+        gb.plane(Layer::Roughness, 0)[pixel] = finite_or_zero(m.roughness_factor * mr.g, counters);
+      if (layers_.contains(Layer::Metallic))
+        gb.plane(Layer::Metallic, 0)[pixel] = finite_or_zero(m.metallic_factor * mr.b, counters);
+    }
+    if (layers_.contains(Layer::Occlusion)) {
+      const float ao = tc.sample(m.occlusion, glm::vec4(1.0f)).r;
+      gb.plane(Layer::Occlusion, 0)[pixel] = finite_or_zero(1.0f + m.occlusion_strength * (ao - 1.0f), counters);
+    }
+    if (layers_.contains(Layer::Emission))
+      write3(gb, Layer::Emission, pixel, m.emissive_factor * glm::vec3(tc.sample(m.emissive, glm::vec4(1.0f))),
+             counters);
+    if (layers_.contains(Layer::UV)) {
+      const glm::vec2 uv = prim.texcoords[0].empty() ? glm::vec2(0.0f) : blend(prim.texcoords[0], tri, ip.b);
+      gb.plane(Layer::UV, 0)[pixel] = finite_or_zero(uv.x, counters);
+      gb.plane(Layer::UV, 1)[pixel] = finite_or_zero(uv.y, counters);
+    }
+  }
+
+  // Tangent-space normal mapping with the interpolated TANGENT (glTF 2.0 §3.9.3:
+  // bitangent = cross(normal, tangent.xyz) * tangent.w).
+  static glm::vec3 apply_normal_map(const TextureContext &tc, const Material &m, const Primitive &prim,
+                                    const uint32_t *tri, const Interpolant &ip, const glm::mat4 &world, glm::vec3 n) {
+    const glm::vec4 t4 = blend(prim.tangents, tri, ip.b);
+    glm::vec3 t = glm::vec3(world * glm::vec4(glm::vec3(t4), 0.0f));
+    t = safe_normalize(t - n * glm::dot(n, t));
+    const glm::vec3 b = glm::cross(n, t) * (t4.w < 0.0f ? -1.0f : 1.0f);
+    const glm::vec3 tex = glm::vec3(tc.sample(m.normal, glm::vec4(0.5f, 0.5f, 1.0f, 1.0f))) * 2.0f - 1.0f;
+    const glm::vec3 ts(tex.x * m.normal_scale, tex.y * m.normal_scale, tex.z);
+    return safe_normalize(t * ts.x + b * ts.y + n * ts.z);
+  }
+
+  static glm::vec3 safe_normalize(const glm::vec3 &v) {
+    const float len2 = glm::dot(v, v);
+    return len2 > 0.0f && std::isfinite(len2) ? v / std::sqrt(len2) : glm::vec3(0.0f);
+  }
+
+  static float finite_or_zero(float v, GeometryCounters &counters) {
+    if (std::isfinite(v)) return v;
+    ++counters.nonfinite_replaced;
+    return 0.0f;
+  }
+
+  static void write3(GBuffer &gb, Layer layer, size_t pixel, const glm::vec3 &v, GeometryCounters &counters) {
+    for (int c = 0; c < 3; ++c)
+      gb.plane(layer, c)[pixel] = finite_or_zero(v[c], counters);
+  }
+
+  const Scene &scene_;
+  const Camera &camera_;
+  LayerSet layers_;
+  Viewport view_;
+  GuardBand guard_;
+  glm::mat4 world_to_clip_;
+  uint32_t triangles_per_chunk_;
+  GeometryCounters counters_;
+  std::vector<InstanceView> visible_;
+  std::vector<uint32_t> visible_index_; // position of each visible instance in scene.instances
+  std::vector<size_t> vertex_base_;
+  std::vector<glm::vec4> clip_;
+  std::vector<uint16_t> codes_;
+  std::vector<Chunk> chunks_;
+};
+
+} // namespace
+
+void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
+                    GBuffer &gbuffer, GeometryCounters &counters) {
+  GeometryPass(scene, camera, settings, layers).run(gbuffer, counters);
+}
+
+} // namespace dsr

@@ -1,0 +1,32 @@
+#include "output/atomic_file.hpp"
+
+#include <system_error>
+#include <unistd.h>
+
+#include "dsr/error.hpp"
+
+namespace dsr {
+
+void write_atomically(const std::filesystem::path &file,
+                      const std::function<void(const std::filesystem::path &)> &write) {
+  std::string name = file.stem().string();
+  name.insert(name.begin(), '.'); // hidden, so that a directory listing does not show it as an output
+  name += ".tmp" + std::to_string(getpid());
+  name += file.extension().string();
+  const std::filesystem::path tmp = file.parent_path() / name;
+  try {
+    write(tmp);
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw Error(file.string(), "cannot move the finished file into place: " + ec.message());
+  }
+}
+
+} // namespace dsr

@@ -1,0 +1,15 @@
+// Atomic output: write to a temporary file beside the target, then rename it over the target,
+// so that an interrupted run never leaves a half-written file under the final name.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+
+namespace dsr {
+
+// Calls write(temporary) and renames the temporary to `file`; removes it if write throws.
+// The temporary keeps `file`'s extension, for writers that pick the format from it.
+void write_atomically(const std::filesystem::path &file,
+                      const std::function<void(const std::filesystem::path &)> &write);
+
+} // namespace dsr

@@ -1,0 +1,102 @@
+#include <cstring>
+#include <memory>
+
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfMatrixAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStringAttribute.h>
+
+#include "dsr/error.hpp"
+#include "dsr/output.hpp"
+#include "output/atomic_file.hpp"
+
+namespace dsr {
+
+std::string dsr_version() { return DSR_VERSION; }
+
+namespace {
+
+// GLM (column vectors, m[column][row]) and Imath (row vectors, x[row][column]) store the same
+// transform with the same memory layout.
+Imath::M44f to_imath(const glm::mat4 &m) {
+  Imath::M44f out;
+  std::memcpy(&out.x[0][0], &m[0][0], sizeof(float) * 16);
+  return out;
+}
+
+std::string channel_name(const LayerInfo &info, int channel) {
+  if (info.channel_count == 1) return std::string(info.name);
+  return std::string(info.name) + "." + std::string(info.channels[size_t(channel)]);
+}
+
+} // namespace
+
+void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options) {
+  const GBuffer &gb = render.gbuffer;
+  const Image &beauty = render.beauty;
+  const int w = beauty.width, h = beauty.height;
+  Imf::Header header(w, h);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  Imf::addWorldToCamera(header, to_imath(render.camera.world_to_camera));
+  // dsr's NDC is Direct3D clip space divided by w (DESIGN.md §2), not OpenEXR's screen-window NDC.
+  Imf::addWorldToNDC(header, to_imath(render.camera.world_to_clip()));
+  header.insert("dsr:projection", Imf::M44fAttribute(to_imath(render.camera.projection)));
+  header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
+  header.insert("dsr:scene", Imf::StringAttribute(options.scene_file));
+  header.insert("dsr:camera", Imf::StringAttribute(render.camera.source));
+  header.insert("dsr:settings", Imf::StringAttribute(options.settings_json));
+  header.insert("dsr:beauty", Imf::StringAttribute("unlit: base color + emission (no lighting stage yet)"));
+
+  Imf::FrameBuffer fb;
+  const size_t n = size_t(w) * size_t(h);
+  std::array<std::vector<Imath::half>, 4> half_beauty;
+  const char *beauty_names[4] = {"R", "G", "B", "A"};
+  for (size_t c = 0; c < 4; ++c) {
+    if (options.half_beauty) {
+      half_beauty[c].resize(n);
+      for (size_t i = 0; i < n; ++i)
+        half_beauty[c][i] = Imath::half(beauty.rgba[c][i]);
+      header.channels().insert(beauty_names[c], Imf::Channel(Imf::HALF));
+      fb.insert(beauty_names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char *>(half_beauty[c].data()),
+                                            sizeof(Imath::half), sizeof(Imath::half) * size_t(w)));
+    } else {
+      header.channels().insert(beauty_names[c], Imf::Channel(Imf::FLOAT));
+      fb.insert(beauty_names[c],
+                Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.rgba[c].data())),
+                           sizeof(float), sizeof(float) * size_t(w)));
+    }
+  }
+  for (size_t l = 0; l < kLayerCount; ++l) {
+    const Layer layer = Layer(l);
+    if (!options.layers.contains(layer) || !gb.layers.contains(layer)) continue;
+    const LayerInfo &info = layer_info(layer);
+    for (int c = 0; c < info.channel_count; ++c) {
+      const std::string name = channel_name(info, c);
+      const char *data = nullptr;
+      if (layer == Layer::Id)
+        data = reinterpret_cast<const char *>(gb.id[size_t(c)].data());
+      else if (layer == Layer::Coverage)
+        data = reinterpret_cast<const char *>(gb.coverage.data());
+      else
+        data = reinterpret_cast<const char *>(gb.plane(layer, c));
+      const Imf::PixelType type = info.is_uint ? Imf::UINT : Imf::FLOAT;
+      header.channels().insert(name, Imf::Channel(type));
+      fb.insert(name, Imf::Slice(type, const_cast<char *>(data), 4, 4 * size_t(w)));
+    }
+  }
+  write_atomically(file, [&](const std::filesystem::path &tmp) {
+    try {
+      Imf::OutputFile out(tmp.c_str(), header);
+      out.setFrameBuffer(fb);
+      out.writePixels(h);
+    } catch (const std::exception &e) {
+      throw Error(file.string(), std::string("cannot write EXR: ") + e.what());
+    }
+  });
+}
+
+} // namespace dsr

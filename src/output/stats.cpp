@@ -1,0 +1,53 @@
+#include "dsr/stats.hpp"
+
+#include <ctime>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "dsr/error.hpp"
+#include "output/atomic_file.hpp"
+
+namespace dsr {
+
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+}
+
+StageTimer::StageTimer(RenderStats &stats, std::string stage)
+    : stats_(stats), stage_(std::move(stage)), wall_start_(std::chrono::steady_clock::now()),
+      cpu_start_(process_cpu_ms()) {}
+
+StageTimer::~StageTimer() {
+  StageTime &t = stats_.stages[stage_];
+  t.wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start_).count();
+  t.cpu_ms += process_cpu_ms() - cpu_start_;
+}
+
+std::string RenderStats::to_json() const {
+  nlohmann::ordered_json j;
+  j["timings_ms"] = nlohmann::ordered_json::object();
+  j["cpu_ms"] = nlohmann::ordered_json::object();
+  for (const auto &[name, t] : stages) {
+    j["timings_ms"][name] = t.wall_ms;
+    j["cpu_ms"][name] = t.cpu_ms;
+  }
+  j["counters"] = nlohmann::ordered_json::object();
+  for (const auto &[name, v] : counters)
+    j["counters"][name] = v;
+  for (const auto &[name, v] : measures)
+    j["counters"][name] = v;
+  return j.dump(2);
+}
+
+void write_stats_json(const std::filesystem::path &file, const RenderStats &stats) {
+  write_atomically(file, [&](const std::filesystem::path &tmp) {
+    std::ofstream out(tmp);
+    out << stats.to_json() << '\n';
+    if (!out) throw Error(file.string(), "cannot write the stats file");
+  });
+}
+
+} // namespace dsr

@@ -1,0 +1,19 @@
+// Image decoding for the glTF loader, with OpenImageIO (the one decoder dsr uses).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace dsr {
+
+struct DecodedImage {
+  int width = 0, height = 0;
+  std::vector<glm::vec4> texels; // as stored (no color-space conversion), alpha unassociated
+};
+
+// Decodes PNG or JPEG bytes; throws dsr::Error(where, reason) when they are not a valid image.
+DecodedImage decode_image(const unsigned char *bytes, size_t size, const std::string &where);
+
+} // namespace dsr

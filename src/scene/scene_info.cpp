@@ -1,0 +1,37 @@
+#include "dsr/scene_info.hpp"
+
+#include "dsr/geometry_pass.hpp"
+
+namespace dsr {
+
+SceneInfo describe_scene(const Scene &scene) {
+  SceneInfo info;
+  info.triangles = scene.triangle_count();
+  info.primitives = scene.primitives.size();
+  info.instances = scene.instances.size();
+  info.materials = scene.materials.size();
+  info.textures = size_t(scene.texture_count);
+  info.images = size_t(scene.image_count);
+  info.lights = scene.lights.size();
+  info.cameras = scene.cameras.size();
+  info.scenes = size_t(scene.scene_count);
+  info.bounds = scene.bounds;
+  info.extensions_used = scene.extensions_used;
+  info.extensions_required = scene.extensions_required;
+  bool textured = false, blend = false, mask = false;
+  for (const Instance &inst : scene.instances) {
+    const Material &m = scene.material_of(scene.primitives[size_t(inst.primitive)]);
+    textured = textured || m.textured();
+    blend = blend || m.alpha_mode == AlphaMode::Blend;
+    mask = mask || m.alpha_mode == AlphaMode::Mask;
+  }
+  info.stages.push_back("geometry");
+  if (textured) info.stages.push_back("texturing");
+  if (mask) info.stages.push_back("alpha-mask");
+  if (blend) info.stages.push_back("transparency (forward pass; not implemented yet: BLEND surfaces are not drawn)");
+  info.stages.push_back("write");
+  info.planes = gbuffer_layers_needed(scene, LayerSet::all());
+  return info;
+}
+
+} // namespace dsr

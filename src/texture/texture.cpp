@@ -1,0 +1,121 @@
+#include "dsr/texture.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dsr {
+
+double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+
+double linear_to_srgb(double c) { return c <= 0.0031308 ? c * 12.92 : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
+
+MipChain build_mip_chain(int width, int height, const std::vector<glm::vec4> &texels, bool srgb) {
+  MipChain chain;
+  chain.srgb = srgb;
+  MipLevel base{width, height, texels};
+  if (srgb)
+    for (glm::vec4 &t : base.texels)
+      t = glm::vec4(float(srgb_to_linear(t.r)), float(srgb_to_linear(t.g)), float(srgb_to_linear(t.b)), t.a);
+  chain.levels.push_back(std::move(base));
+  while (chain.levels.back().width > 1 || chain.levels.back().height > 1) {
+    const MipLevel &src = chain.levels.back();
+    MipLevel dst;
+    dst.width = std::max(1, src.width / 2);
+    dst.height = std::max(1, src.height / 2);
+    dst.texels.resize(size_t(dst.width) * size_t(dst.height));
+    for (int y = 0; y < dst.height; ++y) {
+      const int y0 = std::min(2 * y, src.height - 1), y1 = std::min(2 * y + 1, src.height - 1);
+      for (int x = 0; x < dst.width; ++x) {
+        const int x0 = std::min(2 * x, src.width - 1), x1 = std::min(2 * x + 1, src.width - 1);
+        const auto at = [&](int xx, int yy) { return src.texels[size_t(yy) * size_t(src.width) + size_t(xx)]; };
+        dst.texels[size_t(y) * size_t(dst.width) + size_t(x)] =
+            0.25f * (at(x0, y0) + at(x1, y0) + at(x0, y1) + at(x1, y1));
+      }
+    }
+    chain.levels.push_back(std::move(dst));
+  }
+  return chain;
+}
+
+namespace {
+
+bool is_mipmapped(Filter f) { return f != Filter::Nearest && f != Filter::Linear; }
+bool is_linear_texel(Filter f) {
+  return f == Filter::Linear || f == Filter::LinearMipmapNearest || f == Filter::LinearMipmapLinear;
+}
+
+// Reduces a coordinate to one period first, so that huge or tiny values cannot overflow the
+// integer texel index; the wrap then applies Vulkan's addressing rule to the texel index.
+float reduce_coordinate(float u, Wrap wrap) {
+  switch (wrap) {
+  case Wrap::Repeat: return u - std::floor(u);
+  case Wrap::MirroredRepeat: return u - 2.0f * std::floor(0.5f * u);
+  case Wrap::ClampToEdge: return std::clamp(u, -1.0f, 2.0f);
+  }
+  return u;
+}
+
+int wrap_index(int i, int size, Wrap wrap) {
+  switch (wrap) {
+  case Wrap::Repeat: return ((i % size) + size) % size;
+  case Wrap::MirroredRepeat: {
+    const int period = 2 * size;
+    const int t = ((i % period) + period) % period;
+    return t < size ? t : period - 1 - t;
+  }
+  case Wrap::ClampToEdge: return std::clamp(i, 0, size - 1);
+  }
+  return 0;
+}
+
+glm::vec4 texel(const MipLevel &level, int x, int y, const Sampler &s) {
+  x = wrap_index(x, level.width, s.wrap_s);
+  y = wrap_index(y, level.height, s.wrap_t);
+  return level.texels[size_t(y) * size_t(level.width) + size_t(x)];
+}
+
+glm::vec4 sample_level(const MipLevel &level, const Sampler &s, glm::vec2 uv, bool linear) {
+  const float u = reduce_coordinate(uv.x, s.wrap_s) * float(level.width);
+  const float v = reduce_coordinate(uv.y, s.wrap_t) * float(level.height);
+  if (!linear) return texel(level, int(std::floor(u)), int(std::floor(v)), s);
+  const float fu = u - 0.5f, fv = v - 0.5f;
+  const float iu = std::floor(fu), iv = std::floor(fv);
+  const float a = fu - iu, b = fv - iv;
+  const int x0 = int(iu), y0 = int(iv);
+  return (1.0f - a) * (1.0f - b) * texel(level, x0, y0, s) + a * (1.0f - b) * texel(level, x0 + 1, y0, s) +
+         (1.0f - a) * b * texel(level, x0, y0 + 1, s) + a * b * texel(level, x0 + 1, y0 + 1, s);
+}
+
+} // namespace
+
+float texture_lod(const MipChain &chain, const UvDerivatives &d) {
+  const auto &base = chain.levels.front();
+  const glm::vec2 size(float(base.width), float(base.height));
+  const float rho = std::max(glm::length(d.ddx * size), glm::length(d.ddy * size));
+  return std::log2(rho); // -inf for rho = 0: magnification
+}
+
+glm::vec4 sample_texture(const MipChain &chain, const Sampler &s, glm::vec2 uv, const UvDerivatives &d) {
+  if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = glm::vec2(0.0f);
+  const float lambda = texture_lod(chain, d);
+  if (!(lambda > 0.0f) || !is_mipmapped(s.min)) {
+    const Filter f = lambda > 0.0f ? s.min : s.mag;
+    return sample_level(chain.levels.front(), s, uv, is_linear_texel(f));
+  }
+  const int q = int(chain.levels.size()) - 1;
+  const bool linear_texel = is_linear_texel(s.min);
+  const float lod = std::min(lambda, float(q));
+  if (s.min == Filter::NearestMipmapNearest || s.min == Filter::LinearMipmapNearest) {
+    // Vulkan: d = ceil(lambda + 0.5) - 1, so that a level boundary rounds down.
+    const int level = std::clamp(int(std::ceil(lod + 0.5f)) - 1, 0, q);
+    return sample_level(chain.levels[size_t(level)], s, uv, linear_texel);
+  }
+  const int lo = int(std::floor(lod));
+  const int hi = std::min(lo + 1, q);
+  const float t = lod - float(lo);
+  const glm::vec4 a = sample_level(chain.levels[size_t(lo)], s, uv, linear_texel);
+  if (t == 0.0f || hi == lo) return a;
+  return glm::mix(a, sample_level(chain.levels[size_t(hi)], s, uv, linear_texel), t);
+}
+
+} // namespace dsr

@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(dsr_test_util INTERFACE)
+target_include_directories(dsr_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(dsr_test_util INTERFACE
+  DSR_DEFAULT_SCENES_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes"
+  DSR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DSR_CLI="$<TARGET_FILE:dsr_cli>"
+  DSR_GEN="$<TARGET_FILE:dsr-gen>")
+target_link_libraries(dsr_test_util INTERFACE dsr dsr_scene_gen dsr_warnings GTest::gtest_main TBB::tbb
+  OpenEXR::OpenEXR nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF)
+
+function(dsr_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE dsr_test_util)
+  add_dependencies(${name} dsr_cli dsr-gen)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+dsr_test(raster_rules_test geometry/raster_rules_test.cpp)
+#dsr_test(interpolation_test geometry/interpolation_test.cpp)
+#dsr_test(clip_test geometry/clip_test.cpp)
+#dsr_test(load_gltf_test scene/load_gltf_test.cpp)
+#dsr_test(bad_input_test scene/bad_input_test.cpp)
+#dsr_test(texture_test texture/texture_test.cpp)
+#dsr_test(camera_test camera/camera_test.cpp)
+#dsr_test(exr_output_test output/exr_output_test.cpp)
+#dsr_test(render_test app/render_test.cpp)

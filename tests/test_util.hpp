@@ -1,0 +1,100 @@
+// Helpers shared by dsr's tests: the shared scene folder, and scenes built in code.
+#pragma once
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "dsr/camera.hpp"
+#include "dsr/geometry_pass.hpp"
+#include "dsr/scene.hpp"
+#include "dsr/settings.hpp"
+
+namespace dsr::test {
+
+// ../shared/scenes, or $DSR_SCENES when set.
+inline std::filesystem::path scenes_dir() {
+  if (const char *env = std::getenv("DSR_SCENES")) return env;
+  return DSR_DEFAULT_SCENES_DIR;
+}
+
+#define DSR_REQUIRE_SCENES()                                                                                           \
+  if (!std::filesystem::is_directory(::dsr::test::scenes_dir()))                                                       \
+  GTEST_SKIP() << "shared scenes not found at " << ::dsr::test::scenes_dir()                                           \
+               << " (set DSR_SCENES to the folder of third-party glTF scenes)"
+
+inline std::filesystem::path scene_file(const std::string &name) { return scenes_dir() / name / (name + ".gltf"); }
+
+inline std::filesystem::path temp_dir(const std::string &name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("dsr_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// A scene of one primitive with one instance at `world`, material 0 (`double_sided` as given).
+inline Scene make_scene(std::vector<glm::vec3> positions, std::vector<uint32_t> indices, bool double_sided = false,
+                        glm::mat4 world = glm::mat4(1.0f)) {
+  Scene s;
+  Primitive p;
+  p.positions = std::move(positions);
+  p.indices = std::move(indices);
+  p.material = 0;
+  for (const auto &v : p.positions)
+    p.bounds.extend(v);
+  s.primitives.push_back(std::move(p));
+  Material m;
+  m.double_sided = double_sided;
+  s.materials.push_back(m);
+  Instance inst;
+  inst.world = world;
+  const glm::mat3 l(world);
+  const float det = glm::determinant(l);
+  inst.normal_matrix =
+      (det < 0 ? -1.0f : 1.0f) * glm::mat3(glm::cross(l[1], l[2]), glm::cross(l[2], l[0]), glm::cross(l[0], l[1]));
+  inst.flips_winding = det < 0;
+  inst.primitive = 0;
+  inst.world_bounds = transform_bounds(s.primitives[0].bounds, world);
+  s.instances.push_back(inst);
+  s.bounds = inst.world_bounds;
+  return s;
+}
+
+// A camera whose world x, y are window pixel coordinates (y down) and z is window depth:
+// rasterization tests then state their triangles directly in window space.
+inline Camera window_camera(int width, int height) {
+  Camera c;
+  c.world_to_camera = glm::mat4(1.0f);
+  glm::mat4 p(1.0f);
+  p[0][0] = 2.0f / float(width);
+  p[3][0] = -1.0f;
+  p[1][1] = -2.0f / float(height);
+  p[3][1] = 1.0f;
+  c.projection = p;
+  c.type = ProjectionType::Orthographic;
+  c.znear = 0.0f;
+  c.zfar = 1.0f;
+  c.source = "test window camera";
+  return c;
+}
+
+inline RenderSettings settings(int width, int height, int tile = 16) {
+  RenderSettings s;
+  s.width = width;
+  s.height = height;
+  s.raster_tile = tile;
+  return s;
+}
+
+inline GBuffer rasterize(const Scene &scene, const Camera &camera, const RenderSettings &s, LayerSet layers,
+                         GeometryCounters *counters_out = nullptr) {
+  GBuffer gb;
+  GeometryCounters counters;
+  render_gbuffer(scene, camera, s, layers, gb, counters);
+  if (counters_out) *counters_out = counters;
+  return gb;
+}
+
+} // namespace dsr::test
