@@ -21,6 +21,10 @@ find_package(CLI11 REQUIRED)
 
 add_library(dsr_warnings INTERFACE)
 target_compile_options(dsr_warnings INTERFACE -Wall -Wextra ${DSR_ARCH_FLAGS})
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 reports std::string concatenation as overlapping memcpy at -O3 (GCC bug 105651).
+  target_compile_options(dsr_warnings INTERFACE -Wno-restrict)
+endif()
 
 add_library(dsr
   src/scene/load_gltf.cpp

@@ -16,7 +16,8 @@ double linear_to_srgb(double linear);
 // Level 0 is `texels` (decoded to linear when `srgb`; alpha is always linear). Level sizes are
 // floor(size / 2) down to 1 x 1; each texel averages the 2x2 texels above it (an odd last row or
 // column is left out, as a plain box filter does).
-MipChain build_mip_chain(int width, int height, const std::vector<glm::vec4> &texels, bool srgb);
+// `eight_bit` says every value is k / 255 exactly, which lets the sRGB decode use a table.
+MipChain build_mip_chain(int width, int height, std::vector<glm::vec4> texels, bool srgb, bool eight_bit = false);
 
 // Texture-space derivatives of the texture coordinate with respect to window x and y.
 struct UvDerivatives {

@@ -38,23 +38,18 @@ DecodedImage decode_image(const unsigned char *bytes, size_t size, const std::st
   if (spec.width <= 0 || spec.height <= 0 || int64_t(spec.width) * spec.height > kMaxTexels)
     throw Error(where, "image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
                            " is empty or larger than 16384x16384");
-  const int channels = spec.nchannels;
-  std::vector<float> raw(size_t(spec.width) * size_t(spec.height) * size_t(channels));
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
-    throw Error(where, "cannot decode image: " + in->geterror());
+  const int channels = std::min(spec.nchannels, 4);
   DecodedImage out;
   out.width = spec.width;
   out.height = spec.height;
-  out.texels.resize(size_t(spec.width) * size_t(spec.height));
-  for (size_t i = 0; i < out.texels.size(); ++i) {
-    const float *p = raw.data() + i * size_t(channels);
-    switch (channels) {
-    case 1: out.texels[i] = glm::vec4(p[0], p[0], p[0], 1.0f); break;
-    case 2: out.texels[i] = glm::vec4(p[0], p[0], p[0], p[1]); break;
-    case 3: out.texels[i] = glm::vec4(p[0], p[1], p[2], 1.0f); break;
-    default: out.texels[i] = glm::vec4(p[0], p[1], p[2], p[3]); break;
-    }
-  }
+  out.eight_bit = spec.format == OIIO::TypeDesc::UINT8;
+  out.texels.assign(size_t(spec.width) * size_t(spec.height), glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
+  // Decode straight into the RGBA texels: `channels` floats per texel, 16 bytes apart.
+  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, out.texels.data(), sizeof(glm::vec4)))
+    throw Error(where, "cannot decode image: " + in->geterror());
+  if (channels <= 2)
+    for (glm::vec4 &t : out.texels)
+      t = glm::vec4(t.r, t.r, t.r, channels == 2 ? t.g : 1.0f); // gray (+ alpha)
   return out;
 }
 

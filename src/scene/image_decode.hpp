@@ -11,6 +11,7 @@ namespace dsr {
 struct DecodedImage {
   int width = 0, height = 0;
   std::vector<glm::vec4> texels; // as stored (no color-space conversion), alpha unassociated
+  bool eight_bit = false;        // every value is k / 255 exactly
 };
 
 // Decodes PNG or JPEG bytes; throws dsr::Error(where, reason) when they are not a valid image.

@@ -52,24 +52,13 @@ const Material &Scene::material_of(const Primitive &p) const {
 
 namespace {
 
-// tinygltf image callback: every image goes through OpenImageIO, decoded to float RGBA.
-bool load_image_with_oiio(tinygltf::Image *image, const int image_index, std::string *err, std::string *, int, int,
-                          const unsigned char *bytes, int size, void *) {
-  try {
-    DecodedImage decoded =
-        decode_image(bytes, size_t(std::max(size, 0)), "images[" + std::to_string(image_index) + "]");
-    image->width = decoded.width;
-    image->height = decoded.height;
-    image->component = 4;
-    image->bits = 32;
-    image->pixel_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
-    const auto *p = reinterpret_cast<const unsigned char *>(decoded.texels.data());
-    image->image.assign(p, p + decoded.texels.size() * sizeof(glm::vec4));
-    return true;
-  } catch (const Error &e) {
-    if (err) *err += e.what();
-    return false;
-  }
+// tinygltf image callback: keeps the encoded bytes; the loader decodes (with OpenImageIO, the
+// one decoder dsr uses) only the images that a material uses, once per color space.
+bool keep_encoded_image(tinygltf::Image *image, const int, std::string *, std::string *, int, int,
+                        const unsigned char *bytes, int size, void *) {
+  image->image.assign(bytes, bytes + std::max(size, 0));
+  image->width = image->height = 0;
+  return true;
 }
 
 // tinygltf's default ExpandFilePath may run a shell expansion; a file name is used as it is.
@@ -93,7 +82,7 @@ tinygltf::Model read_model(const std::filesystem::path &file) {
   const std::string name = file.string();
   if (!std::filesystem::exists(file)) throw Error(name, "file not found");
   tinygltf::TinyGLTF loader;
-  loader.SetImageLoader(&load_image_with_oiio, nullptr);
+  loader.SetImageLoader(&keep_encoded_image, nullptr);
   tinygltf::FsCallbacks fs{&tinygltf::FileExists, &expand_file_path_verbatim, &tinygltf::ReadWholeFile,
                            &tinygltf::WriteWholeFile, nullptr};
   loader.SetFsCallbacks(fs);
@@ -226,12 +215,8 @@ private:
     const auto key = std::make_pair(image, srgb);
     if (auto it = chain_of_.find(key); it != chain_of_.end()) return it->second;
     const auto &img = model_.images[size_t(image)];
-    if (img.width <= 0 || img.height <= 0 || img.pixel_type != TINYGLTF_COMPONENT_TYPE_FLOAT ||
-        img.image.size() != size_t(img.width) * size_t(img.height) * sizeof(glm::vec4))
-      throw Error(at("images", size_t(image)), "image was not decoded");
-    std::vector<glm::vec4> texels(size_t(img.width) * size_t(img.height));
-    std::memcpy(texels.data(), img.image.data(), img.image.size());
-    MipChain chain = build_mip_chain(img.width, img.height, texels, srgb);
+    DecodedImage decoded = decode_image(img.image.data(), img.image.size(), at("images", size_t(image)));
+    MipChain chain = build_mip_chain(decoded.width, decoded.height, std::move(decoded.texels), srgb, decoded.eight_bit);
     chain.image = image;
     scene_.mip_chains.push_back(std::move(chain));
     const int index = int(scene_.mip_chains.size()) - 1;

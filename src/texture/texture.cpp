@@ -1,6 +1,7 @@
 #include "dsr/texture.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace dsr {
@@ -9,13 +10,23 @@ double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c 
 
 double linear_to_srgb(double c) { return c <= 0.0031308 ? c * 12.92 : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
 
-MipChain build_mip_chain(int width, int height, const std::vector<glm::vec4> &texels, bool srgb) {
+MipChain build_mip_chain(int width, int height, std::vector<glm::vec4> texels, bool srgb, bool eight_bit) {
   MipChain chain;
   chain.srgb = srgb;
-  MipLevel base{width, height, texels};
-  if (srgb)
+  MipLevel base{width, height, std::move(texels)};
+  if (srgb) {
+    static const std::array<float, 256> table = [] {
+      std::array<float, 256> t{};
+      for (int i = 0; i < 256; ++i)
+        t[size_t(i)] = float(srgb_to_linear(double(i) / 255.0));
+      return t;
+    }();
+    const auto decode = [&](float c) {
+      return eight_bit ? table[size_t(std::lround(std::clamp(c, 0.0f, 1.0f) * 255.0f))] : float(srgb_to_linear(c));
+    };
     for (glm::vec4 &t : base.texels)
-      t = glm::vec4(float(srgb_to_linear(t.r)), float(srgb_to_linear(t.g)), float(srgb_to_linear(t.b)), t.a);
+      t = glm::vec4(decode(t.r), decode(t.g), decode(t.b), t.a);
+  }
   chain.levels.push_back(std::move(base));
   while (chain.levels.back().width > 1 || chain.levels.back().height > 1) {
     const MipLevel &src = chain.levels.back();

@@ -1,0 +1,134 @@
+// Whole renders of real scenes: determinism across thread counts, every shared scene renders,
+// and the command line (exit codes, outputs) as a user runs it.
+#include <cmath>
+#include <fstream>
+#include <iterator>
+
+#include <nlohmann/json.hpp>
+
+#include "dsr/load_gltf.hpp"
+#include "dsr/render.hpp"
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+RenderOutput render_with_threads(const Scene &scene, int threads, int w, int h) {
+  RenderSettings s = test::settings(w, h, 32);
+  s.threads = threads;
+  s.aovs = LayerSet::all();
+  RenderStats stats;
+  return render(scene, s, stats);
+}
+
+void expect_identical(const GBuffer &a, const GBuffer &b) {
+  ASSERT_EQ(a.layers, b.layers);
+  EXPECT_EQ(a.depth, b.depth);
+  for (size_t l = 0; l < kLayerCount; ++l)
+    for (int c = 0; c < 3; ++c)
+      EXPECT_EQ(a.planes[l][size_t(c)], b.planes[l][size_t(c)]) << layer_info(Layer(l)).name << " " << c;
+  for (int c = 0; c < 3; ++c)
+    EXPECT_EQ(a.id[size_t(c)], b.id[size_t(c)]);
+}
+
+TEST(Render, IdenticalPixelsForOneAndTwoThreads) {
+  DSR_REQUIRE_SCENES();
+  for (const char *name : {"DamagedHelmet", "MetalRoughSpheresNoTextures", "AlphaBlendModeTest"}) {
+    SCOPED_TRACE(name);
+    const Scene scene = load_gltf(test::scene_file(name));
+    const RenderOutput one = render_with_threads(scene, 1, 320, 180);
+    const RenderOutput two = render_with_threads(scene, 2, 320, 180);
+    expect_identical(one.gbuffer, two.gbuffer);
+    EXPECT_EQ(one.beauty.rgba, two.beauty.rgba);
+  }
+}
+
+TEST(Render, EverySharedSceneRendersFiniteValues) {
+  DSR_REQUIRE_SCENES();
+  for (const auto &dir : std::filesystem::directory_iterator(test::scenes_dir())) {
+    const auto file = dir.path() / (dir.path().filename().string() + ".gltf");
+    if (!std::filesystem::exists(file)) continue;
+    SCOPED_TRACE(file.string());
+    const Scene scene = load_gltf(file);
+    RenderSettings s = test::settings(160, 90, 16);
+    s.aovs = LayerSet::all();
+    RenderStats stats;
+    const RenderOutput out = render(scene, s, stats);
+    EXPECT_GT(stats.counters["pixels_covered"], 0u);
+    for (size_t l = 0; l < kLayerCount; ++l) {
+      if (Layer(l) == Layer::Z) continue; // infinity on sky pixels by definition
+      for (int c = 0; c < 3; ++c)
+        for (float v : out.gbuffer.planes[l][size_t(c)])
+          ASSERT_TRUE(std::isfinite(v)) << layer_info(Layer(l)).name;
+    }
+    for (const auto &plane : out.beauty.rgba)
+      for (float v : plane)
+        ASSERT_TRUE(std::isfinite(v));
+  }
+}
+
+int run(const std::string &args) {
+  const std::string cmd = std::string(DSR_CLI) + " " + args;
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string slurp(const std::filesystem::path &p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+TEST(Cli, DefaultSceneRendersToExrPngAndStats) {
+  const auto dir = test::temp_dir("cli");
+  const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+  ASSERT_EQ(run("render " + scene + " -o " + (dir / "room.exr").string() + " --png " + (dir / "room.png").string() +
+                " --stats " + (dir / "stats.json").string() +
+                " --width 160 --height 90 --camera 0 --aov all 2>/dev/null"),
+            0);
+  EXPECT_GT(std::filesystem::file_size(dir / "room.exr"), 1000u);
+  EXPECT_GT(std::filesystem::file_size(dir / "room.png"), 100u);
+  const auto stats = nlohmann::json::parse(slurp(dir / "stats.json"));
+  for (const char *key : {"load", "geometry", "write", "total"})
+    EXPECT_TRUE(stats["timings_ms"].contains(key) && stats["cpu_ms"].contains(key)) << key;
+  for (const char *key : {"triangles_submitted", "triangles_culled", "triangles_clipped", "triangles_degenerate",
+                          "pixels_covered", "nonfinite_replaced", "threads"})
+    EXPECT_TRUE(stats["counters"].contains(key)) << key;
+  EXPECT_EQ(stats["counters"]["triangles_submitted"], 2846);
+}
+
+TEST(Cli, ThreadCountDoesNotChangeTheFile) {
+  DSR_REQUIRE_SCENES();
+  const auto dir = test::temp_dir("cli_threads");
+  const std::string scene = test::scene_file("DamagedHelmet").string();
+  for (int t : {1, 2})
+    ASSERT_EQ(run("render " + scene + " -o " + (dir / ("t" + std::to_string(t) + ".exr")).string() +
+                  " --width 200 --height 120 --aov all --threads " + std::to_string(t) + " 2>/dev/null"),
+              0);
+  EXPECT_EQ(slurp(dir / "t1.exr"), slurp(dir / "t2.exr"));
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  const auto dir = test::temp_dir("cli_usage");
+  const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+  EXPECT_EQ(run("render 2>/dev/null"), 2);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --aov nonsense 2>/dev/null"), 2);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --camera 9 2>/dev/null"), 2);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --eye 1,2 --target 0,0,0 2>/dev/null"), 2);
+  EXPECT_EQ(run("frobnicate 2>/dev/null"), 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+}
+
+TEST(Cli, InfoJsonHasTheCounts) {
+  const auto dir = test::temp_dir("cli_info");
+  const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+  ASSERT_EQ(run("info " + scene + " --json > " + (dir / "info.json").string()), 0);
+  const auto info = nlohmann::json::parse(slurp(dir / "info.json"));
+  EXPECT_EQ(info["triangles"], 2846);
+  EXPECT_EQ(info["instances"], 7);
+  EXPECT_EQ(info["lights"], 1);
+  EXPECT_EQ(info["cameras"], 1);
+  EXPECT_EQ(info["extensions_used"].size(), 2u);
+}
+
+} // namespace
+} // namespace dsr

@@ -1,0 +1,108 @@
+// EXR files written by dsr, read back with OpenEXR: exact channel set, types and values.
+#include <limits>
+#include <map>
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStringAttribute.h>
+
+#include "dsr/output.hpp"
+#include "dsr/render.hpp"
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+constexpr int W = 40, H = 30;
+
+// A quad at z = -5 facing the camera at the origin, covering the centre of the view only.
+std::filesystem::path write_plane(LayerSet aovs, bool half, const std::string &name) {
+  Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {-1, 1, -5}, {1, 1, -5}}, {0, 1, 2, 1, 3, 2});
+  scene.materials[0].base_color_factor = glm::vec4(0.25f, 0.5f, 0.75f, 1.0f);
+  scene.materials[0].roughness_factor = 0.3f;
+  RenderSettings s = test::settings(W, H);
+  s.camera.eye = glm::vec3(0, 0, 0);
+  s.camera.target = glm::vec3(0, 0, -1);
+  s.camera.znear = 1.0f;
+  s.camera.zfar = 10.0f;
+  s.aovs = aovs;
+  RenderStats stats;
+  const RenderOutput out = render(scene, s, stats);
+  ExrOptions opt;
+  opt.half_beauty = half;
+  opt.layers = out.gbuffer.layers & aovs;
+  opt.scene_file = "plane";
+  opt.settings_json = "{}";
+  const auto file = test::temp_dir("exr") / (name + ".exr");
+  write_exr(file, out, opt);
+  return file;
+}
+
+std::map<std::string, Imf::PixelType> channels_of(const Imf::InputFile &in) {
+  std::map<std::string, Imf::PixelType> out;
+  for (auto it = in.header().channels().begin(); it != in.header().channels().end(); ++it)
+    out[it.name()] = it.channel().type;
+  return out;
+}
+
+template <typename T> std::vector<T> read_channel(Imf::InputFile &in, const char *name, Imf::PixelType type) {
+  std::vector<T> data(size_t(W) * H);
+  Imf::FrameBuffer fb;
+  fb.insert(name, Imf::Slice(type, reinterpret_cast<char *>(data.data()), sizeof(T), sizeof(T) * W));
+  in.setFrameBuffer(fb);
+  in.readPixels(0, H - 1);
+  return data;
+}
+
+TEST(ExrOutput, ChannelsTypesAndValues) {
+  const auto file = write_plane({Layer::Z, Layer::N, Layer::Roughness, Layer::Id}, false, "plane");
+  Imf::InputFile in(file.c_str());
+  const std::map<std::string, Imf::PixelType> expected = {
+      {"R", Imf::FLOAT},         {"G", Imf::FLOAT},      {"B", Imf::FLOAT},      {"A", Imf::FLOAT},
+      {"Z", Imf::FLOAT},         {"N.X", Imf::FLOAT},    {"N.Y", Imf::FLOAT},    {"N.Z", Imf::FLOAT},
+      {"roughness", Imf::FLOAT}, {"id.prim", Imf::UINT}, {"id.inst", Imf::UINT}, {"id.mat", Imf::UINT}};
+  EXPECT_EQ(channels_of(in), expected);
+  ASSERT_TRUE(Imf::hasWorldToCamera(in.header()));
+  EXPECT_EQ(in.header().typedAttribute<Imf::StringAttribute>("dsr:scene").value(), "plane");
+
+  const auto z = read_channel<float>(in, "Z", Imf::FLOAT);
+  const auto nz = read_channel<float>(in, "N.Z", Imf::FLOAT);
+  const auto rough = read_channel<float>(in, "roughness", Imf::FLOAT);
+  const auto inst = read_channel<uint32_t>(in, "id.inst", Imf::UINT);
+  const auto prim = read_channel<uint32_t>(in, "id.prim", Imf::UINT);
+  const auto mat = read_channel<uint32_t>(in, "id.mat", Imf::UINT);
+  const auto red = read_channel<float>(in, "R", Imf::FLOAT);
+  const auto alpha = read_channel<float>(in, "A", Imf::FLOAT);
+  const size_t centre = size_t(H / 2 * W + W / 2), corner = 0;
+  EXPECT_FLOAT_EQ(z[centre], 5.0f); // view depth of the plane
+  EXPECT_FLOAT_EQ(nz[centre], 1.0f);
+  EXPECT_FLOAT_EQ(rough[centre], 0.3f);
+  EXPECT_EQ(inst[centre], 0u);
+  EXPECT_EQ(mat[centre], 0u);
+  EXPECT_LE(prim[centre], 1u);
+  EXPECT_FLOAT_EQ(red[centre], 0.25f); // unlit beauty: the base color
+  EXPECT_FLOAT_EQ(alpha[centre], 1.0f);
+  EXPECT_EQ(z[corner], std::numeric_limits<float>::infinity());
+  EXPECT_EQ(inst[corner], 0xFFFFFFFFu);
+  EXPECT_EQ(prim[corner], 0xFFFFFFFFu);
+  EXPECT_FLOAT_EQ(alpha[corner], 0.0f);
+}
+
+TEST(ExrOutput, HalfBeautyAndOnlyRequestedLayers) {
+  const auto file = write_plane({}, true, "half");
+  Imf::InputFile in(file.c_str());
+  const std::map<std::string, Imf::PixelType> expected = {
+      {"R", Imf::HALF}, {"G", Imf::HALF}, {"B", Imf::HALF}, {"A", Imf::HALF}};
+  EXPECT_EQ(channels_of(in), expected);
+}
+
+TEST(ExrOutput, NoTemporaryFileIsLeftBehind) {
+  const auto file = write_plane({Layer::Z}, false, "atomic");
+  for (const auto &e : std::filesystem::directory_iterator(file.parent_path()))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+} // namespace
+} // namespace dsr

@@ -1,0 +1,143 @@
+// Bad files give a dsr::Error naming the file, the object and the reason (and exit 2 with one
+// line on stderr from the CLI), never a crash or an unbounded allocation.
+#include <cstdio>
+#include <fstream>
+
+#include "dsr/error.hpp"
+#include "dsr/load_gltf.hpp"
+#include "scene/gltf_fixture.hpp"
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+using test::GltfFixture;
+
+// Loads `file` expecting a dsr::Error whose message contains every one of `parts`.
+void expect_error(const std::filesystem::path &file, std::initializer_list<std::string> parts) {
+  try {
+    load_gltf(file);
+    ADD_FAILURE() << file << " loaded without error";
+  } catch (const Error &e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(file.filename().string()), std::string::npos) << msg;
+    for (const std::string &p : parts)
+      EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+  }
+}
+
+// Runs the CLI on `file`: exit status 2 and exactly one line on stderr that names the file.
+void expect_cli_error(const std::filesystem::path &file) {
+  const auto err = file.parent_path() / "stderr.txt";
+  const std::string cmd = std::string(DSR_CLI) + " info '" + file.string() + "' > /dev/null 2> '" + err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << cmd;
+  EXPECT_EQ(WEXITSTATUS(status), 2) << cmd;
+  std::ifstream in(err);
+  std::string line, extra;
+  std::getline(in, line);
+  EXPECT_NE(line.find(file.filename().string()), std::string::npos) << line;
+  EXPECT_FALSE(std::getline(in, extra)) << "more than one line: " << extra;
+}
+
+TEST(BadInput, TheFixtureItselfLoads) {
+  const auto file = GltfFixture::triangle().write_gltf(test::temp_dir("ok"), "ok");
+  EXPECT_EQ(load_gltf(file).triangle_count(), 1u);
+  const auto glb = GltfFixture::triangle().write_glb(test::temp_dir("okglb"), "ok");
+  EXPECT_EQ(load_gltf(glb).triangle_count(), 1u);
+}
+
+TEST(BadInput, TruncatedGlbAtEveryLength) {
+  const auto fixture = GltfFixture::triangle();
+  const size_t full = fixture.glb_bytes().size();
+  const auto dir = test::temp_dir("trunc");
+  for (size_t n = 1; n < full; n += 3) {
+    SCOPED_TRACE(n);
+    const auto file = fixture.write_glb(dir, "truncated", n);
+    EXPECT_THROW(load_gltf(file), Error);
+  }
+  expect_cli_error(fixture.write_glb(dir, "truncated", full / 2));
+}
+
+TEST(BadInput, WrongBufferByteLength) {
+  auto f = GltfFixture::triangle();
+  f.json["buffers"][0]["byteLength"] = 1000;
+  const auto file = f.write_gltf(test::temp_dir("bytelength"), "bytelength");
+  expect_error(file, {"data.bin", "1000"}); // tinygltf: "File size mismatch: data.bin, requestedBytes 1000 ..."
+  expect_cli_error(file);
+}
+
+TEST(BadInput, IndexOutOfRange) {
+  auto f = GltfFixture::triangle();
+  f.bin[72 + 2] = 7; // second index -> 7, with 3 vertices
+  const auto file = f.write_gltf(test::temp_dir("index"), "index");
+  expect_error(file, {"meshes[0].primitives[0]", "accessors[2]", "index 7", "out of range"});
+  expect_cli_error(file);
+}
+
+TEST(BadInput, AccessorOverrunsItsBufferView) {
+  auto f = GltfFixture::triangle();
+  f.json["accessors"][0]["count"] = 4;
+  const auto file = f.write_gltf(test::temp_dir("overrun"), "overrun");
+  expect_error(file, {"accessors[0]", "overrun bufferView 0"});
+  expect_cli_error(file);
+}
+
+TEST(BadInput, CountThatWouldNeedTerabytes) {
+  auto f = GltfFixture::triangle();
+  f.json["accessors"][0]["count"] = 100000000000000ull; // 1.2 PB of vec3
+  expect_error(f.write_gltf(test::temp_dir("huge"), "huge"), {"accessors[0]", "overrun"});
+  // Without a bufferView the count alone would size the allocation: refused too.
+  f.json["accessors"][0].erase("bufferView");
+  const auto file = f.write_gltf(test::temp_dir("huge2"), "huge2");
+  expect_error(file, {"accessors[0]", "exceeds the limit"});
+  expect_cli_error(file);
+}
+
+TEST(BadInput, UnsupportedRequiredExtension) {
+  auto f = GltfFixture::triangle();
+  f.json["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+  f.json["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+  const auto file = f.write_gltf(test::temp_dir("ext"), "ext");
+  expect_error(file, {"extensionsRequired", "KHR_draco_mesh_compression"});
+  expect_cli_error(file);
+  // Only used (not required): loads, and is listed.
+  f.json.erase("extensionsRequired");
+  const Scene s = load_gltf(f.write_gltf(test::temp_dir("ext2"), "ext2"));
+  EXPECT_EQ(s.extensions_used, std::vector<std::string>{"KHR_draco_mesh_compression"});
+}
+
+TEST(BadInput, MissingBinFile) {
+  auto f = GltfFixture::triangle();
+  const auto dir = test::temp_dir("missing");
+  const auto file = f.write_gltf(dir, "missing");
+  std::filesystem::remove(dir / "data.bin");
+  expect_error(file, {"data.bin"});
+  expect_cli_error(file);
+}
+
+TEST(BadInput, MissingFileAndNotGltf) {
+  const auto dir = test::temp_dir("notgltf");
+  expect_error(dir / "nothing.gltf", {"not found"});
+  std::ofstream(dir / "garbage.gltf") << "{ this is not json";
+  expect_error(dir / "garbage.gltf", {});
+  expect_cli_error(dir / "garbage.gltf");
+}
+
+TEST(BadInput, NonFiniteVertexIsDroppedAndCounted) {
+  auto f = GltfFixture::triangle();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(f.bin.data() + 4, &nan, 4); // vertex 0, y
+  const Scene s = load_gltf(f.write_gltf(test::temp_dir("nan"), "nan"));
+  EXPECT_EQ(s.counters.nonfinite_triangles_dropped, 1u);
+  EXPECT_TRUE(s.primitives[0].indices.empty() || s.primitives[0].indices[0] == s.primitives[0].indices[1]);
+}
+
+TEST(BadInput, NodeCycleIsRefused) {
+  auto f = GltfFixture::triangle();
+  f.json["nodes"] = {{{"mesh", 0}, {"children", {1}}}, {{"children", {0}}}};
+  expect_error(f.write_gltf(test::temp_dir("cycle"), "cycle"), {"nodes[0]", "reached twice"});
+}
+
+} // namespace
+} // namespace dsr
