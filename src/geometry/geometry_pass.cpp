@@ -97,30 +97,55 @@ struct Interpolant {
   glm::vec3 b, ddx, ddy;
 };
 
-Interpolant interpolate(const TriangleRecord &r, const Chunk &chunk, int px, int py) {
+// The per-triangle constants of interpolate(), computed once for a run of pixels.
+struct InterpolationSetup {
+  Edge e[3];
+  double inv_area;
+  glm::dvec3 q;        // 1 / w of the record's vertices
+  glm::dvec3 ldx, ldy; // screen-space barycentric steps per pixel
+  double sdx, sdy;
+  glm::mat3 to_original; // record barycentrics -> original triangle's (clipping, swapped order)
+  bool identity;
+};
+
+InterpolationSetup setup_interpolation(const TriangleRecord &r, const Chunk &chunk) {
+  InterpolationSetup s;
+  s.e[0] = make_edge(r.x[1], r.y[1], r.x[2], r.y[2]);
+  s.e[1] = make_edge(r.x[2], r.y[2], r.x[0], r.y[0]);
+  s.e[2] = make_edge(r.x[0], r.y[0], r.x[1], r.y[1]);
+  s.inv_area = 1.0 / double(r.area);
+  const double step = double(kSubpixel) * s.inv_area;
+  s.ldx = glm::dvec3(double(s.e[0].a), double(s.e[1].a), double(s.e[2].a)) * step;
+  s.ldy = glm::dvec3(double(s.e[0].b), double(s.e[1].b), double(s.e[2].b)) * step;
+  s.q = glm::dvec3(r.inv_w[0], r.inv_w[1], r.inv_w[2]);
+  s.sdx = glm::dot(s.ldx, s.q);
+  s.sdy = glm::dot(s.ldy, s.q);
+  s.identity = !(r.flags & (kClipped | kSwapped));
+  if (r.flags & kClipped)
+    s.to_original = chunk.clip_bary[r.clip_bary];
+  else if (r.flags & kSwapped)
+    s.to_original = glm::mat3(glm::vec3(1, 0, 0), glm::vec3(0, 0, 1), glm::vec3(0, 1, 0));
+  else
+    s.to_original = glm::mat3(1.0f);
+  return s;
+}
+
+// Perspective-correct barycentrics of the original triangle at a pixel's sample; their screen
+// derivatives only when `derivatives` (texture LOD needs them):
+//   beta_i = l_i q_i / S, S = sum l_j q_j, d(beta_i) = (q_i dl_i - beta_i dS) / S.
+Interpolant interpolate(const InterpolationSetup &s, int px, int py, bool derivatives) {
   const int64_t sx = sample_coordinate(px), sy = sample_coordinate(py);
-  const Edge e0 = make_edge(r.x[1], r.y[1], r.x[2], r.y[2]);
-  const Edge e1 = make_edge(r.x[2], r.y[2], r.x[0], r.y[0]);
-  const Edge e2 = make_edge(r.x[0], r.y[0], r.x[1], r.y[1]);
-  const double inv_area = 1.0 / double(r.area);
-  const glm::dvec3 l(double(e0.a * sx + e0.b * sy + e0.c) * inv_area, double(e1.a * sx + e1.b * sy + e1.c) * inv_area,
-                     double(e2.a * sx + e2.b * sy + e2.c) * inv_area);
-  const double step = double(kSubpixel) * inv_area;
-  const glm::dvec3 ldx(double(e0.a) * step, double(e1.a) * step, double(e2.a) * step);
-  const glm::dvec3 ldy(double(e0.b) * step, double(e1.b) * step, double(e2.b) * step);
-  const glm::dvec3 q(r.inv_w[0], r.inv_w[1], r.inv_w[2]);
-  const double s = glm::dot(l, q), sdx = glm::dot(ldx, q), sdy = glm::dot(ldy, q);
-  const glm::dvec3 beta = l * q / s;
-  const glm::dvec3 bdx = (q * ldx - beta * sdx) / s;
-  const glm::dvec3 bdy = (q * ldy - beta * sdy) / s;
-  Interpolant out{glm::vec3(beta), glm::vec3(bdx), glm::vec3(bdy)};
-  if (r.flags & kClipped) {
-    const glm::mat3 &m = chunk.clip_bary[r.clip_bary];
-    out = {m * out.b, m * out.ddx, m * out.ddy};
-  } else if (r.flags & kSwapped) {
-    out = {glm::vec3(out.b.x, out.b.z, out.b.y), glm::vec3(out.ddx.x, out.ddx.z, out.ddx.y),
-           glm::vec3(out.ddy.x, out.ddy.z, out.ddy.y)};
+  const glm::dvec3 l(double(s.e[0].a * sx + s.e[0].b * sy + s.e[0].c) * s.inv_area,
+                     double(s.e[1].a * sx + s.e[1].b * sy + s.e[1].c) * s.inv_area,
+                     double(s.e[2].a * sx + s.e[2].b * sy + s.e[2].c) * s.inv_area);
+  const double inv_s = 1.0 / glm::dot(l, s.q);
+  const glm::dvec3 beta = l * s.q * inv_s;
+  Interpolant out{glm::vec3(beta), glm::vec3(0.0f), glm::vec3(0.0f)};
+  if (derivatives) {
+    out.ddx = glm::vec3((s.q * s.ldx - beta * s.sdx) * inv_s);
+    out.ddy = glm::vec3((s.q * s.ldy - beta * s.sdy) * inv_s);
   }
+  if (!s.identity) out = {s.to_original * out.b, s.to_original * out.ddx, s.to_original * out.ddy};
   return out;
 }
 
@@ -179,6 +204,10 @@ public:
       throw Error("render settings", "image size must be within 1..16384 pixels per side");
     if (settings.raster_tile < 4 || settings.raster_tile > 256)
       throw Error("render settings", "raster tile size must be within 4..256 pixels");
+    for (size_t l = 0; l < kLayerCount; ++l)
+      if (layers_.contains(Layer(l)) && !layer_info(Layer(l)).is_uint)
+        for (int c = 0; c < layer_info(Layer(l)).channel_count; ++c)
+          float_channels_.emplace_back(Layer(l), c);
   }
 
   void run(GBuffer &gb, GeometryCounters &counters) {
@@ -296,7 +325,7 @@ private:
     const InstanceView &iv = visible_[chunk.instance];
     const size_t base = vertex_base_[chunk.instance];
     const uint32_t *indices = iv.prim->indices.data();
-    std::vector<std::pair<uint32_t, uint16_t>> binned; // (tile, record)
+    chunk.tile_offsets.assign(size_t(view_.tile_count()) + 1, 0);
     for (uint32_t t = chunk.first_triangle; t < chunk.triangle_end; ++t) {
       const uint32_t *tri = indices + 3 * size_t(t);
       const size_t v0 = base + tri[0], v1 = base + tri[1], v2 = base + tri[2];
@@ -312,7 +341,7 @@ private:
       }
       const uint16_t must_clip = (c0 | c1 | c2) & kMustClipBits;
       if (!must_clip) {
-        emit(chunk, binned, iv, t, {clip_[v0], clip_[v1], clip_[v2]}, nullptr);
+        emit(chunk, iv, t, {clip_[v0], clip_[v1], clip_[v2]}, nullptr);
         continue;
       }
       ++chunk.counters.triangles_clipped;
@@ -324,23 +353,26 @@ private:
       for (int k = 1; k + 1 < poly.count; ++k) {
         const ClipVertex &a = poly.v[0], &b = poly.v[size_t(k)], &c = poly.v[size_t(k + 1)];
         const glm::mat3 bary(a.bary, b.bary, c.bary);
-        emit(chunk, binned, iv, t, {a.clip, b.clip, c.clip}, &bary);
+        emit(chunk, iv, t, {a.clip, b.clip, c.clip}, &bary);
       }
     }
-    // Counting sort by tile keeps each tile's records in submission order.
-    chunk.tile_offsets.assign(size_t(view_.tile_count()) + 1, 0);
-    for (const auto &[tile, rec] : binned)
-      ++chunk.tile_offsets[tile + 1];
+    // Counting sort by tile (emit() counted): each tile's list keeps submission order.
     std::partial_sum(chunk.tile_offsets.begin(), chunk.tile_offsets.end(), chunk.tile_offsets.begin());
-    chunk.tile_records.resize(binned.size());
+    chunk.tile_records.resize(chunk.tile_offsets.back());
     std::vector<uint32_t> cursor(chunk.tile_offsets.begin(), chunk.tile_offsets.end() - 1);
-    for (const auto &[tile, rec] : binned)
-      chunk.tile_records[cursor[tile]++] = rec;
+    for (size_t i = 0; i < chunk.records.size(); ++i)
+      for_each_tile(chunk.records[i], [&](uint32_t tile) { chunk.tile_records[cursor[tile]++] = uint16_t(i); });
+  }
+
+  template <typename F> void for_each_tile(const TriangleRecord &r, F f) const {
+    for (int ty = r.py0 / view_.tile; ty <= r.py1 / view_.tile; ++ty)
+      for (int tx = r.px0 / view_.tile; tx <= r.px1 / view_.tile; ++tx)
+        f(uint32_t(ty * view_.tiles_x + tx));
   }
 
   // Projects, snaps, culls and bins one (possibly clipped) triangle.
-  void emit(Chunk &chunk, std::vector<std::pair<uint32_t, uint16_t>> &binned, const InstanceView &iv, uint32_t triangle,
-            std::array<glm::vec4, 3> clip, const glm::mat3 *clip_bary) {
+  void emit(Chunk &chunk, const InstanceView &iv, uint32_t triangle, std::array<glm::vec4, 3> clip,
+            const glm::mat3 *clip_bary) {
     TriangleRecord r{};
     const float half_w = 0.5f * float(view_.width), half_h = 0.5f * float(view_.height);
     for (int k = 0; k < 3; ++k) {
@@ -395,17 +427,14 @@ private:
       r.clip_bary = uint32_t(chunk.clip_bary.size());
       chunk.clip_bary.push_back(m);
     }
-    const auto index = uint16_t(chunk.records.size());
     chunk.records.push_back(r);
     ++chunk.counters.triangles_binned;
-    for (int64_t ty = py0 / view_.tile; ty <= py1 / view_.tile; ++ty)
-      for (int64_t tx = px0 / view_.tile; tx <= px1 / view_.tile; ++tx)
-        binned.emplace_back(uint32_t(ty * view_.tiles_x + tx), index);
+    for_each_tile(r, [&](uint32_t tile) { ++chunk.tile_offsets[tile + 1]; });
   }
 
   bool alpha_passes(const TriangleRecord &r, const Chunk &chunk, int px, int py) const {
     const InstanceView &iv = visible_[r.instance];
-    const Interpolant ip = interpolate(r, chunk, px, py);
+    const Interpolant ip = interpolate(setup_interpolation(r, chunk), px, py, true);
     const TextureContext tc{scene_, *iv.prim, iv.prim->indices.data() + 3 * size_t(r.triangle), ip};
     return tc.base_color(*iv.material).a >= iv.material->alpha_cutoff;
   }
@@ -470,41 +499,71 @@ private:
       }
     }
 
-    for (int py = y0; py <= y1; ++py)
-      for (int px = x0; px <= x1; ++px) {
-        const size_t local = size_t(py - y0) * size_t(tw) + size_t(px - x0);
-        const size_t pixel = size_t(py) * size_t(view_.width) + size_t(px);
-        gb.depth[pixel] = depth[local];
-        if (winner[local] == kNoRecord) {
-          clear_pixel(gb, pixel);
+    // Each pixel is written once: runs of sky pixels get the clear values, others the surface.
+    SurfaceSetup surface;
+    for (int py = y0; py <= y1; ++py) {
+      const size_t row = size_t(py) * size_t(view_.width);
+      const uint32_t *refs = winner.data() + size_t(py - y0) * size_t(tw);
+      std::copy_n(depth.data() + size_t(py - y0) * size_t(tw), tw, gb.depth.data() + row + size_t(x0));
+      for (int px = x0; px <= x1;) {
+        if (refs[px - x0] == kNoRecord) {
+          int end = px;
+          while (end <= x1 && refs[end - x0] == kNoRecord)
+            ++end;
+          clear_run(gb, row + size_t(px), size_t(end - px));
+          px = end;
           continue;
         }
         ++counters.pixels_covered;
-        const Chunk &chunk = chunks_[winner[local] >> kChunkIndexBits];
-        resolve(chunk.records[winner[local] & 0xFFFFu], chunk, px, py, pixel, gb, counters);
+        if (refs[px - x0] != surface.ref) setup_surface(refs[px - x0], surface);
+        resolve(surface, px, py, row + size_t(px), gb, counters);
+        ++px;
       }
+    }
   }
 
-  void clear_pixel(GBuffer &gb, size_t pixel) const {
-    for (size_t l = 0; l < kLayerCount; ++l) {
-      const Layer layer = Layer(l);
-      if (!layers_.contains(layer) || layer_info(layer).is_uint) continue;
-      for (int c = 0; c < layer_info(layer).channel_count; ++c)
-        gb.plane(layer, c)[pixel] = clear_value(layer);
-    }
+  // What resolve() needs of the triangle a pixel sees; neighbouring pixels mostly see the same one.
+  struct SurfaceSetup {
+    uint32_t ref = kNoRecord;
+    const TriangleRecord *record = nullptr;
+    const InstanceView *view = nullptr;
+    const uint32_t *tri = nullptr;
+    InterpolationSetup interpolation;
+    glm::vec3 ng{0.0f}; // facing the viewer on back faces
+    bool textured = false;
+  };
+
+  void clear_run(GBuffer &gb, size_t first, size_t count) const {
+    for (const auto &[layer, channel] : float_channels_)
+      std::fill_n(gb.plane(layer, channel) + first, count, clear_value(layer));
     for (auto &plane : gb.id)
-      plane[pixel] = kNoHit;
+      std::fill_n(plane.data() + first, count, kNoHit);
+  }
+
+  void setup_surface(uint32_t ref, SurfaceSetup &s) const {
+    s.ref = ref;
+    const Chunk &chunk = chunks_[ref >> kChunkIndexBits];
+    s.record = &chunk.records[ref & 0xFFFFu];
+    s.view = &visible_[s.record->instance];
+    const Primitive &prim = *s.view->prim;
+    s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
+    s.interpolation = setup_interpolation(*s.record, chunk);
+    const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
+    s.ng = safe_normalize(s.view->inst->normal_matrix * glm::cross(b - a, c - a));
+    if (s.record->flags & kBackFace) s.ng = -s.ng;
+    s.textured = s.view->material->textured();
   }
 
   // Writes the material and geometry values of the visible surface at one pixel; a layer the
   // surface has no data for (uv without TEXCOORD_0) gets the clear value.
-  void resolve(const TriangleRecord &r, const Chunk &chunk, int px, int py, size_t pixel, GBuffer &gb,
+  void resolve(const SurfaceSetup &surface, int px, int py, size_t pixel, GBuffer &gb,
                GeometryCounters &counters) const {
-    const InstanceView &iv = visible_[r.instance];
+    const TriangleRecord &r = *surface.record;
+    const InstanceView &iv = *surface.view;
     const Primitive &prim = *iv.prim;
     const Material &m = *iv.material;
-    const uint32_t *tri = prim.indices.data() + 3 * size_t(r.triangle);
-    const Interpolant ip = interpolate(r, chunk, px, py);
+    const uint32_t *tri = surface.tri;
+    const Interpolant ip = interpolate(surface.interpolation, px, py, surface.textured);
     const TextureContext tc{scene_, prim, tri, ip};
     const glm::mat4 &world = iv.inst->world;
 
@@ -512,26 +571,25 @@ private:
     gb.id[1][pixel] = visible_index_[r.instance];
     gb.id[2][pixel] = iv.material_id;
 
-    const glm::vec3 p_world = glm::vec3(world * glm::vec4(blend(prim.positions, tri, ip.b), 1.0f));
-    if (layers_.contains(Layer::P)) write3(gb, Layer::P, pixel, p_world, counters);
-    if (layers_.contains(Layer::Z)) {
-      const float z_view = (camera_.world_to_camera * glm::vec4(p_world, 1.0f)).z;
-      gb.plane(Layer::Z, 0)[pixel] = finite_or_zero(-z_view, counters);
-    }
-    const bool flip = r.flags & kBackFace;
-    const bool need_normals = layers_.contains(Layer::N) || layers_.contains(Layer::Ng);
-    if (need_normals) {
-      const glm::vec3 &a = prim.positions[tri[0]], &b = prim.positions[tri[1]], &c = prim.positions[tri[2]];
-      glm::vec3 ng = safe_normalize(iv.inst->normal_matrix * glm::cross(b - a, c - a));
-      glm::vec3 n = prim.normals.empty() ? ng : safe_normalize(iv.inst->normal_matrix * blend(prim.normals, tri, ip.b));
-      if (m.normal.present() && !prim.tangents.empty()) n = apply_normal_map(tc, m, prim, tri, ip, world, n);
-      if (flip) {
-        n = -n;
-        ng = -ng;
+    if (layers_.contains(Layer::P) || layers_.contains(Layer::Z)) {
+      const glm::vec3 p_world = glm::vec3(world * glm::vec4(blend(prim.positions, tri, ip.b), 1.0f));
+      if (layers_.contains(Layer::P)) write3(gb, Layer::P, pixel, p_world, counters);
+      if (layers_.contains(Layer::Z)) {
+        const float z_view = (camera_.world_to_camera * glm::vec4(p_world, 1.0f)).z;
+        gb.plane(Layer::Z, 0)[pixel] = finite_or_zero(-z_view, counters);
       }
-      if (layers_.contains(Layer::N)) write3(gb, Layer::N, pixel, n, counters);
-      if (layers_.contains(Layer::Ng)) write3(gb, Layer::Ng, pixel, ng, counters);
     }
+    if (layers_.contains(Layer::N)) {
+      const bool flip = r.flags & kBackFace;
+      glm::vec3 n = surface.ng;
+      if (!prim.normals.empty()) {
+        n = safe_normalize(iv.inst->normal_matrix * blend(prim.normals, tri, ip.b));
+        if (flip) n = -n;
+      }
+      if (m.normal.present() && !prim.tangents.empty()) n = apply_normal_map(tc, m, prim, tri, ip, world, n);
+      write3(gb, Layer::N, pixel, n, counters);
+    }
+    if (layers_.contains(Layer::Ng)) write3(gb, Layer::Ng, pixel, surface.ng, counters);
     if (layers_.contains(Layer::Albedo)) write3(gb, Layer::Albedo, pixel, glm::vec3(tc.base_color(m)), counters);
     if (layers_.contains(Layer::Roughness) || layers_.contains(Layer::Metallic)) {
       const glm::vec4 mr = tc.sample(m.metallic_roughness, glm::vec4(1.0f));
@@ -597,6 +655,7 @@ private:
   std::vector<glm::vec4> clip_;
   std::vector<uint16_t> codes_;
   std::vector<Chunk> chunks_;
+  std::vector<std::pair<Layer, int>> float_channels_; // the float planes this pass writes
 };
 
 } // namespace
