@@ -9,6 +9,9 @@ namespace dsr {
 
 void write_atomically(const std::filesystem::path &file,
                       const std::function<void(const std::filesystem::path &)> &write) {
+  std::error_code ec;
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), ec);
+  if (ec) throw Error(file.string(), "cannot create the output folder: " + ec.message());
   std::string name = file.stem().string();
   name.insert(name.begin(), '.'); // hidden, so that a directory listing does not show it as an output
   name += ".tmp" + std::to_string(getpid());
@@ -21,7 +24,6 @@ void write_atomically(const std::filesystem::path &file,
     std::filesystem::remove(tmp, ignored);
     throw;
   }
-  std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
