@@ -50,7 +50,7 @@ target_include_directories(dsr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(dsr PRIVATE DSR_VERSION="${PROJECT_VERSION}")
 target_link_libraries(dsr
   PUBLIC glm::glm
-  PRIVATE $<BUILD_INTERFACE:dsr_warnings> TBB::tbb OpenEXR::OpenEXR OpenImageIO::OpenImageIO
+  PRIVATE $<BUILD_INTERFACE:dsr_warnings> TBB::tbb OpenEXR::OpenEXR PkgConfig::OpenImageIO
           TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp)

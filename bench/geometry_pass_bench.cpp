@@ -4,7 +4,8 @@
 //   build/bench/geometry_pass_bench [--benchmark_filter=Igea] [--benchmark_repetitions=5]
 //
 // Reported per frame: wall time (real_time), process CPU time summed over threads (cpu_ms, which
-// includes TBB workers spinning while they wait for work), triangles and covered pixels per second.
+// includes TBB workers spinning while they wait for work), its split into setup (transform, clip,
+// snap, bin: wall), raster and resolve (summed over tiles), triangles and covered pixels per second.
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -62,17 +63,24 @@ void BM_GeometryPass(benchmark::State &state, const std::string &name) {
   const dsr::LayerSet layers = dsr::gbuffer_layers_needed(*s, kDeferredLayers);
   tbb::task_arena arena(threads);
   dsr::GBuffer gbuffer; // reused across frames, as a renderer keeps its render targets
+  dsr::GeometryWorkspace workspace;
   dsr::GeometryCounters counters;
-  arena.execute([&] { dsr::render_gbuffer(*s, camera, settings, layers, gbuffer, counters); });
-  double cpu_ms = 0.0;
+  arena.execute([&] { dsr::render_gbuffer(*s, camera, settings, layers, gbuffer, counters, &workspace); });
+  double cpu_ms = 0.0, setup_ms = 0.0, raster_ms = 0.0, resolve_ms = 0.0;
   for (auto _ : state) {
     const double cpu0 = dsr::process_cpu_ms();
-    arena.execute([&] { dsr::render_gbuffer(*s, camera, settings, layers, gbuffer, counters); });
+    arena.execute([&] { dsr::render_gbuffer(*s, camera, settings, layers, gbuffer, counters, &workspace); });
     cpu_ms += dsr::process_cpu_ms() - cpu0;
+    setup_ms += double(counters.setup_ns) * 1e-6;
+    raster_ms += double(counters.raster_ns) * 1e-6;
+    resolve_ms += double(counters.resolve_ns) * 1e-6;
     benchmark::DoNotOptimize(gbuffer.depth.data());
   }
   const double frames = double(state.iterations());
   state.counters["cpu_ms"] = cpu_ms / frames;
+  state.counters["setup_ms"] = setup_ms / frames;     // wall, all threads
+  state.counters["raster_ms"] = raster_ms / frames;   // summed over tiles (thread time)
+  state.counters["resolve_ms"] = resolve_ms / frames; // summed over tiles (thread time)
   state.counters["triangles"] = double(counters.triangles_submitted);
   state.counters["binned"] = double(counters.triangles_binned);
   state.counters["pixels"] = double(counters.pixels_covered);

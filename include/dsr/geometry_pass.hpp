@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
 #include "dsr/camera.hpp"
 #include "dsr/gbuffer.hpp"
@@ -27,6 +28,11 @@ struct GeometryCounters {
   uint64_t samples_alpha_discarded = 0;   // alpha MASK
   uint64_t blend_primitives_deferred = 0; // alpha BLEND instances, left for the forward pass
   uint64_t nonfinite_replaced = 0;
+  // Where the time goes: wall time of vertex transform + triangle setup + binning, and the sums
+  // over tiles of rasterization (coverage and depth) and resolve (attributes into the G-buffer).
+  uint64_t setup_ns = 0;
+  uint64_t raster_ns = 0;
+  uint64_t resolve_ns = 0;
 };
 
 // The layers the G-buffer holds for a render that asks for `requested`: the request plus what
@@ -34,10 +40,27 @@ struct GeometryCounters {
 // when nothing emits).
 LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested);
 
+// The geometry pass's working memory (clip-space vertices, triangle records, tile bins), kept
+// between renders so that rendering many frames does not allocate and page-fault it again.
+// One workspace serves one render at a time.
+class GeometryWorkspace {
+public:
+  GeometryWorkspace();
+  ~GeometryWorkspace();
+  GeometryWorkspace(const GeometryWorkspace &) = delete;
+  GeometryWorkspace &operator=(const GeometryWorkspace &) = delete;
+  struct Buffers;
+  Buffers &buffers() { return *buffers_; }
+
+private:
+  std::unique_ptr<Buffers> buffers_;
+};
+
 // Rasterizes every opaque and alpha-MASK instance of `scene` into `gbuffer` (reallocated to
 // the settings' size and `layers`; its storage is reused when it already has them). Uses the
-// calling thread's TBB arena; the output is identical for any thread count.
+// calling thread's TBB arena; the output is identical for any thread count. Without a
+// workspace, one is made for this call.
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-                    GBuffer &gbuffer, GeometryCounters &counters);
+                    GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr);
 
 } // namespace dsr

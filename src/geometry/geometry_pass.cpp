@@ -1,8 +1,10 @@
 #include "dsr/geometry_pass.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numeric>
+#include <span>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -33,9 +35,7 @@ namespace {
 constexpr int kSubpixelBits = 8;
 constexpr int64_t kSubpixel = 1 << kSubpixelBits;
 constexpr int64_t kHalfSubpixel = kSubpixel / 2;
-// Records of one chunk are addressed by 16 bits; clipping makes at most 7 triangles of one.
-constexpr uint32_t kChunkIndexBits = 16;
-constexpr uint32_t kMaxTrianglesPerChunk = (1u << kChunkIndexBits) / 8;
+constexpr uint32_t kMaxTrianglesPerChunk = 1u << 20;
 constexpr uint32_t kNoRecord = 0xFFFFFFFFu;
 
 enum RecordFlags : uint8_t {
@@ -65,9 +65,23 @@ struct Chunk {
   std::vector<TriangleRecord> records;
   std::vector<glm::mat3> clip_bary;   // columns: original barycentrics of each record vertex
   std::vector<uint32_t> tile_offsets; // CSR over tiles
-  std::vector<uint16_t> tile_records;
+  std::vector<TriangleRecord> binned; // copies of the records in tile order (CSR by tile_offsets): a tile reads its triangles sequentially
   GeometryCounters counters;
 };
+
+} // namespace
+
+struct GeometryWorkspace::Buffers {
+  std::vector<glm::vec4> clip;   // clip-space position of every visible instance's vertices
+  std::vector<uint16_t> codes;   // their outcodes
+  std::vector<Chunk> chunks;     // triangle records and tile bins, in submission order
+  size_t chunk_count = 0;        // chunks in use (the vector keeps more, with their memory)
+};
+
+GeometryWorkspace::GeometryWorkspace() : buffers_(std::make_unique<Buffers>()) {}
+GeometryWorkspace::~GeometryWorkspace() = default;
+
+namespace {
 
 int64_t floor_div(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 int64_t ceil_div(int64_t a, int64_t b) { return -floor_div(-a, b); }
@@ -193,13 +207,14 @@ struct InstanceView {
 
 class GeometryPass {
 public:
-  GeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers)
-      : scene_(scene), camera_(camera),
-        layers_(layers), view_{settings.width, settings.height, settings.raster_tile,
+  GeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
+               GeometryWorkspace::Buffers &work)
+      : scene_(scene), camera_(camera), layers_(layers), view_{settings.width, settings.height, settings.raster_tile,
                                (settings.width + settings.raster_tile - 1) / settings.raster_tile,
                                (settings.height + settings.raster_tile - 1) / settings.raster_tile},
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
-        triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)) {
+        triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)),
+        clip_(work.clip), codes_(work.codes), work_(work) {
     if (settings.width <= 0 || settings.height <= 0 || settings.width > 16384 || settings.height > 16384)
       throw Error("render settings", "image size must be within 1..16384 pixels per side");
     if (settings.raster_tile < 4 || settings.raster_tile > 256)
@@ -211,6 +226,7 @@ public:
   }
 
   void run(GBuffer &gb, GeometryCounters &counters) {
+    const auto start = std::chrono::steady_clock::now();
     select_instances();
     transform_vertices();
     make_chunks();
@@ -221,6 +237,7 @@ public:
             setup_chunk(chunks_[c]);
         },
         tbb::simple_partitioner());
+    counters_.setup_ns = elapsed_ns(start);
     gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     tbb::parallel_for(
@@ -250,6 +267,12 @@ private:
     a.pixels_covered += b.pixels_covered;
     a.samples_alpha_discarded += b.samples_alpha_discarded;
     a.nonfinite_replaced += b.nonfinite_replaced;
+    a.raster_ns += b.raster_ns;
+    a.resolve_ns += b.resolve_ns;
+  }
+
+  static uint64_t elapsed_ns(std::chrono::steady_clock::time_point since) {
+    return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - since).count());
   }
 
   // Frustum culling by world bounds, and alpha BLEND left to the forward pass.
@@ -306,19 +329,23 @@ private:
         });
   }
 
+  // Splits the visible triangles into fixed chunks; chunk memory from earlier renders is reused.
   void make_chunks() {
+    size_t count = 0;
     for (size_t i = 0; i < visible_.size(); ++i) {
       const uint32_t n = visible_[i].prim->triangle_count();
       for (uint32_t t = 0; t < n; t += triangles_per_chunk_) {
-        Chunk c;
+        if (count == work_.chunks.size()) work_.chunks.emplace_back();
+        Chunk &c = work_.chunks[count++];
         c.instance = uint32_t(i);
         c.first_triangle = t;
         c.triangle_end = std::min(n, t + triangles_per_chunk_);
-        chunks_.push_back(std::move(c));
+        c.records.clear();
+        c.clip_bary.clear();
+        c.counters = {};
       }
     }
-    if (chunks_.size() >= (size_t(1) << (32 - kChunkIndexBits)))
-      throw Error("geometry pass", "too many triangles for one render (more than 2^16 chunks)");
+    chunks_ = std::span<Chunk>(work_.chunks.data(), count);
   }
 
   void setup_chunk(Chunk &chunk) {
@@ -326,6 +353,7 @@ private:
     const size_t base = vertex_base_[chunk.instance];
     const uint32_t *indices = iv.prim->indices.data();
     chunk.tile_offsets.assign(size_t(view_.tile_count()) + 1, 0);
+    chunk.records.reserve(chunk.triangle_end - chunk.first_triangle); // clipping rarely adds more
     for (uint32_t t = chunk.first_triangle; t < chunk.triangle_end; ++t) {
       const uint32_t *tri = indices + 3 * size_t(t);
       const size_t v0 = base + tri[0], v1 = base + tri[1], v2 = base + tri[2];
@@ -358,10 +386,11 @@ private:
     }
     // Counting sort by tile (emit() counted): each tile's list keeps submission order.
     std::partial_sum(chunk.tile_offsets.begin(), chunk.tile_offsets.end(), chunk.tile_offsets.begin());
-    chunk.tile_records.resize(chunk.tile_offsets.back());
+    chunk.binned.resize(chunk.tile_offsets.back());
     std::vector<uint32_t> cursor(chunk.tile_offsets.begin(), chunk.tile_offsets.end() - 1);
-    for (size_t i = 0; i < chunk.records.size(); ++i)
-      for_each_tile(chunk.records[i], [&](uint32_t tile) { chunk.tile_records[cursor[tile]++] = uint16_t(i); });
+    for (const TriangleRecord &r : chunk.records)
+      for_each_tile(r, [&](uint32_t tile) { chunk.binned[cursor[tile]++] = r; });
+    chunk.records.clear();
   }
 
   template <typename F> void for_each_tile(const TriangleRecord &r, F f) const {
@@ -440,6 +469,7 @@ private:
   }
 
   void render_tile(int tile, GBuffer &gb, GeometryCounters &counters) const {
+    const auto start = std::chrono::steady_clock::now();
     const int tx = tile % view_.tiles_x, ty = tile / view_.tiles_x;
     const int x0 = tx * view_.tile, y0 = ty * view_.tile;
     const int x1 = std::min(x0 + view_.tile, view_.width) - 1, y1 = std::min(y0 + view_.tile, view_.height) - 1;
@@ -447,7 +477,8 @@ private:
     const size_t n = size_t(tw) * size_t(y1 - y0 + 1);
     const bool reversed = camera_.reversed_z;
     std::vector<float> depth(n, reversed ? 0.0f : 1.0f);
-    std::vector<uint32_t> winner(n, kNoRecord);
+    std::vector<uint32_t> winner(n, kNoRecord); // index into `visited`
+    std::vector<std::pair<const TriangleRecord *, const Chunk *>> visited;
     uint32_t *coverage = layers_.contains(Layer::Coverage) ? gb.coverage.data() : nullptr;
     if (coverage)
       for (int py = y0; py <= y1; ++py)
@@ -456,8 +487,7 @@ private:
     for (size_t c = 0; c < chunks_.size(); ++c) {
       const Chunk &chunk = chunks_[c];
       for (uint32_t k = chunk.tile_offsets[size_t(tile)]; k < chunk.tile_offsets[size_t(tile) + 1]; ++k) {
-        const uint16_t index = chunk.tile_records[k];
-        const TriangleRecord &r = chunk.records[index];
+        const TriangleRecord &r = chunk.binned[k];
         const int bx0 = std::max<int>(r.px0, x0), bx1 = std::min<int>(r.px1, x1);
         const int by0 = std::max<int>(r.py0, y0), by1 = std::min<int>(r.py1, y1);
         const Edge e[3] = {make_edge(r.x[1], r.y[1], r.x[2], r.y[2]), make_edge(r.x[2], r.y[2], r.x[0], r.y[0]),
@@ -470,7 +500,8 @@ private:
           row[i] = e[i].a * sx + e[i].b * sy + e[i].c - bias[i];
         const float inv_area = 1.0f / float(r.area);
         const float dz1 = r.z[1] - r.z[0], dz2 = r.z[2] - r.z[0];
-        const uint32_t ref = uint32_t(c << kChunkIndexBits) | index;
+        const auto ref = uint32_t(visited.size());
+        visited.emplace_back(&r, &chunk);
         for (int py = by0; py <= by1; ++py) {
           int64_t w0 = row[0], w1 = row[1], w2 = row[2];
           for (int px = bx0; px <= bx1; ++px) {
@@ -499,6 +530,8 @@ private:
       }
     }
 
+    const auto rasterized = std::chrono::steady_clock::now();
+    counters.raster_ns += elapsed_ns(start);
     // Each pixel is written once: runs of sky pixels get the clear values, others the surface.
     SurfaceSetup surface;
     for (int py = y0; py <= y1; ++py) {
@@ -515,16 +548,20 @@ private:
           continue;
         }
         ++counters.pixels_covered;
-        if (refs[px - x0] != surface.ref) setup_surface(refs[px - x0], surface);
+        if (refs[px - x0] != surface.ref) {
+          surface.ref = refs[px - x0];
+          setup_surface(*visited[surface.ref].first, *visited[surface.ref].second, surface);
+        }
         resolve(surface, px, py, row + size_t(px), gb, counters);
         ++px;
       }
     }
+    counters.resolve_ns += elapsed_ns(rasterized);
   }
 
   // What resolve() needs of the triangle a pixel sees; neighbouring pixels mostly see the same one.
   struct SurfaceSetup {
-    uint32_t ref = kNoRecord;
+    uint32_t ref = kNoRecord; // which visited record this was set up for
     const TriangleRecord *record = nullptr;
     const InstanceView *view = nullptr;
     const uint32_t *tri = nullptr;
@@ -540,10 +577,8 @@ private:
       std::fill_n(plane.data() + first, count, kNoHit);
   }
 
-  void setup_surface(uint32_t ref, SurfaceSetup &s) const {
-    s.ref = ref;
-    const Chunk &chunk = chunks_[ref >> kChunkIndexBits];
-    s.record = &chunk.records[ref & 0xFFFFu];
+  void setup_surface(const TriangleRecord &record, const Chunk &chunk, SurfaceSetup &s) const {
+    s.record = &record;
     s.view = &visible_[s.record->instance];
     const Primitive &prim = *s.view->prim;
     s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
@@ -652,17 +687,19 @@ private:
   std::vector<InstanceView> visible_;
   std::vector<uint32_t> visible_index_; // position of each visible instance in scene.instances
   std::vector<size_t> vertex_base_;
-  std::vector<glm::vec4> clip_;
-  std::vector<uint16_t> codes_;
-  std::vector<Chunk> chunks_;
+  std::vector<glm::vec4> &clip_;
+  std::vector<uint16_t> &codes_;
+  GeometryWorkspace::Buffers &work_;
+  std::span<Chunk> chunks_; // the workspace's chunks in use
   std::vector<std::pair<Layer, int>> float_channels_; // the float planes this pass writes
 };
 
 } // namespace
 
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-                    GBuffer &gbuffer, GeometryCounters &counters) {
-  GeometryPass(scene, camera, settings, layers).run(gbuffer, counters);
+                    GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace) {
+  GeometryWorkspace local;
+  GeometryPass(scene, camera, settings, layers, (workspace ? *workspace : local).buffers()).run(gbuffer, counters);
 }
 
 } // namespace dsr

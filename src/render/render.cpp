@@ -75,6 +75,9 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       out.beauty = compose_unlit_beauty(out.gbuffer);
     }
     add_geometry_counters(stats, counters);
+    stats.measures["geometry_setup_ms"] = double(counters.setup_ns) * 1e-6;
+    stats.measures["geometry_raster_thread_ms"] = double(counters.raster_ns) * 1e-6;
+    stats.measures["geometry_resolve_thread_ms"] = double(counters.resolve_ns) * 1e-6;
   });
   add_load_counters(stats, scene.counters);
   stats.add("threads", uint64_t(threads));

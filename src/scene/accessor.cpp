@@ -155,6 +155,12 @@ const tinygltf::Accessor &checked_accessor(const tinygltf::Model &model, int ind
   return model.accessors[size_t(index)];
 }
 
+void check_count_without_view(const tinygltf::Accessor &acc, const std::string &where) {
+  if (acc.bufferView < 0 && acc.count > kMaxElementsWithoutView)
+    throw Error(where, "count " + std::to_string(acc.count) + " without a bufferView exceeds the limit of " +
+                           std::to_string(kMaxElementsWithoutView));
+}
+
 std::string accessor_where(const std::string &where, int index) {
   return where + " (accessors[" + std::to_string(index) + "])";
 }
@@ -172,9 +178,7 @@ std::vector<glm::vec4> read_float_accessor(const tinygltf::Model &model, int ind
   if (std::find(expected_components.begin(), expected_components.end(), ncomp) == expected_components.end())
     throw Error(where, "type has " + std::to_string(ncomp) + " components, which this attribute does not allow");
   const uint64_t element_size = uint64_t(csize) * uint64_t(ncomp);
-  if (acc.bufferView < 0 && acc.count > kMaxElementsWithoutView)
-    throw Error(where, "count " + std::to_string(acc.count) + " without a bufferView exceeds the limit of " +
-                           std::to_string(kMaxElementsWithoutView));
+  check_count_without_view(acc, where);
 
   ElementSpan span;
   if (acc.bufferView >= 0)
@@ -201,9 +205,7 @@ std::vector<uint32_t> read_index_accessor(const tinygltf::Model &model, int inde
       acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
       acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
     throw Error(where, "indices componentType " + std::to_string(acc.componentType) + " is not an unsigned integer");
-  if (acc.bufferView < 0 && acc.count > kMaxElementsWithoutView)
-    throw Error(where, "count " + std::to_string(acc.count) + " without a bufferView exceeds the limit of " +
-                           std::to_string(kMaxElementsWithoutView));
+  check_count_without_view(acc, where);
   const int csize = component_size(acc.componentType);
   std::vector<uint32_t> out(acc.count, 0u);
   if (acc.bufferView >= 0) {
