@@ -203,6 +203,7 @@ struct InstanceView {
   const Material *material;
   uint32_t material_id;
   glm::mat4 object_to_clip;
+  bool textured; // the material samples a texture: interpolation needs screen derivatives
 };
 
 class GeometryPass {
@@ -293,7 +294,7 @@ private:
         continue;
       }
       visible_.push_back({&inst, &prim, &m, prim.material >= 0 ? uint32_t(prim.material) : kDefaultMaterialId,
-                          world_to_clip_ * inst.world});
+                          world_to_clip_ * inst.world, m.textured()});
       visible_index_.push_back(uint32_t(i));
     }
   }
@@ -566,7 +567,7 @@ private:
     const InstanceView *view = nullptr;
     const uint32_t *tri = nullptr;
     InterpolationSetup interpolation;
-    glm::vec3 ng{0.0f}; // facing the viewer on back faces
+    glm::vec3 ng{0.0f}; // facing the viewer on back faces; set when a layer needs it
     bool textured = false;
   };
 
@@ -583,10 +584,12 @@ private:
     const Primitive &prim = *s.view->prim;
     s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
     s.interpolation = setup_interpolation(*s.record, chunk);
-    const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
-    s.ng = safe_normalize(s.view->inst->normal_matrix * glm::cross(b - a, c - a));
-    if (s.record->flags & kBackFace) s.ng = -s.ng;
-    s.textured = s.view->material->textured();
+    s.textured = s.view->textured;
+    if (layers_.contains(Layer::Ng) || (layers_.contains(Layer::N) && prim.normals.empty())) {
+      const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
+      s.ng = safe_normalize(s.view->inst->normal_matrix * glm::cross(b - a, c - a));
+      if (s.record->flags & kBackFace) s.ng = -s.ng;
+    }
   }
 
   // Writes the material and geometry values of the visible surface at one pixel; a layer the
