@@ -27,3 +27,9 @@ dsr_test(texture_test texture/texture_test.cpp)
 dsr_test(camera_test camera/camera_test.cpp)
 dsr_test(exr_output_test output/exr_output_test.cpp)
 dsr_test(render_test app/render_test.cpp)
+
+# find_package(dsr) from another project, against an install of this build.
+add_test(NAME InstalledPackage.FindPackageAndLink
+  COMMAND ${CMAKE_COMMAND} -D BUILD_DIR=${PROJECT_BINARY_DIR} -D SOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -D WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
+set_tests_properties(InstalledPackage.FindPackageAndLink PROPERTIES TIMEOUT 600)

@@ -47,16 +47,22 @@ enum RecordFlags : uint8_t {
 
 // A triangle after clipping, projection and snapping, ready to rasterize: vertex order gives
 // a positive window-space area, so the interior is where all three edge functions are >= 0.
+// 64 bytes, one cache line; the instance is the chunk's.
 struct TriangleRecord {
   int32_t x[3], y[3]; // window coordinates in 1/256 pixel
   float z[3];         // window depth
   float inv_w[3];
   int64_t area; // twice the window-space area, in (1/256 pixel)^2
-  uint32_t instance;
   uint32_t triangle;
-  uint32_t clip_bary; // index into the chunk's clip_bary (3 columns) when kClipped
-  uint8_t flags;
-  int16_t px0, py0, px1, py1; // inclusive pixel bounds of the sample positions it may cover
+  uint32_t clip_bary : 24; // index into the chunk's clip_bary (3 columns) when kClipped
+  uint32_t flags : 8;
+};
+static_assert(sizeof(TriangleRecord) == 64);
+
+// Inclusive pixel bounds of the sample positions a record may cover, clamped to the viewport.
+struct PixelBounds {
+  int x0, y0, x1, y1;
+  bool empty() const { return x0 > x1 || y0 > y1; }
 };
 
 struct Chunk {
@@ -65,17 +71,18 @@ struct Chunk {
   std::vector<TriangleRecord> records;
   std::vector<glm::mat3> clip_bary;   // columns: original barycentrics of each record vertex
   std::vector<uint32_t> tile_offsets; // CSR over tiles
-  std::vector<TriangleRecord> binned; // copies of the records in tile order (CSR by tile_offsets): a tile reads its triangles sequentially
+  std::vector<TriangleRecord>
+      binned; // copies of the records in tile order (CSR by tile_offsets): a tile reads its triangles sequentially
   GeometryCounters counters;
 };
 
 } // namespace
 
 struct GeometryWorkspace::Buffers {
-  std::vector<glm::vec4> clip;   // clip-space position of every visible instance's vertices
-  std::vector<uint16_t> codes;   // their outcodes
-  std::vector<Chunk> chunks;     // triangle records and tile bins, in submission order
-  size_t chunk_count = 0;        // chunks in use (the vector keeps more, with their memory)
+  std::vector<glm::vec4> clip; // clip-space position of every visible instance's vertices
+  std::vector<uint16_t> codes; // their outcodes
+  std::vector<Chunk> chunks;   // triangle records and tile bins, in submission order
+  size_t chunk_count = 0;      // chunks in use (the vector keeps more, with their memory)
 };
 
 GeometryWorkspace::GeometryWorkspace() : buffers_(std::make_unique<Buffers>()) {}
@@ -99,6 +106,15 @@ Edge make_edge(int32_t xi, int32_t yi, int32_t xj, int32_t yj) {
 }
 
 int64_t sample_coordinate(int pixel) { return int64_t(pixel) * kSubpixel + kHalfSubpixel; }
+
+PixelBounds pixel_bounds(const TriangleRecord &r, int width, int height) {
+  const int64_t min_x = std::min({r.x[0], r.x[1], r.x[2]}), max_x = std::max({r.x[0], r.x[1], r.x[2]});
+  const int64_t min_y = std::min({r.y[0], r.y[1], r.y[2]}), max_y = std::max({r.y[0], r.y[1], r.y[2]});
+  return {int(std::max<int64_t>(0, ceil_div(min_x - kHalfSubpixel, kSubpixel))),
+          int(std::max<int64_t>(0, ceil_div(min_y - kHalfSubpixel, kSubpixel))),
+          int(std::min<int64_t>(width - 1, floor_div(max_x - kHalfSubpixel, kSubpixel))),
+          int(std::min<int64_t>(height - 1, floor_div(max_y - kHalfSubpixel, kSubpixel)))};
+}
 
 struct Viewport {
   int width, height, tile, tiles_x, tiles_y;
@@ -210,7 +226,8 @@ class GeometryPass {
 public:
   GeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
                GeometryWorkspace::Buffers &work)
-      : scene_(scene), camera_(camera), layers_(layers), view_{settings.width, settings.height, settings.raster_tile,
+      : scene_(scene), camera_(camera),
+        layers_(layers), view_{settings.width, settings.height, settings.raster_tile,
                                (settings.width + settings.raster_tile - 1) / settings.raster_tile,
                                (settings.height + settings.raster_tile - 1) / settings.raster_tile},
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
@@ -273,7 +290,8 @@ private:
   }
 
   static uint64_t elapsed_ns(std::chrono::steady_clock::time_point since) {
-    return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - since).count());
+    return uint64_t(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - since).count());
   }
 
   // Frustum culling by world bounds, and alpha BLEND left to the forward pass.
@@ -395,8 +413,9 @@ private:
   }
 
   template <typename F> void for_each_tile(const TriangleRecord &r, F f) const {
-    for (int ty = r.py0 / view_.tile; ty <= r.py1 / view_.tile; ++ty)
-      for (int tx = r.px0 / view_.tile; tx <= r.px1 / view_.tile; ++tx)
+    const PixelBounds b = pixel_bounds(r, view_.width, view_.height);
+    for (int ty = b.y0 / view_.tile; ty <= b.y1 / view_.tile; ++ty)
+      for (int tx = b.x0 / view_.tile; tx <= b.x1 / view_.tile; ++tx)
         f(uint32_t(ty * view_.tiles_x + tx));
   }
 
@@ -436,18 +455,11 @@ private:
       area = -area;
     }
     r.area = area;
-    const int64_t min_x = std::min({r.x[0], r.x[1], r.x[2]}), max_x = std::max({r.x[0], r.x[1], r.x[2]});
-    const int64_t min_y = std::min({r.y[0], r.y[1], r.y[2]}), max_y = std::max({r.y[0], r.y[1], r.y[2]});
-    const int64_t px0 = std::max<int64_t>(0, ceil_div(min_x - kHalfSubpixel, kSubpixel));
-    const int64_t px1 = std::min<int64_t>(view_.width - 1, floor_div(max_x - kHalfSubpixel, kSubpixel));
-    const int64_t py0 = std::max<int64_t>(0, ceil_div(min_y - kHalfSubpixel, kSubpixel));
-    const int64_t py1 = std::min<int64_t>(view_.height - 1, floor_div(max_y - kHalfSubpixel, kSubpixel));
-    if (px0 > px1 || py0 > py1) {
+    if (pixel_bounds(r, view_.width, view_.height).empty()) {
       ++chunk.counters.triangles_no_sample;
       return;
     }
-    r.px0 = int16_t(px0), r.px1 = int16_t(px1), r.py0 = int16_t(py0), r.py1 = int16_t(py1);
-    r.instance = chunk.instance;
+    r.clip_bary = 0;
     r.triangle = triangle;
     if (iv.material->alpha_mode == AlphaMode::Mask) r.flags |= kAlphaMask;
     if (clip_bary) {
@@ -463,7 +475,7 @@ private:
   }
 
   bool alpha_passes(const TriangleRecord &r, const Chunk &chunk, int px, int py) const {
-    const InstanceView &iv = visible_[r.instance];
+    const InstanceView &iv = visible_[chunk.instance];
     const Interpolant ip = interpolate(setup_interpolation(r, chunk), px, py, true);
     const TextureContext tc{scene_, *iv.prim, iv.prim->indices.data() + 3 * size_t(r.triangle), ip};
     return tc.base_color(*iv.material).a >= iv.material->alpha_cutoff;
@@ -489,8 +501,9 @@ private:
       const Chunk &chunk = chunks_[c];
       for (uint32_t k = chunk.tile_offsets[size_t(tile)]; k < chunk.tile_offsets[size_t(tile) + 1]; ++k) {
         const TriangleRecord &r = chunk.binned[k];
-        const int bx0 = std::max<int>(r.px0, x0), bx1 = std::min<int>(r.px1, x1);
-        const int by0 = std::max<int>(r.py0, y0), by1 = std::min<int>(r.py1, y1);
+        const PixelBounds b = pixel_bounds(r, view_.width, view_.height);
+        const int bx0 = std::max(b.x0, x0), bx1 = std::min(b.x1, x1);
+        const int by0 = std::max(b.y0, y0), by1 = std::min(b.y1, y1);
         const Edge e[3] = {make_edge(r.x[1], r.y[1], r.x[2], r.y[2]), make_edge(r.x[2], r.y[2], r.x[0], r.y[0]),
                            make_edge(r.x[0], r.y[0], r.x[1], r.y[1])};
         // Top-left rule: a sample on a non-top-left edge is outside (E >= 1 instead of E >= 0).
@@ -564,6 +577,7 @@ private:
   struct SurfaceSetup {
     uint32_t ref = kNoRecord; // which visited record this was set up for
     const TriangleRecord *record = nullptr;
+    uint32_t instance = 0; // index into visible_
     const InstanceView *view = nullptr;
     const uint32_t *tri = nullptr;
     InterpolationSetup interpolation;
@@ -580,7 +594,8 @@ private:
 
   void setup_surface(const TriangleRecord &record, const Chunk &chunk, SurfaceSetup &s) const {
     s.record = &record;
-    s.view = &visible_[s.record->instance];
+    s.instance = chunk.instance;
+    s.view = &visible_[chunk.instance];
     const Primitive &prim = *s.view->prim;
     s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
     s.interpolation = setup_interpolation(*s.record, chunk);
@@ -606,7 +621,7 @@ private:
     const glm::mat4 &world = iv.inst->world;
 
     gb.id[0][pixel] = r.triangle;
-    gb.id[1][pixel] = visible_index_[r.instance];
+    gb.id[1][pixel] = visible_index_[surface.instance];
     gb.id[2][pixel] = iv.material_id;
 
     if (layers_.contains(Layer::P) || layers_.contains(Layer::Z)) {
@@ -693,7 +708,7 @@ private:
   std::vector<glm::vec4> &clip_;
   std::vector<uint16_t> &codes_;
   GeometryWorkspace::Buffers &work_;
-  std::span<Chunk> chunks_; // the workspace's chunks in use
+  std::span<Chunk> chunks_;                           // the workspace's chunks in use
   std::vector<std::pair<Layer, int>> float_channels_; // the float planes this pass writes
 };
 
