@@ -47,22 +47,16 @@ enum RecordFlags : uint8_t {
 
 // A triangle after clipping, projection and snapping, ready to rasterize: vertex order gives
 // a positive window-space area, so the interior is where all three edge functions are >= 0.
-// 64 bytes, one cache line; the instance is the chunk's.
 struct TriangleRecord {
   int32_t x[3], y[3]; // window coordinates in 1/256 pixel
   float z[3];         // window depth
   float inv_w[3];
   int64_t area; // twice the window-space area, in (1/256 pixel)^2
+  uint32_t instance;
   uint32_t triangle;
-  uint32_t clip_bary : 24; // index into the chunk's clip_bary (3 columns) when kClipped
-  uint32_t flags : 8;
-};
-static_assert(sizeof(TriangleRecord) == 64);
-
-// Inclusive pixel bounds of the sample positions a record may cover, clamped to the viewport.
-struct PixelBounds {
-  int x0, y0, x1, y1;
-  bool empty() const { return x0 > x1 || y0 > y1; }
+  uint32_t clip_bary; // index into the chunk's clip_bary (3 columns) when kClipped
+  uint8_t flags;
+  int16_t px0, py0, px1, py1; // inclusive pixel bounds of the sample positions it may cover
 };
 
 struct Chunk {
@@ -106,15 +100,6 @@ Edge make_edge(int32_t xi, int32_t yi, int32_t xj, int32_t yj) {
 }
 
 int64_t sample_coordinate(int pixel) { return int64_t(pixel) * kSubpixel + kHalfSubpixel; }
-
-PixelBounds pixel_bounds(const TriangleRecord &r, int width, int height) {
-  const int64_t min_x = std::min({r.x[0], r.x[1], r.x[2]}), max_x = std::max({r.x[0], r.x[1], r.x[2]});
-  const int64_t min_y = std::min({r.y[0], r.y[1], r.y[2]}), max_y = std::max({r.y[0], r.y[1], r.y[2]});
-  return {int(std::max<int64_t>(0, ceil_div(min_x - kHalfSubpixel, kSubpixel))),
-          int(std::max<int64_t>(0, ceil_div(min_y - kHalfSubpixel, kSubpixel))),
-          int(std::min<int64_t>(width - 1, floor_div(max_x - kHalfSubpixel, kSubpixel))),
-          int(std::min<int64_t>(height - 1, floor_div(max_y - kHalfSubpixel, kSubpixel)))};
-}
 
 struct Viewport {
   int width, height, tile, tiles_x, tiles_y;
@@ -413,9 +398,8 @@ private:
   }
 
   template <typename F> void for_each_tile(const TriangleRecord &r, F f) const {
-    const PixelBounds b = pixel_bounds(r, view_.width, view_.height);
-    for (int ty = b.y0 / view_.tile; ty <= b.y1 / view_.tile; ++ty)
-      for (int tx = b.x0 / view_.tile; tx <= b.x1 / view_.tile; ++tx)
+    for (int ty = r.py0 / view_.tile; ty <= r.py1 / view_.tile; ++ty)
+      for (int tx = r.px0 / view_.tile; tx <= r.px1 / view_.tile; ++tx)
         f(uint32_t(ty * view_.tiles_x + tx));
   }
 
@@ -455,11 +439,18 @@ private:
       area = -area;
     }
     r.area = area;
-    if (pixel_bounds(r, view_.width, view_.height).empty()) {
+    const int64_t min_x = std::min({r.x[0], r.x[1], r.x[2]}), max_x = std::max({r.x[0], r.x[1], r.x[2]});
+    const int64_t min_y = std::min({r.y[0], r.y[1], r.y[2]}), max_y = std::max({r.y[0], r.y[1], r.y[2]});
+    const int64_t px0 = std::max<int64_t>(0, ceil_div(min_x - kHalfSubpixel, kSubpixel));
+    const int64_t px1 = std::min<int64_t>(view_.width - 1, floor_div(max_x - kHalfSubpixel, kSubpixel));
+    const int64_t py0 = std::max<int64_t>(0, ceil_div(min_y - kHalfSubpixel, kSubpixel));
+    const int64_t py1 = std::min<int64_t>(view_.height - 1, floor_div(max_y - kHalfSubpixel, kSubpixel));
+    if (px0 > px1 || py0 > py1) {
       ++chunk.counters.triangles_no_sample;
       return;
     }
-    r.clip_bary = 0;
+    r.px0 = int16_t(px0), r.px1 = int16_t(px1), r.py0 = int16_t(py0), r.py1 = int16_t(py1);
+    r.instance = chunk.instance;
     r.triangle = triangle;
     if (iv.material->alpha_mode == AlphaMode::Mask) r.flags |= kAlphaMask;
     if (clip_bary) {
@@ -475,7 +466,7 @@ private:
   }
 
   bool alpha_passes(const TriangleRecord &r, const Chunk &chunk, int px, int py) const {
-    const InstanceView &iv = visible_[chunk.instance];
+    const InstanceView &iv = visible_[r.instance];
     const Interpolant ip = interpolate(setup_interpolation(r, chunk), px, py, true);
     const TextureContext tc{scene_, *iv.prim, iv.prim->indices.data() + 3 * size_t(r.triangle), ip};
     return tc.base_color(*iv.material).a >= iv.material->alpha_cutoff;
@@ -501,9 +492,8 @@ private:
       const Chunk &chunk = chunks_[c];
       for (uint32_t k = chunk.tile_offsets[size_t(tile)]; k < chunk.tile_offsets[size_t(tile) + 1]; ++k) {
         const TriangleRecord &r = chunk.binned[k];
-        const PixelBounds b = pixel_bounds(r, view_.width, view_.height);
-        const int bx0 = std::max(b.x0, x0), bx1 = std::min(b.x1, x1);
-        const int by0 = std::max(b.y0, y0), by1 = std::min(b.y1, y1);
+        const int bx0 = std::max<int>(r.px0, x0), bx1 = std::min<int>(r.px1, x1);
+        const int by0 = std::max<int>(r.py0, y0), by1 = std::min<int>(r.py1, y1);
         const Edge e[3] = {make_edge(r.x[1], r.y[1], r.x[2], r.y[2]), make_edge(r.x[2], r.y[2], r.x[0], r.y[0]),
                            make_edge(r.x[0], r.y[0], r.x[1], r.y[1])};
         // Top-left rule: a sample on a non-top-left edge is outside (E >= 1 instead of E >= 0).
@@ -577,7 +567,6 @@ private:
   struct SurfaceSetup {
     uint32_t ref = kNoRecord; // which visited record this was set up for
     const TriangleRecord *record = nullptr;
-    uint32_t instance = 0; // index into visible_
     const InstanceView *view = nullptr;
     const uint32_t *tri = nullptr;
     InterpolationSetup interpolation;
@@ -594,8 +583,7 @@ private:
 
   void setup_surface(const TriangleRecord &record, const Chunk &chunk, SurfaceSetup &s) const {
     s.record = &record;
-    s.instance = chunk.instance;
-    s.view = &visible_[chunk.instance];
+    s.view = &visible_[s.record->instance];
     const Primitive &prim = *s.view->prim;
     s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
     s.interpolation = setup_interpolation(*s.record, chunk);
@@ -621,7 +609,7 @@ private:
     const glm::mat4 &world = iv.inst->world;
 
     gb.id[0][pixel] = r.triangle;
-    gb.id[1][pixel] = visible_index_[surface.instance];
+    gb.id[1][pixel] = visible_index_[r.instance];
     gb.id[2][pixel] = iv.material_id;
 
     if (layers_.contains(Layer::P) || layers_.contains(Layer::Z)) {
