@@ -75,8 +75,8 @@ struct Chunk {
 struct GeometryWorkspace::Buffers {
   std::vector<glm::vec4> clip; // clip-space position of every visible instance's vertices
   std::vector<uint16_t> codes; // their outcodes
-  std::vector<Chunk> chunks;   // triangle records and tile bins, in submission order
-  size_t chunk_count = 0;      // chunks in use (the vector keeps more, with their memory)
+  std::vector<Chunk> chunks;   // triangle records and tile bins, in submission order; a render
+                               // uses a prefix, the rest keep their memory for later renders
 };
 
 GeometryWorkspace::GeometryWorkspace() : buffers_(std::make_unique<Buffers>()) {}
