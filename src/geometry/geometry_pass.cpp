@@ -65,8 +65,9 @@ struct Chunk {
   std::vector<TriangleRecord> records;
   std::vector<glm::mat3> clip_bary;   // columns: original barycentrics of each record vertex
   std::vector<uint32_t> tile_offsets; // CSR over tiles
-  std::vector<TriangleRecord>
-      binned; // copies of the records in tile order (CSR by tile_offsets): a tile reads its triangles sequentially
+  // Copies of the records in tile order (CSR by tile_offsets): a tile reads its triangles
+  // sequentially instead of gathering them from all over `records`.
+  std::vector<TriangleRecord> binned;
   GeometryCounters counters;
 };
 
