@@ -254,6 +254,26 @@ TEST(RasterRules, DepthTestKeepsTheNearerAndTheEarlierOnTies) {
   }
 }
 
+TEST(RasterRules, ReversedZKeepsTheSameVisibleSurfaces) {
+  // Two interpenetrating quads: the visible one changes across the image.
+  const Scene scene = make_scene(
+      {{-3, -3, -4}, {3, -3, -8}, {-3, 3, -4}, {3, 3, -8}, {-3, -3, -7}, {3, -3, -3}, {-3, 3, -7}, {3, 3, -3}},
+      {0, 1, 2, 1, 3, 2, 4, 5, 6, 5, 7, 6}, true);
+  Camera normal = perspective_camera(0.5f, 20.0f), reversed = normal;
+  reversed.projection = perspective_d3d(glm::radians(90.0f), 1.0f, 0.5f, 20.0f, true);
+  reversed.reversed_z = true;
+  const GBuffer a = rasterize(scene, normal, settings(W, H), {Layer::Id});
+  const GBuffer b = rasterize(scene, reversed, settings(W, H), {Layer::Id});
+  EXPECT_EQ(a.id[0], b.id[0]);
+  EXPECT_NE(std::count(a.id[0].begin(), a.id[0].end(), 0u) + std::count(a.id[0].begin(), a.id[0].end(), 1u), 0);
+  EXPECT_NE(std::count(a.id[0].begin(), a.id[0].end(), 2u) + std::count(a.id[0].begin(), a.id[0].end(), 3u), 0);
+  for (size_t i = 0; i < a.depth.size(); ++i) {
+    if (a.id[0][i] != kNoHit) {
+      EXPECT_GT(b.depth[i], 0.0f); // reversed: 0 is the far clear value
+    }
+  }
+}
+
 TEST(RasterRules, ResultIsIndependentOfTileSizeAndThreadCount) {
   const Scene scene = grid_scene(24, -10.0f, 150.0f, true);
   const RenderSettings a = settings(128, 96, 8), b = settings(128, 96, 32);
