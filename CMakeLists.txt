@@ -40,6 +40,9 @@ add_library(dsr
   src/output/png_preview.cpp
   src/output/stats.cpp
   src/output/atomic_file.cpp
+  src/lighting/lights.cpp
+  src/lighting/light_culling.cpp
+  src/lighting/lighting_pass.cpp
   src/render/render.cpp
 )
 add_library(dsr::dsr ALIAS dsr)

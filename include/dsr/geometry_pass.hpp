@@ -35,9 +35,9 @@ struct GeometryCounters {
   uint64_t resolve_ns = 0;
 };
 
-// The layers the G-buffer holds for a render that asks for `requested`: the request plus what
-// the beauty needs, less what is meaningless for the scene (no uv without TEXCOORD_0, no emission
-// when nothing emits).
+// The layers the G-buffer holds for a render that needs `requested` (the AOVs asked for plus what
+// shading reads): the request and the ids, less what is meaningless for the scene (no uv without
+// TEXCOORD_0, no emission when nothing emits).
 LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested);
 
 // The geometry pass's working memory (clip-space vertices, triangle records, tile bins), kept

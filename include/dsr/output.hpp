@@ -13,13 +13,14 @@ struct ExrOptions {
   LayerSet layers;           // G-buffer layers to write (those the G-buffer holds)
   std::string scene_file;    // recorded in the header
   std::string settings_json; // recorded in the header
+  std::string beauty_note;   // what the beauty holds (header dsr:beauty)
 };
 
 // Written atomically: a temporary file beside `file`, renamed over it when complete.
 void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options);
 
 // sRGB-encoded 8-bit preview of the beauty, clamped to [0, 1]; written atomically.
-void write_png_preview(const std::filesystem::path &file, const Image &beauty);
+void write_png_preview(const std::filesystem::path &file, const ShadedImage &beauty);
 
 std::string dsr_version();
 

@@ -1,4 +1,4 @@
-// A whole render: scene -> geometry pass -> beauty, with the stats of every stage.
+// A whole render: scene -> geometry pass -> light culling -> shading, with the stats of every stage.
 #pragma once
 
 #include <filesystem>
@@ -6,26 +6,20 @@
 
 #include "dsr/camera.hpp"
 #include "dsr/gbuffer.hpp"
+#include "dsr/lighting_pass.hpp"
+#include "dsr/lights.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
 #include "dsr/stats.hpp"
 
 namespace dsr {
 
-// Linear HDR radiance, one plane per channel; A is coverage.
-struct Image {
-  int width = 0, height = 0;
-  std::array<std::vector<float>, 4> rgba;
-};
-
 struct RenderOutput {
   Camera camera;
   GBuffer gbuffer;
-  Image beauty;
+  LightList lights; // what shaded the image (default_added: the scene and command line had none)
+  ShadedImage beauty;
 };
-
-// Until the lighting stage lands, the beauty is the unlit base color plus emission.
-Image compose_unlit_beauty(const GBuffer &gbuffer);
 
 // Runs the pipeline with settings.threads worker threads; adds timings and counters to stats.
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats);

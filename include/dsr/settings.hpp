@@ -2,10 +2,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "dsr/camera.hpp"
 #include "dsr/gbuffer.hpp"
+#include "dsr/lighting_pass.hpp"
+#include "dsr/lights.hpp"
 
 namespace dsr {
 
@@ -18,6 +22,9 @@ struct RenderSettings {
   int raster_tile = 32;                // pixels per side of a rasterizer bin tile
   uint32_t triangles_per_chunk = 8192; // setup work unit; fixed, so results do not depend on threads
   CameraRequest camera;
+  LightingSettings lighting;
+  std::optional<std::vector<Light>> lights_file; // lights from --lights, in world space
+  LightsMode lights_mode = LightsMode::Add;
 };
 
 } // namespace dsr

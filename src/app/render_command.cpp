@@ -7,6 +7,7 @@
 
 #include "app/commands.hpp"
 #include "dsr/error.hpp"
+#include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/output.hpp"
 #include "dsr/render.hpp"
@@ -24,7 +25,9 @@ struct RenderArgs {
   std::optional<float> znear, zfar;
   bool reversed_z = false;
   std::string aov;
-  int width = 1280, height = 720, threads = 0, tile = 32;
+  int width = 1280, height = 720, threads = 0, raster_tile = 32, light_tile = 16;
+  std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled";
+  float light_threshold = 1e-4f;
   bool half = false;
   std::string stats_file, png_file;
 };
@@ -39,21 +42,30 @@ glm::vec3 parse_vec3(const std::string &text, const char *option) {
   return v;
 }
 
-LayerSet parse_aovs(const std::string &text) {
-  if (text.empty()) return {};
-  if (text == "all") return LayerSet::all();
-  LayerSet set;
+// G-buffer layers go to settings.aovs; the shading layers diffuse, specular and lights to the
+// lighting settings.
+void parse_aovs(const std::string &text, RenderSettings &s) {
+  if (text.empty()) return;
+  if (text == "all") {
+    s.aovs = LayerSet::all();
+    s.lighting.split_layers = true;
+    return;
+  }
   std::istringstream in(text);
   std::string name;
   while (std::getline(in, name, ',')) {
-    auto layer = layer_from_name(name);
-    if (!layer)
+    if (name == "diffuse" || name == "specular") {
+      s.lighting.split_layers = true;
+    } else if (name == "lights") {
+      s.lighting.lights_layer = true;
+    } else if (auto layer = layer_from_name(name)) {
+      s.aovs.insert(*layer);
+    } else {
       throw Error("--aov", "'" + name +
-                               "' is not a layer (Z, P, N, Ng, albedo, roughness, metallic, "
-                               "occlusion, emission, uv, id, coverage, or all)");
-    set.insert(*layer);
+                               "' is not a layer (Z, P, N, Ng, albedo, roughness, metallic, occlusion, "
+                               "emission, uv, id, diffuse, specular, lights, coverage, or all)");
+    }
   }
-  return set;
 }
 
 RenderSettings to_settings(const RenderArgs &a) {
@@ -61,9 +73,16 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.width = a.width;
   s.height = a.height;
   s.threads = a.threads;
-  s.aovs = parse_aovs(a.aov);
+  parse_aovs(a.aov, s);
   s.half = a.half;
-  s.raster_tile = a.tile;
+  s.raster_tile = a.raster_tile;
+  s.lighting.tile = a.light_tile;
+  s.lighting.ambient = parse_vec3(a.ambient, "--ambient");
+  s.lighting.mix = a.brdf == "simplified" ? MaterialMix::Simplified : MaterialMix::Specification;
+  s.lighting.tiled_culling = a.culling == "tiled";
+  s.lighting.light_threshold = a.light_threshold;
+  if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file);
+  s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
   s.camera.gltf_camera = a.camera;
   if (!a.eye.empty()) s.camera.eye = parse_vec3(a.eye, "--eye");
   if (!a.target.empty()) s.camera.target = parse_vec3(a.target, "--target");
@@ -87,9 +106,15 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   if (a.znear) j["near"] = *a.znear;
   if (a.zfar) j["far"] = *a.zfar;
   j["reversed_z"] = a.reversed_z;
-  j["aov"] = s.aovs.to_string();
+  j["aov"] = a.aov;
   j["half"] = s.half;
-  j["tile_size"] = s.raster_tile;
+  j["raster_tile"] = s.raster_tile;
+  j["tile_size"] = s.lighting.tile;
+  j["brdf"] = a.brdf;
+  j["culling"] = a.culling;
+  j["light_threshold"] = a.light_threshold;
+  j["ambient"] = a.ambient;
+  if (!a.lights_file.empty()) j["lights"] = a.lights_file, j["lights_mode"] = a.lights_mode;
   return j.dump();
 }
 
@@ -106,12 +131,18 @@ void render_to_files(const RenderArgs &args, RenderStats &stats) {
   RenderOutput out = render(scene, settings, stats);
   if (out.camera.source == "auto-framed")
     std::cerr << "dsr: no camera given: framing the scene's bounds from the default direction\n";
+  if (out.lights.default_added)
+    std::cerr << "dsr: no lights in the scene or on the command line: using the default directional light "
+                 "(pi lux from over the camera's right shoulder)\n";
   StageTimer timer(stats, "write");
   ExrOptions exr;
   exr.half_beauty = settings.half;
   exr.layers = settings.aovs;
   exr.scene_file = args.scene_file;
   exr.settings_json = settings_json(args, settings);
+  exr.beauty_note = std::string("lit: ") + (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") +
+                    " BRDF, " + std::to_string(out.lights.lights.size()) + " light(s), unshadowed, emission" +
+                    (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "");
   write_exr(args.output, out, exr);
   if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
 }
@@ -127,8 +158,8 @@ int run_render(const RenderArgs &args) {
 
 std::function<int()> add_render_command(CLI::App &cli) {
   auto args = std::make_shared<RenderArgs>();
-  CLI::App *cmd = cli.add_subcommand("render", "Render a glTF scene to a multi-layer EXR. Until the lighting stage "
-                                               "lands, the beauty (RGBA) is the unlit base color plus emission.");
+  CLI::App *cmd = cli.add_subcommand("render", "Render a glTF scene to a multi-layer EXR: the lit beauty (RGBA, "
+                                               "no shadows yet) and the G-buffer layers asked for.");
   cmd->add_option("scene", args->scene_file, "glTF file (.gltf or .glb)")->required();
   cmd->add_option("-o,--output", args->output, "output EXR file")->required();
   cmd->add_option("--width", args->width, "image width in pixels (default 1280)")->check(CLI::Range(1, 16384));
@@ -144,7 +175,21 @@ std::function<int()> add_render_command(CLI::App &cli) {
   cmd->add_flag("--reversed-z", args->reversed_z, "depth 1 at the near plane, test GREATER");
   cmd->add_option("--aov", args->aov, "G-buffer layers to write: all, or a list such as Z,N,albedo,id");
   cmd->add_option("--threads", args->threads, "worker threads (default: all)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--tile-size", args->tile, "rasterizer bin tile in pixels (default 32)")->check(CLI::Range(4, 256));
+  cmd->add_option("--raster-tile", args->raster_tile, "rasterizer bin tile in pixels (default 32)")
+      ->check(CLI::Range(4, 256));
+  cmd->add_option("--tile-size", args->light_tile, "light culling tile in pixels (default 16)")
+      ->check(CLI::Range(1, 256));
+  cmd->add_option("--lights", args->lights_file, "lights JSON file {\"lights\": [...]}, world space");
+  cmd->add_option("--lights-mode", args->lights_mode, "add to the scene's lights or replace them (default add)")
+      ->check(CLI::IsMember({"add", "replace"}));
+  cmd->add_option("--ambient", args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
+  cmd->add_option("--brdf", args->brdf, "material mix: spec (glTF specification) or simplified (default spec)")
+      ->check(CLI::IsMember({"spec", "simplified"}));
+  cmd->add_option("--culling", args->culling, "tiled, or none: every light shades every pixel (default tiled)")
+      ->check(CLI::IsMember({"tiled", "none"}));
+  cmd->add_option("--light-threshold", args->light_threshold,
+                  "illuminance (lux) below which a light without range is culled (default 1e-4)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--half", args->half, "write the beauty as half floats");
   cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
   cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");

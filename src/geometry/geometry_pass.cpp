@@ -16,8 +16,7 @@
 namespace dsr {
 
 LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested) {
-  // The unlit beauty of this stage reads albedo and emission.
-  LayerSet layers = requested | LayerSet{Layer::Albedo, Layer::Emission, Layer::Id};
+  LayerSet layers = requested | LayerSet{Layer::Id};
   bool any_uv = false, any_emission = false;
   for (const Instance &inst : scene.instances) {
     const Primitive &prim = scene.primitives[size_t(inst.primitive)];

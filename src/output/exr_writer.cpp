@@ -37,7 +37,7 @@ std::string channel_name(const LayerInfo &info, int channel) {
 
 void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options) {
   const GBuffer &gb = render.gbuffer;
-  const Image &beauty = render.beauty;
+  const ShadedImage &beauty = render.beauty;
   const int w = beauty.width, h = beauty.height;
   Imf::Header header(w, h);
   header.compression() = Imf::ZIP_COMPRESSION;
@@ -49,7 +49,7 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
   header.insert("dsr:scene", Imf::StringAttribute(options.scene_file));
   header.insert("dsr:camera", Imf::StringAttribute(render.camera.source));
   header.insert("dsr:settings", Imf::StringAttribute(options.settings_json));
-  header.insert("dsr:beauty", Imf::StringAttribute("unlit: base color + emission (no lighting stage yet)"));
+  header.insert("dsr:beauty", Imf::StringAttribute(options.beauty_note));
 
   Imf::FrameBuffer fb;
   const size_t n = size_t(w) * size_t(h);
@@ -87,6 +87,25 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
       header.channels().insert(name, Imf::Channel(type));
       fb.insert(name, Imf::Slice(type, const_cast<char *>(data), 4, 4 * size_t(w)));
     }
+  }
+  // Shading layers: the two halves of the beauty, and the lights evaluated per pixel.
+  const char *halves[2] = {"diffuse", "specular"};
+  const char *rgb[3] = {"R", "G", "B"};
+  for (int h = 0; h < 2; ++h) {
+    const auto &planes = h == 0 ? beauty.diffuse : beauty.specular;
+    if (planes[0].empty()) continue;
+    for (int c = 0; c < 3; ++c) {
+      const std::string name = std::string(halves[h]) + "." + rgb[c];
+      header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+      fb.insert(name,
+                Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(planes[size_t(c)].data())), 4,
+                           4 * size_t(w)));
+    }
+  }
+  if (!beauty.lights.empty()) {
+    header.channels().insert("lights", Imf::Channel(Imf::UINT));
+    fb.insert("lights", Imf::Slice(Imf::UINT, const_cast<char *>(reinterpret_cast<const char *>(beauty.lights.data())),
+                                   4, 4 * size_t(w)));
   }
   write_atomically(file, [&](const std::filesystem::path &tmp) {
     try {

@@ -10,7 +10,7 @@
 
 namespace dsr {
 
-void write_png_preview(const std::filesystem::path &file, const Image &beauty) {
+void write_png_preview(const std::filesystem::path &file, const ShadedImage &beauty) {
   const size_t n = size_t(beauty.width) * size_t(beauty.height);
   std::vector<unsigned char> rgb(n * 3);
   for (size_t i = 0; i < n; ++i)

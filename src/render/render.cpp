@@ -2,33 +2,11 @@
 
 #include <thread>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "dsr/geometry_pass.hpp"
 
 namespace dsr {
-
-Image compose_unlit_beauty(const GBuffer &gb) {
-  Image img;
-  img.width = gb.width;
-  img.height = gb.height;
-  const size_t n = gb.pixel_count();
-  for (auto &plane : img.rgba)
-    plane.resize(n);
-  const bool emits = gb.layers.contains(Layer::Emission);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16384), [&](const tbb::blocked_range<size_t> &r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      const bool hit = gb.covered(i);
-      for (int c = 0; c < 3; ++c)
-        img.rgba[size_t(c)][i] =
-            hit ? gb.plane(Layer::Albedo, c)[i] + (emits ? gb.plane(Layer::Emission, c)[i] : 0.0f) : 0.0f;
-      img.rgba[3][i] = hit ? 1.0f : 0.0f;
-    }
-  });
-  return img;
-}
 
 namespace {
 
@@ -57,6 +35,15 @@ void add_load_counters(RenderStats &stats, const LoadCounters &c) {
   stats.add("normal_maps_without_tangents", c.normal_maps_without_tangents);
 }
 
+void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
+  stats.add("lights_total", c.lights_total);
+  stats.measures["lights_per_tile_avg"] = c.lights_per_tile_avg;
+  stats.add("lights_per_tile_max", c.lights_per_tile_max);
+  stats.add("pixels_shaded", c.pixels_shaded);
+  stats.add("pixel_light_evaluations", c.pixel_light_evaluations);
+  stats.add("nonfinite_replaced", c.nonfinite_replaced);
+}
+
 } // namespace
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats) {
@@ -68,11 +55,21 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     GeometryCounters counters;
     {
       StageTimer timer(stats, "geometry");
-      render_gbuffer(scene, out.camera, settings, gbuffer_layers_needed(scene, settings.aovs), out.gbuffer, counters);
+      const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
+      render_gbuffer(scene, out.camera, settings, layers, out.gbuffer, counters);
+    }
+    out.lights = resolve_lights(scene, out.camera, settings.lights_file ? &*settings.lights_file : nullptr,
+                                settings.lights_mode);
+    LightGrid grid;
+    {
+      StageTimer timer(stats, "culling");
+      grid = cull_lights(out.gbuffer, out.camera, out.lights.lights, settings.lighting);
     }
     {
       StageTimer timer(stats, "shading");
-      out.beauty = compose_unlit_beauty(out.gbuffer);
+      LightingCounters lighting;
+      out.beauty = shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, settings.lighting, lighting);
+      add_lighting_counters(stats, lighting);
     }
     add_geometry_counters(stats, counters);
     stats.measures["geometry_setup_ms"] = double(counters.setup_ns) * 1e-6;

@@ -22,6 +22,7 @@ std::filesystem::path write_plane(LayerSet aovs, bool half, const std::string &n
   Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {-1, 1, -5}, {1, 1, -5}}, {0, 1, 2, 1, 3, 2});
   scene.materials[0].base_color_factor = glm::vec4(0.25f, 0.5f, 0.75f, 1.0f);
   scene.materials[0].roughness_factor = 0.3f;
+  scene.materials[0].unlit = true; // the beauty is then the base color, exactly
   RenderSettings s = test::settings(W, H);
   s.camera.eye = glm::vec3(0, 0, 0);
   s.camera.target = glm::vec3(0, 0, -1);
@@ -82,7 +83,7 @@ TEST(ExrOutput, ChannelsTypesAndValues) {
   EXPECT_EQ(inst[centre], 0u);
   EXPECT_EQ(mat[centre], 0u);
   EXPECT_LE(prim[centre], 1u);
-  EXPECT_FLOAT_EQ(red[centre], 0.25f); // unlit beauty: the base color
+  EXPECT_FLOAT_EQ(red[centre], 0.25f); // KHR_materials_unlit: the base color
   EXPECT_FLOAT_EQ(alpha[centre], 1.0f);
   EXPECT_EQ(z[corner], std::numeric_limits<float>::infinity());
   EXPECT_EQ(inst[corner], 0xFFFFFFFFu);

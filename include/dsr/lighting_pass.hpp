@@ -1,0 +1,71 @@
+// The lighting stage: tiled light culling over the G-buffer, then Cook-Torrance shading
+// (include/dsr/shading.hpp) of every visible pixel by the lights of its tile (DESIGN.md §5).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "dsr/camera.hpp"
+#include "dsr/gbuffer.hpp"
+#include "dsr/scene.hpp"
+#include "dsr/shading.hpp"
+
+namespace dsr {
+
+struct LightingSettings {
+  MaterialMix mix = MaterialMix::Specification;
+  glm::vec3 ambient{0.0f};   // uniform radiance, times occlusion, times the diffuse albedo
+  bool tiled_culling = true; // false: every light shades every pixel
+  int tile = 16;             // culling tile, pixels per side
+  // A light without `range` is culled beyond the distance where its illuminance
+  // intensity * max(color) / d^2 falls below this (lux). The radiance it drops at a pixel is at
+  // most f * threshold * NoL <= f * threshold, f the BRDF value there (albedo / pi for a diffuse
+  // surface); with every range finite, culling drops nothing.
+  float light_threshold = 1e-4f;
+  bool split_layers = false; // also keep the diffuse and specular halves
+  bool lights_layer = false; // also keep the number of lights evaluated per pixel
+};
+
+// The culling radius of a light: its range, the threshold distance when it has none, or
+// infinity for a directional light.
+float light_cull_radius(const Light &light, float threshold);
+
+// Per-tile light lists (CSR), in light order.
+struct LightGrid {
+  int tile = 16, tiles_x = 0, tiles_y = 0;
+  std::vector<uint32_t> offsets; // tiles + 1
+  std::vector<uint32_t> lights;
+};
+
+// Tests each light's bounds (sphere of its culling radius; for spots also the cone) against each
+// tile's view-space box between the nearest and farthest visible depth. Needs the G-buffer's Z.
+LightGrid cull_lights(const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
+                      const LightingSettings &settings);
+
+struct LightingCounters {
+  uint64_t lights_total = 0;
+  double lights_per_tile_avg = 0.0; // over tiles with a visible pixel
+  uint64_t lights_per_tile_max = 0;
+  uint64_t pixels_shaded = 0;
+  uint64_t pixel_light_evaluations = 0;
+  uint64_t nonfinite_replaced = 0;
+};
+
+struct ShadedImage {
+  int width = 0, height = 0;
+  std::array<std::vector<float>, 4> rgba;     // linear radiance; A = coverage
+  std::array<std::vector<float>, 3> diffuse;  // when split_layers
+  std::array<std::vector<float>, 3> specular; // when split_layers
+  std::vector<uint32_t> lights;               // when lights_layer
+};
+
+// The G-buffer layers shading reads.
+LayerSet lighting_inputs(const LightingSettings &settings);
+
+// Shades every visible pixel: emission + ambient + the sum over the tile's lights; unlit
+// materials (KHR_materials_unlit) give their base color. Sky pixels are 0 with A = 0.
+ShadedImage shade(const Scene &scene, const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
+                  const LightGrid &grid, const LightingSettings &settings, LightingCounters &counters);
+
+} // namespace dsr

@@ -1,0 +1,34 @@
+// The lights a render uses: the scene's KHR_lights_punctual lights, a lights file, or dsr's
+// default light (DESIGN.md §5).
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "dsr/camera.hpp"
+#include "dsr/scene.hpp"
+
+namespace dsr {
+
+enum class LightsMode { Add, Replace };
+
+// Reads {"lights": [{type, color, intensity, range, position, direction, innerConeAngle,
+// outerConeAngle}, ...]} in world space; throws dsr::Error naming the file, the light and the field.
+std::vector<Light> read_lights_file(const std::filesystem::path &file);
+
+// The default light: directional, from over the camera's right shoulder (its direction is
+// normalize(forward - 0.8 up - 0.4 right) in the camera's frame), illuminance pi lux, so that a
+// white Lambertian surface facing it has radiance 1.
+Light default_light(const Camera &camera);
+
+struct LightList {
+  std::vector<Light> lights;
+  bool default_added = false;
+};
+
+// Scene lights, plus or replaced by `file_lights`; the default light when that leaves none and
+// no lights file replaced them (an empty replacing file means: lit by emission only).
+LightList resolve_lights(const Scene &scene, const Camera &camera, const std::vector<Light> *file_lights,
+                         LightsMode mode);
+
+} // namespace dsr

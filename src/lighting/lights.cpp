@@ -1,0 +1,104 @@
+#include "dsr/lights.hpp"
+
+#include <cmath>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "dsr/error.hpp"
+
+namespace dsr {
+namespace {
+
+glm::vec3 vec3_field(const nlohmann::json &j, const char *key, glm::vec3 fallback, const std::string &where) {
+  if (!j.contains(key)) return fallback;
+  const auto &v = j[key];
+  if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
+    throw Error(where, std::string("'") + key + "' must be an array of 3 numbers");
+  return {v[0].get<float>(), v[1].get<float>(), v[2].get<float>()};
+}
+
+float number_field(const nlohmann::json &j, const char *key, float fallback, const std::string &where) {
+  if (!j.contains(key)) return fallback;
+  if (!j[key].is_number()) throw Error(where, std::string("'") + key + "' must be a number");
+  const float v = j[key].get<float>();
+  if (!std::isfinite(v)) throw Error(where, std::string("'") + key + "' must be finite");
+  return v;
+}
+
+} // namespace
+
+std::vector<Light> read_lights_file(const std::filesystem::path &file) {
+  std::ifstream in(file);
+  if (!in) throw Error(file.string(), "cannot open the lights file");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception &e) {
+    throw Error(file.string(), std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object() || !j.contains("lights") || !j["lights"].is_array())
+    throw Error(file.string(), "expected {\"lights\": [...]}");
+  std::vector<Light> out;
+  for (size_t i = 0; i < j["lights"].size(); ++i) {
+    const auto &l = j["lights"][i];
+    const std::string where = file.string() + ": lights[" + std::to_string(i) + "]";
+    if (!l.is_object()) throw Error(where, "must be an object");
+    Light light;
+    const std::string type = l.value("type", std::string());
+    if (type == "point")
+      light.type = LightType::Point;
+    else if (type == "spot")
+      light.type = LightType::Spot;
+    else if (type == "directional")
+      light.type = LightType::Directional;
+    else
+      throw Error(where, "'type' must be point, spot or directional");
+    light.name = l.value("name", "lights file " + std::to_string(i));
+    light.color = vec3_field(l, "color", glm::vec3(1.0f), where);
+    light.intensity = number_field(l, "intensity", 1.0f, where);
+    if (l.contains("range")) {
+      light.range = number_field(l, "range", 0.0f, where);
+      if (!(*light.range > 0.0f)) throw Error(where, "'range' must be positive");
+    }
+    light.position = vec3_field(l, "position", glm::vec3(0.0f), where);
+    const glm::vec3 direction = vec3_field(l, "direction", glm::vec3(0.0f, 0.0f, -1.0f), where);
+    if (!(glm::length(direction) > 0.0f)) throw Error(where, "'direction' must not be zero");
+    light.direction = glm::normalize(direction);
+    light.inner_cone_angle = number_field(l, "innerConeAngle", 0.0f, where);
+    light.outer_cone_angle = number_field(l, "outerConeAngle", 0.785398163f, where);
+    if (!(light.inner_cone_angle >= 0.0f && light.inner_cone_angle < light.outer_cone_angle &&
+          light.outer_cone_angle <= 1.5707964f))
+      throw Error(where, "cone angles need 0 <= innerConeAngle < outerConeAngle <= pi/2");
+    out.push_back(light);
+  }
+  return out;
+}
+
+Light default_light(const Camera &camera) {
+  const glm::mat4 to_world = glm::inverse(camera.world_to_camera);
+  const glm::vec3 right = glm::normalize(glm::vec3(to_world[0]));
+  const glm::vec3 up = glm::normalize(glm::vec3(to_world[1]));
+  const glm::vec3 forward = -glm::normalize(glm::vec3(to_world[2]));
+  Light l;
+  l.name = "dsr default light";
+  l.type = LightType::Directional;
+  l.intensity = 3.14159265f;
+  l.direction = glm::normalize(forward - 0.8f * up - 0.4f * right);
+  return l;
+}
+
+LightList resolve_lights(const Scene &scene, const Camera &camera, const std::vector<Light> *file_lights,
+                         LightsMode mode) {
+  LightList out;
+  if (!file_lights || mode == LightsMode::Add) out.lights = scene.lights;
+  if (file_lights) out.lights.insert(out.lights.end(), file_lights->begin(), file_lights->end());
+  const bool replaced = file_lights && mode == LightsMode::Replace;
+  if (out.lights.empty() && !replaced) {
+    out.lights.push_back(default_light(camera));
+    out.default_added = true;
+  }
+  return out;
+}
+
+} // namespace dsr
