@@ -28,6 +28,7 @@ dsr_test(camera_test camera/camera_test.cpp)
 dsr_test(exr_output_test output/exr_output_test.cpp)
 dsr_test(render_test app/render_test.cpp)
 dsr_test(shading_test shading/shading_test.cpp)
+dsr_test(lighting_test lighting/lighting_test.cpp)
 
 # find_package(dsr) from another project, against an install of this build.
 add_test(NAME InstalledPackage.FindPackageAndLink

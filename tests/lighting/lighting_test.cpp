@@ -1,0 +1,265 @@
+// The lighting stage: a closed-form scene, radiance recomputed from the written layers, tiled
+// culling against brute force, the light threshold's error bound, lights files and the default light.
+#include <cmath>
+#include <fstream>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "dsr/error.hpp"
+
+#include "dsr/lighting_pass.hpp"
+#include "dsr/lights.hpp"
+#include "dsr/load_gltf.hpp"
+#include "dsr/render.hpp"
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+using LD = long double;
+constexpr LD kPiL = 3.141592653589793238462643383279502884L;
+
+// The glTF specification's BRDF written out in long double, independent of shading.hpp.
+LD reference_brdf(glm::dvec3 n, glm::dvec3 v, glm::dvec3 l, LD base, LD metallic, LD roughness) {
+  const LD r = std::max<LD>(roughness, 0.045L), alpha = r * r, a2 = alpha * alpha;
+  const glm::dvec3 h = glm::normalize(l + v);
+  const LD NoH = glm::dot(n, h), NoV = std::max<LD>(glm::dot(n, v), 1e-4L), NoL = glm::dot(n, l);
+  const LD VoH = glm::dot(v, h);
+  const LD t = NoH * NoH * (a2 - 1) + 1, D = a2 / (kPiL * t * t);
+  const LD Vis = 0.5L / (NoL * std::sqrt(NoV * NoV * (1 - a2) + a2) + NoV * std::sqrt(NoL * NoL * (1 - a2) + a2));
+  const LD x = std::pow(1 - VoH, 5.0L), fd = 0.04L + 0.96L * x, fm = base + (1 - base) * x;
+  return (1 - metallic) * ((1 - fd) * base / kPiL + fd * D * Vis) + metallic * fm * D * Vis;
+}
+
+TEST(Lighting, PlaneUnderAPointLightMatchesTheClosedForm) {
+  // An orthographic camera looks straight down at the plane y = 0; 8 pixels per metre put every
+  // vertex on the 1/256-pixel grid, so positions are exact and the test isolates shading.
+  constexpr int W = 64, H = 48;
+  Scene scene = test::make_scene({{-4, 0, 3}, {4, 0, 3}, {-4, 0, -3}, {4, 0, -3}}, {0, 1, 2, 1, 3, 2});
+  scene.primitives[0].normals.assign(4, glm::vec3(0, 1, 0));
+  scene.materials[0].base_color_factor = glm::vec4(0.5f, 0.5f, 0.5f, 1.0f);
+  scene.materials[0].roughness_factor = 0.7f;
+  scene.materials[0].metallic_factor = 0.0f;
+  Camera cam;
+  cam.type = ProjectionType::Orthographic;
+  cam.world_to_camera = glm::lookAtRH(glm::vec3(0, 10, 0), glm::vec3(0, 0, 0), glm::vec3(0, 0, -1));
+  cam.projection = orthographic_d3d(4.0f, 3.0f, 1.0f, 20.0f, false);
+  cam.znear = 1.0f;
+  cam.zfar = 20.0f;
+  Light light;
+  light.type = LightType::Point;
+  light.position = glm::vec3(0.7f, 2.0f, -0.4f);
+  light.intensity = 25.0f;
+  GBuffer gb;
+  GeometryCounters gc;
+  LightingSettings ls;
+  render_gbuffer(scene, cam, test::settings(W, H), lighting_inputs(ls), gb, gc);
+  const std::vector<Light> lights = {light};
+  LightingCounters lc;
+  const ShadedImage img = shade(scene, gb, cam, lights, cull_lights(gb, cam, lights, ls), ls, lc);
+  EXPECT_EQ(lc.pixels_shaded, uint64_t(W * H));
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y * W + x);
+      const glm::dvec3 p((x + 0.5) / 8.0 - 4.0, 0.0, (y + 0.5) / 8.0 - 3.0); // world point of the pixel
+      ASSERT_NEAR(gb.plane(Layer::P, 0)[i], p.x, 1e-6);
+      const glm::dvec3 to_light = glm::dvec3(light.position) - p;
+      const LD d2 = glm::dot(to_light, to_light);
+      const glm::dvec3 l = to_light / std::sqrt(double(d2)), n(0, 1, 0), v(0, 1, 0);
+      const LD expected = reference_brdf(n, v, l, 0.5L, 0.0L, 0.7L) * glm::dot(n, l) * 25.0L / d2;
+      ASSERT_NEAR(img.rgba[0][i], double(expected), 1e-5 * double(expected)) << x << "," << y;
+    }
+}
+
+Scene helmet() { return load_gltf(test::scene_file("DamagedHelmet")); }
+
+// `count` point lights with finite ranges spread over the scene's bounds (deterministic).
+std::vector<Light> light_field(const Scene &scene, int count, bool with_range) {
+  std::vector<Light> out;
+  const glm::vec3 lo = scene.bounds.min, hi = scene.bounds.max;
+  const float diagonal = glm::length(hi - lo);
+  uint32_t state = 99;
+  auto rnd = [&] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1 << 24);
+  };
+  for (int i = 0; i < count; ++i) {
+    Light l;
+    l.type = (i % 4 == 3) ? LightType::Spot : LightType::Point;
+    l.position = lo + glm::vec3(rnd(), rnd(), rnd()) * (hi - lo) * 1.4f - 0.2f * (hi - lo);
+    l.direction = glm::normalize(glm::vec3(rnd() - 0.5f, rnd() - 0.5f, rnd() - 0.5f) + glm::vec3(0, 0, 1e-3f));
+    l.color = glm::vec3(0.5f + rnd(), 0.5f + rnd(), 0.5f + rnd());
+    l.intensity = 0.2f + rnd();
+    if (with_range) l.range = diagonal * (0.05f + 0.15f * rnd());
+    out.push_back(l);
+  }
+  return out;
+}
+
+RenderOutput render_with(const Scene &scene, const std::vector<Light> &lights, bool tiled, int threads = 2,
+                         RenderStats *stats_out = nullptr) {
+  RenderSettings s = test::settings(256, 192);
+  s.threads = threads;
+  s.lights_file = lights;
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.tiled_culling = tiled;
+  RenderStats stats;
+  RenderOutput out = render(scene, s, stats);
+  if (stats_out) *stats_out = stats;
+  return out;
+}
+
+TEST(Lighting, TiledCullingEqualsBruteForceWithFiniteRanges) {
+  DSR_REQUIRE_SCENES();
+  const Scene scene = helmet();
+  const std::vector<Light> lights = light_field(scene, 256, true);
+  RenderStats tiled_stats, none_stats;
+  const RenderOutput tiled = render_with(scene, lights, true, 2, &tiled_stats);
+  const RenderOutput none = render_with(scene, lights, false, 2, &none_stats);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_EQ(tiled.beauty.rgba[size_t(c)], none.beauty.rgba[size_t(c)]) << "channel " << c;
+  // The culling does cull, and the lights do light the image.
+  const uint64_t pixels = none_stats.counters["pixels_shaded"];
+  EXPECT_EQ(none_stats.counters["pixel_light_evaluations"], pixels * 256);
+  EXPECT_LT(tiled_stats.counters["pixel_light_evaluations"] * 4, pixels * 256);
+  EXPECT_GT(std::count_if(tiled.beauty.rgba[0].begin(), tiled.beauty.rgba[0].end(), [](float v) { return v > 0; }),
+            1000);
+}
+
+TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
+  DSR_REQUIRE_SCENES();
+  const Scene scene = helmet();
+  const std::vector<Light> lights = light_field(scene, 64, false); // no ranges: threshold cut-off
+  RenderSettings s = test::settings(160, 120);
+  s.lights_file = lights;
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.light_threshold = 0.05f; // coarse, so that something is dropped
+  s.lighting.split_layers = true;
+  RenderStats st;
+  const RenderOutput tiled = render(scene, s, st);
+  s.lighting.tiled_culling = false;
+  const RenderOutput none = render(scene, s, st);
+  // Each dropped light contributes at most f * threshold * NoL <= f * threshold at a pixel; f is
+  // bounded here by the largest BRDF value over the pixel's possible light directions, which we
+  // bound by brute force over the G-buffer's material values.
+  double max_error = 0.0, max_ratio = 0.0;
+  for (size_t i = 0; i < none.beauty.rgba[0].size(); ++i) {
+    if (none.beauty.rgba[3][i] == 0.0f) continue;
+    const glm::dvec3 n(none.gbuffer.plane(Layer::N, 0)[i], none.gbuffer.plane(Layer::N, 1)[i],
+                       none.gbuffer.plane(Layer::N, 2)[i]);
+    const glm::dvec3 p(none.gbuffer.plane(Layer::P, 0)[i], none.gbuffer.plane(Layer::P, 1)[i],
+                       none.gbuffer.plane(Layer::P, 2)[i]);
+    const glm::dvec3 v = glm::normalize(glm::dvec3(none.camera.eye()) - p);
+    const double base = none.gbuffer.plane(Layer::Albedo, 1)[i];
+    const double metallic = none.gbuffer.plane(Layer::Metallic, 0)[i],
+                 roughness = none.gbuffer.plane(Layer::Roughness, 0)[i];
+    double bound = 0.0;
+    for (const Light &l : lights) {
+      const glm::dvec3 to = glm::dvec3(l.position) - p;
+      const double d = glm::length(to);
+      if (d <= light_cull_radius(l, s.lighting.light_threshold)) continue; // not dropped
+      const glm::dvec3 ld = to / d;
+      if (glm::dot(n, ld) <= 0) continue;
+      bound += double(reference_brdf(n, v, ld, base, metallic, roughness)) * glm::dot(n, ld) * l.intensity *
+               std::max({l.color.r, l.color.g, l.color.b}) / (d * d);
+      // (the bound's premise: that illuminance is below the threshold)
+      EXPECT_LE(l.intensity * std::max({l.color.r, l.color.g, l.color.b}) / (d * d),
+                s.lighting.light_threshold * 1.0001);
+    }
+    const double error = std::abs(double(none.beauty.rgba[1][i]) - double(tiled.beauty.rgba[1][i]));
+    max_error = std::max(max_error, error);
+    EXPECT_LE(error, bound * 1.001 + 1e-6) << "pixel " << i;
+    if (bound > 0) max_ratio = std::max(max_ratio, error / bound);
+  }
+  EXPECT_GT(max_error, 0.0); // the threshold did drop something
+  RecordProperty("max_error", std::to_string(max_error));
+}
+
+TEST(Lighting, RadianceRecomputedFromTheWrittenLayers) {
+  DSR_REQUIRE_SCENES();
+  const Scene scene = helmet();
+  const std::vector<Light> lights = light_field(scene, 16, true);
+  const RenderOutput out = render_with(scene, lights, true);
+  const GBuffer &gb = out.gbuffer;
+  int checked = 0;
+  for (size_t i = 0; i < gb.pixel_count(); i += 97) {
+    if (!gb.covered(i)) continue;
+    const glm::dvec3 p(gb.plane(Layer::P, 0)[i], gb.plane(Layer::P, 1)[i], gb.plane(Layer::P, 2)[i]);
+    const glm::dvec3 n(gb.plane(Layer::N, 0)[i], gb.plane(Layer::N, 1)[i], gb.plane(Layer::N, 2)[i]);
+    const glm::dvec3 v = glm::normalize(glm::dvec3(out.camera.eye()) - p);
+    const double metallic = gb.plane(Layer::Metallic, 0)[i], roughness = gb.plane(Layer::Roughness, 0)[i];
+    for (int c = 0; c < 3; ++c) {
+      const double base = gb.plane(Layer::Albedo, c)[i];
+      LD sum = gb.layers.contains(Layer::Emission) ? gb.plane(Layer::Emission, c)[i] : 0.0f;
+      for (const Light &l : lights) {
+        const glm::dvec3 to = glm::dvec3(l.position) - p;
+        const double d = glm::length(to);
+        const glm::dvec3 ld = to / d;
+        const double nol = glm::dot(n, ld);
+        if (nol <= 0) continue;
+        double att = std::clamp(1 - std::pow(d / *l.range, 4.0), 0.0, 1.0) / std::max(d * d, 1e-8);
+        if (l.type == LightType::Spot) {
+          const double ci = std::cos(double(l.inner_cone_angle)), co = std::cos(double(l.outer_cone_angle));
+          const double t =
+              std::clamp((glm::dot(glm::dvec3(l.direction), -ld) - co) / std::max(0.001, ci - co), 0.0, 1.0);
+          att *= t * t;
+        }
+        sum += reference_brdf(n, v, ld, base, metallic, roughness) * nol * l.color[c] * l.intensity * att;
+      }
+      const double got = out.beauty.rgba[size_t(c)][i];
+      if (sum > 1e-3) {
+        EXPECT_NEAR(got, double(sum), 1e-4 * double(sum)) << "pixel " << i << " channel " << c;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 50);
+}
+
+TEST(Lighting, DefaultLightAndLightsFiles) {
+  Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {0, 1, -5}}, {0, 1, 2});
+  scene.materials[0].emissive_factor = glm::vec3(0.25f, 0.0f, 0.0f);
+  RenderSettings s = test::settings(32, 32);
+  s.camera.eye = glm::vec3(0, 0, 0);
+  s.camera.target = glm::vec3(0, 0, -1);
+  RenderStats stats;
+  const RenderOutput with_default = render(scene, s, stats);
+  EXPECT_TRUE(with_default.lights.default_added);
+  ASSERT_EQ(with_default.lights.lights.size(), 1u);
+  const size_t centre = 16 * 32 + 16;
+  EXPECT_GT(with_default.beauty.rgba[1][centre], 0.0f); // lit: green comes from the light only
+  // An empty lights file that replaces: emission only.
+  s.lights_file = std::vector<Light>{};
+  s.lights_mode = LightsMode::Replace;
+  const RenderOutput emission_only = render(scene, s, stats);
+  EXPECT_FALSE(emission_only.lights.default_added);
+  EXPECT_FLOAT_EQ(emission_only.beauty.rgba[0][centre], 0.25f);
+  EXPECT_FLOAT_EQ(emission_only.beauty.rgba[1][centre], 0.0f);
+  // A lights file read from disk, and its errors.
+  const auto dir = test::temp_dir("lights");
+  std::ofstream(dir / "ok.json") << R"({"lights": [{"type": "spot", "color": [1, 0.5, 0.25], "intensity": 3,
+      "range": 10, "position": [0, 0, 0], "direction": [0, 0, -1], "innerConeAngle": 0.1, "outerConeAngle": 0.5}]})";
+  const std::vector<Light> read = read_lights_file(dir / "ok.json");
+  ASSERT_EQ(read.size(), 1u);
+  EXPECT_EQ(read[0].type, LightType::Spot);
+  EXPECT_EQ(*read[0].range, 10.0f);
+  std::ofstream(dir / "bad.json") << R"({"lights": [{"type": "spot", "outerConeAngle": 3}]})";
+  try {
+    read_lights_file(dir / "bad.json");
+    ADD_FAILURE() << "bad lights file accepted";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("lights[0]"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Lighting, IdenticalForOneAndTwoThreads) {
+  DSR_REQUIRE_SCENES();
+  const Scene scene = helmet();
+  const std::vector<Light> lights = light_field(scene, 32, true);
+  const RenderOutput a = render_with(scene, lights, true, 1), b = render_with(scene, lights, true, 2);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_EQ(a.beauty.rgba[size_t(c)], b.beauty.rgba[size_t(c)]);
+}
+
+} // namespace
+} // namespace dsr
