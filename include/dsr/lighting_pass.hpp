@@ -63,9 +63,10 @@ struct ShadedImage {
 // The G-buffer layers shading reads.
 LayerSet lighting_inputs(const LightingSettings &settings);
 
-// Shades every visible pixel: emission + ambient + the sum over the tile's lights; unlit
-// materials (KHR_materials_unlit) give their base color. Sky pixels are 0 with A = 0.
-ShadedImage shade(const Scene &scene, const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
-                  const LightGrid &grid, const LightingSettings &settings, LightingCounters &counters);
+// Shades every visible pixel into `out` (resized; its storage is reused across frames):
+// emission + ambient + the sum over the tile's lights; unlit materials (KHR_materials_unlit)
+// give their base color. Sky pixels are 0 with A = 0.
+void shade(const Scene &scene, const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
+           const LightGrid &grid, const LightingSettings &settings, ShadedImage &out, LightingCounters &counters);
 
 } // namespace dsr

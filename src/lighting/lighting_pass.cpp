@@ -42,20 +42,19 @@ struct TileCounters {
 
 } // namespace
 
-ShadedImage shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const std::vector<Light> &lights,
-                  const LightGrid &grid, const LightingSettings &settings, LightingCounters &counters) {
-  ShadedImage out;
+void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const std::vector<Light> &lights,
+           const LightGrid &grid, const LightingSettings &settings, ShadedImage &out, LightingCounters &counters) {
   out.width = gb.width;
   out.height = gb.height;
   const size_t n = gb.pixel_count();
+  // Sized, not cleared: every pixel is written below, sky pixels with zeros.
   for (auto &plane : out.rgba)
-    plane.assign(n, 0.0f);
-  if (settings.split_layers)
-    for (int c = 0; c < 3; ++c) {
-      out.diffuse[size_t(c)].assign(n, 0.0f);
-      out.specular[size_t(c)].assign(n, 0.0f);
-    }
-  if (settings.lights_layer) out.lights.assign(n, 0u);
+    plane.resize(n);
+  for (int c = 0; c < 3; ++c) {
+    out.diffuse[size_t(c)].resize(settings.split_layers ? n : 0);
+    out.specular[size_t(c)].resize(settings.split_layers ? n : 0);
+  }
+  out.lights.resize(settings.lights_layer ? n : 0);
 
   std::vector<PunctualLight<float>> punctual;
   punctual.reserve(lights.size());
@@ -80,7 +79,14 @@ ShadedImage shade(const Scene &scene, const GBuffer &gb, const Camera &camera, c
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
           const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-          if (!gb.covered(i)) continue; // sky: nothing to shade
+          if (!gb.covered(i)) { // sky: nothing to shade
+            for (auto &plane : out.rgba)
+              plane[i] = 0.0f;
+            for (int c = 0; c < 3 && settings.split_layers; ++c)
+              out.diffuse[size_t(c)][i] = out.specular[size_t(c)][i] = 0.0f;
+            if (settings.lights_layer) out.lights[i] = 0u;
+            continue;
+          }
           ++tc.pixels;
           const uint32_t mat = gb.id[2][i];
           const Material &m = mat < scene.materials.size() ? scene.materials[mat] : default_material;
@@ -135,7 +141,6 @@ ShadedImage shade(const Scene &scene, const GBuffer &gb, const Camera &camera, c
     counters.lights_per_tile_max = std::max(counters.lights_per_tile_max, size);
   }
   counters.lights_per_tile_avg = lit_tiles ? double(listed) / double(lit_tiles) : 0.0;
-  return out;
 }
 
 } // namespace dsr

@@ -68,7 +68,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     {
       StageTimer timer(stats, "shading");
       LightingCounters lighting;
-      out.beauty = shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, settings.lighting, lighting);
+      shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, settings.lighting, out.beauty, lighting);
       add_lighting_counters(stats, lighting);
     }
     add_geometry_counters(stats, counters);

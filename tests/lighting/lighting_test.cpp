@@ -56,7 +56,8 @@ TEST(Lighting, PlaneUnderAPointLightMatchesTheClosedForm) {
   render_gbuffer(scene, cam, test::settings(W, H), lighting_inputs(ls), gb, gc);
   const std::vector<Light> lights = {light};
   LightingCounters lc;
-  const ShadedImage img = shade(scene, gb, cam, lights, cull_lights(gb, cam, lights, ls), ls, lc);
+  ShadedImage img;
+  shade(scene, gb, cam, lights, cull_lights(gb, cam, lights, ls), ls, img, lc);
   EXPECT_EQ(lc.pixels_shaded, uint64_t(W * H));
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {

@@ -18,7 +18,7 @@ namespace {
 constexpr int W = 40, H = 30;
 
 // A quad at z = -5 facing the camera at the origin, covering the centre of the view only.
-std::filesystem::path write_plane(LayerSet aovs, bool half, const std::string &name) {
+std::filesystem::path write_plane(LayerSet aovs, bool half, const std::string &name, bool shading_layers = false) {
   Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {-1, 1, -5}, {1, 1, -5}}, {0, 1, 2, 1, 3, 2});
   scene.materials[0].base_color_factor = glm::vec4(0.25f, 0.5f, 0.75f, 1.0f);
   scene.materials[0].roughness_factor = 0.3f;
@@ -29,6 +29,8 @@ std::filesystem::path write_plane(LayerSet aovs, bool half, const std::string &n
   s.camera.znear = 1.0f;
   s.camera.zfar = 10.0f;
   s.aovs = aovs;
+  s.lighting.split_layers = shading_layers;
+  s.lighting.lights_layer = shading_layers;
   RenderStats stats;
   const RenderOutput out = render(scene, s, stats);
   ExrOptions opt;
@@ -97,6 +99,23 @@ TEST(ExrOutput, HalfBeautyAndOnlyRequestedLayers) {
   const std::map<std::string, Imf::PixelType> expected = {
       {"R", Imf::HALF}, {"G", Imf::HALF}, {"B", Imf::HALF}, {"A", Imf::HALF}};
   EXPECT_EQ(channels_of(in), expected);
+}
+
+TEST(ExrOutput, ShadingLayersAddUpToTheBeauty) {
+  const auto file = write_plane({}, false, "shading", true);
+  Imf::InputFile in(file.c_str());
+  const auto channels = channels_of(in);
+  for (const char *name : {"diffuse.R", "diffuse.G", "diffuse.B", "specular.R", "specular.G", "specular.B"})
+    EXPECT_EQ(channels.at(name), Imf::FLOAT) << name;
+  EXPECT_EQ(channels.at("lights"), Imf::UINT);
+  const auto red = read_channel<float>(in, "R", Imf::FLOAT);
+  const auto diffuse = read_channel<float>(in, "diffuse.R", Imf::FLOAT);
+  const auto specular = read_channel<float>(in, "specular.R", Imf::FLOAT);
+  const auto lights = read_channel<uint32_t>(in, "lights", Imf::UINT);
+  const size_t centre = size_t(H / 2 * W + W / 2);
+  EXPECT_FLOAT_EQ(red[centre], diffuse[centre] + specular[centre]);
+  EXPECT_EQ(lights[centre], 0u); // unlit material: no light evaluated
+  EXPECT_EQ(lights[0], 0u);      // sky
 }
 
 TEST(ExrOutput, NoTemporaryFileIsLeftBehind) {

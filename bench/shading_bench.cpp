@@ -1,0 +1,190 @@
+// Lighting stage benchmark: light culling + shading of a 1920x1080 G-buffer of the generated
+// atrium and of Igea, with 1, 16, 256 and 4096 point lights (range = scene diagonal / 20), tiled
+// culling versus none, 1 and 2 threads. For scale, BM_BareKernel runs a branch-free Cook-Torrance
+// loop over structure-of-arrays inputs (what the compiler auto-vectorizes) in the same run.
+//
+//   build/bench/shading_bench [--benchmark_filter=Igea] [--benchmark_repetitions=3]
+//
+// Counters: cpu_ms (process CPU time per frame), ns_per_eval (CPU ns per pixel-light evaluation),
+// evaluations (pixel-light pairs per frame), lights_per_tile_avg.
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include <benchmark/benchmark.h>
+#include <tbb/task_arena.h>
+
+#include "dsr/geometry_pass.hpp"
+#include "dsr/lighting_pass.hpp"
+#include "dsr/load_gltf.hpp"
+#include "dsr/stats.hpp"
+#include "scene_gen/scene_gen.hpp"
+
+namespace {
+
+std::filesystem::path scenes_dir() {
+  if (const char *env = std::getenv("DSR_SCENES")) return env;
+  return DSR_DEFAULT_SCENES_DIR;
+}
+
+struct Frame {
+  dsr::Scene scene;
+  dsr::Camera camera;
+  dsr::GBuffer gbuffer;
+};
+
+const Frame *frame(const std::string &name) {
+  static std::map<std::string, std::unique_ptr<Frame>> cache;
+  auto &slot = cache[name];
+  if (!slot) {
+    std::filesystem::path file;
+    if (name == "atrium") {
+      file = std::filesystem::temp_directory_path() / "dsr_bench" / "atrium.gltf";
+      if (!std::filesystem::exists(file)) dsr::gen::write_atrium(file, 1, 1.0);
+    } else {
+      file = scenes_dir() / name / (name + ".gltf");
+      if (!std::filesystem::exists(file)) return nullptr;
+    }
+    slot = std::make_unique<Frame>();
+    slot->scene = dsr::load_gltf(file);
+    dsr::RenderSettings s;
+    s.width = 1920;
+    s.height = 1080;
+    if (name == "atrium") s.camera.gltf_camera = "0";
+    slot->camera = dsr::make_camera(slot->scene, s.camera, s.width, s.height);
+    dsr::GeometryCounters gc;
+    dsr::render_gbuffer(slot->scene, slot->camera, s, dsr::gbuffer_layers_needed(slot->scene, dsr::lighting_inputs({})),
+                        slot->gbuffer, gc);
+  }
+  return slot.get();
+}
+
+std::vector<dsr::Light> point_lights(const dsr::Scene &scene, int count) {
+  std::vector<dsr::Light> out;
+  const glm::vec3 lo = scene.bounds.min, hi = scene.bounds.max;
+  uint32_t state = 5;
+  auto rnd = [&] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1 << 24);
+  };
+  for (int i = 0; i < count; ++i) {
+    dsr::Light l;
+    l.position = lo + glm::vec3(rnd(), rnd(), rnd()) * (hi - lo);
+    l.intensity = 1.0f;
+    l.range = glm::length(hi - lo) / 20.0f;
+    out.push_back(l);
+  }
+  return out;
+}
+
+void BM_Shading(benchmark::State &state, const std::string &name) {
+  const Frame *f = frame(name);
+  if (!f) {
+    state.SkipWithError("scene not found");
+    return;
+  }
+  const int lights_count = int(state.range(0));
+  const bool tiled = state.range(1) != 0;
+  const int threads = int(state.range(2));
+  const std::vector<dsr::Light> lights = point_lights(f->scene, lights_count);
+  dsr::LightingSettings settings;
+  settings.tiled_culling = tiled;
+  tbb::task_arena arena(threads);
+  dsr::LightingCounters counters;
+  dsr::ShadedImage image; // reused across frames, as a renderer keeps its render targets
+  double cpu_ms = 0.0;
+  for (auto _ : state) {
+    const double cpu0 = dsr::process_cpu_ms();
+    arena.execute([&] {
+      counters = {};
+      const dsr::LightGrid grid = dsr::cull_lights(f->gbuffer, f->camera, lights, settings);
+      dsr::shade(f->scene, f->gbuffer, f->camera, lights, grid, settings, image, counters);
+      benchmark::DoNotOptimize(image.rgba[0].data());
+    });
+    cpu_ms += dsr::process_cpu_ms() - cpu0;
+  }
+  const double frames = double(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / frames;
+  state.counters["evaluations"] = double(counters.pixel_light_evaluations);
+  state.counters["ns_per_eval"] =
+      counters.pixel_light_evaluations ? cpu_ms / frames * 1e6 / double(counters.pixel_light_evaluations) : 0.0;
+  state.counters["lights_per_tile_avg"] = counters.lights_per_tile_avg;
+}
+
+// A branch-free Cook-Torrance (specification mix) over SoA inputs: no light lists, no G-buffer
+// indirection, one light at a time for every pixel.
+void BM_BareKernel(benchmark::State &state) {
+  const Frame *f = frame("Igea");
+  if (!f) {
+    state.SkipWithError("scene not found");
+    return;
+  }
+  const dsr::GBuffer &gb = f->gbuffer;
+  std::vector<float> px, py, pz, nx, ny, nz, base, rough, metal, out;
+  for (size_t i = 0; i < gb.pixel_count(); ++i) {
+    if (!gb.covered(i)) continue;
+    px.push_back(gb.plane(dsr::Layer::P, 0)[i]);
+    py.push_back(gb.plane(dsr::Layer::P, 1)[i]);
+    pz.push_back(gb.plane(dsr::Layer::P, 2)[i]);
+    nx.push_back(gb.plane(dsr::Layer::N, 0)[i]);
+    ny.push_back(gb.plane(dsr::Layer::N, 1)[i]);
+    nz.push_back(gb.plane(dsr::Layer::N, 2)[i]);
+    base.push_back(gb.plane(dsr::Layer::Albedo, 0)[i]);
+    rough.push_back(gb.plane(dsr::Layer::Roughness, 0)[i]);
+    metal.push_back(gb.plane(dsr::Layer::Metallic, 0)[i]);
+  }
+  out.assign(px.size(), 0.0f);
+  const glm::vec3 eye = f->camera.eye();
+  const std::vector<dsr::Light> lights = point_lights(f->scene, 16);
+  const size_t n = px.size();
+  for (auto _ : state) {
+    for (const dsr::Light &l : lights) {
+      const float inv_range2 = 1.0f / (*l.range * *l.range), intensity = l.intensity;
+      const glm::vec3 lp = l.position;
+      float *__restrict o = out.data();
+      const float *__restrict ppx = px.data(), *__restrict ppy = py.data(), *__restrict ppz = pz.data();
+      for (size_t i = 0; i < n; ++i) {
+        const float lx = lp.x - ppx[i], ly = lp.y - ppy[i], lz = lp.z - ppz[i];
+        const float d2 = std::max(lx * lx + ly * ly + lz * lz, 1e-8f), inv_d = 1.0f / std::sqrt(d2);
+        const float Lx = lx * inv_d, Ly = ly * inv_d, Lz = lz * inv_d;
+        float vx = eye.x - ppx[i], vy = eye.y - ppy[i], vz = eye.z - ppz[i];
+        const float inv_v = 1.0f / std::sqrt(vx * vx + vy * vy + vz * vz);
+        vx *= inv_v, vy *= inv_v, vz *= inv_v;
+        float hx = Lx + vx, hy = Ly + vy, hz = Lz + vz;
+        const float inv_h = 1.0f / std::sqrt(std::max(hx * hx + hy * hy + hz * hz, 1e-20f));
+        hx *= inv_h, hy *= inv_h, hz *= inv_h;
+        const float NoL = std::max(nx[i] * Lx + ny[i] * Ly + nz[i] * Lz, 0.0f);
+        const float NoV = std::max(nx[i] * vx + ny[i] * vy + nz[i] * vz, 1e-4f);
+        const float NoH = nx[i] * hx + ny[i] * hy + nz[i] * hz,
+                    VoH = std::clamp(vx * hx + vy * hy + vz * hz, 0.0f, 1.0f);
+        const float r = std::max(rough[i], 0.045f), a = r * r, a2 = a * a;
+        const float t = NoH * NoH * (a2 - 1.0f) + 1.0f, D = a2 / (3.14159265f * t * t);
+        const float vis =
+            0.5f / (NoL * std::sqrt(NoV * NoV * (1 - a2) + a2) + NoV * std::sqrt(NoL * NoL * (1 - a2) + a2) + 1e-20f);
+        const float x = 1.0f - VoH, x5 = x * x * x * x * x;
+        const float fd = 0.04f + 0.96f * x5, fm = base[i] + (1.0f - base[i]) * x5, m = metal[i];
+        const float f = (1 - m) * ((1 - fd) * base[i] * 0.318309886f + fd * D * vis) + m * fm * D * vis;
+        const float q = d2 * inv_range2, w = std::clamp(1.0f - q * q, 0.0f, 1.0f);
+        o[i] += f * NoL * intensity * w / d2;
+      }
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["ns_per_eval"] = benchmark::Counter(double(n * lights.size()) * double(state.iterations()),
+                                                     benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+} // namespace
+
+BENCHMARK(BM_BareKernel)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Shading, Igea, std::string("Igea"))
+    ->ArgsProduct({{1, 16, 256, 4096}, {1, 0}, {1, 2}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Shading, Atrium, std::string("atrium"))
+    ->ArgsProduct({{1, 16, 256, 4096}, {1, 0}, {1, 2}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
