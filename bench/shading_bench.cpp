@@ -93,15 +93,19 @@ void BM_Shading(benchmark::State &state, const std::string &name) {
   tbb::task_arena arena(threads);
   dsr::LightingCounters counters;
   dsr::ShadedImage image; // reused across frames, as a renderer keeps its render targets
-  double cpu_ms = 0.0;
-  for (auto _ : state) {
-    const double cpu0 = dsr::process_cpu_ms();
+  auto frame_once = [&] {
     arena.execute([&] {
       counters = {};
       const dsr::LightGrid grid = dsr::cull_lights(f->gbuffer, f->camera, lights, settings);
       dsr::shade(f->scene, f->gbuffer, f->camera, lights, grid, settings, image, counters);
       benchmark::DoNotOptimize(image.rgba[0].data());
     });
+  };
+  frame_once(); // first touch of the image's memory is not part of a frame
+  double cpu_ms = 0.0;
+  for (auto _ : state) {
+    const double cpu0 = dsr::process_cpu_ms();
+    frame_once();
     cpu_ms += dsr::process_cpu_ms() - cpu0;
   }
   const double frames = double(state.iterations());

@@ -28,6 +28,8 @@ SceneInfo describe_scene(const Scene &scene) {
   info.stages.push_back("geometry");
   if (textured) info.stages.push_back("texturing");
   if (mask) info.stages.push_back("alpha-mask");
+  info.stages.push_back(scene.lights.empty() ? "lighting (default light: the scene has none)"
+                                             : "lighting (" + std::to_string(scene.lights.size()) + " lights)");
   if (blend) info.stages.push_back("transparency (forward pass; not implemented yet: BLEND surfaces are not drawn)");
   info.stages.push_back("write");
   info.planes = gbuffer_layers_needed(scene, LayerSet::all());
