@@ -14,31 +14,20 @@
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 
+#include "bench_scenes.hpp"
 #include "dsr/geometry_pass.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/stats.hpp"
-#include "scene_gen/scene_gen.hpp"
 
 namespace {
-
-std::filesystem::path scenes_dir() {
-  if (const char *env = std::getenv("DSR_SCENES")) return env;
-  return DSR_DEFAULT_SCENES_DIR;
-}
 
 const dsr::Scene *scene(const std::string &name) {
   static std::map<std::string, std::unique_ptr<dsr::Scene>> cache;
   auto &slot = cache[name];
   if (!slot) {
-    std::filesystem::path file;
-    if (name == "atrium") {
-      file = std::filesystem::temp_directory_path() / "dsr_bench" / "atrium.gltf";
-      if (!std::filesystem::exists(file)) dsr::gen::write_atrium(file, 1, 1.0);
-    } else {
-      file = scenes_dir() / name / (name + ".gltf");
-      if (!std::filesystem::exists(file)) return nullptr;
-    }
-    slot = std::make_unique<dsr::Scene>(dsr::load_gltf(file));
+    const auto file = dsr::bench::scene_file(name);
+    if (!file) return nullptr;
+    slot = std::make_unique<dsr::Scene>(dsr::load_gltf(*file));
   }
   return slot.get();
 }
@@ -51,7 +40,7 @@ const dsr::LayerSet kDeferredLayers{dsr::Layer::Z,         dsr::Layer::N,       
 void BM_GeometryPass(benchmark::State &state, const std::string &name) {
   const dsr::Scene *s = scene(name);
   if (!s) {
-    state.SkipWithError(("scene not found under " + scenes_dir().string()).c_str());
+    state.SkipWithError(("scene not found under " + dsr::bench::scenes_dir().string()).c_str());
     return;
   }
   const int threads = int(state.range(0));

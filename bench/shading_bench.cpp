@@ -15,18 +15,13 @@
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 
+#include "bench_scenes.hpp"
 #include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/stats.hpp"
-#include "scene_gen/scene_gen.hpp"
 
 namespace {
-
-std::filesystem::path scenes_dir() {
-  if (const char *env = std::getenv("DSR_SCENES")) return env;
-  return DSR_DEFAULT_SCENES_DIR;
-}
 
 struct Frame {
   dsr::Scene scene;
@@ -38,16 +33,10 @@ const Frame *frame(const std::string &name) {
   static std::map<std::string, std::unique_ptr<Frame>> cache;
   auto &slot = cache[name];
   if (!slot) {
-    std::filesystem::path file;
-    if (name == "atrium") {
-      file = std::filesystem::temp_directory_path() / "dsr_bench" / "atrium.gltf";
-      if (!std::filesystem::exists(file)) dsr::gen::write_atrium(file, 1, 1.0);
-    } else {
-      file = scenes_dir() / name / (name + ".gltf");
-      if (!std::filesystem::exists(file)) return nullptr;
-    }
+    const auto file = dsr::bench::scene_file(name);
+    if (!file) return nullptr;
     slot = std::make_unique<Frame>();
-    slot->scene = dsr::load_gltf(file);
+    slot->scene = dsr::load_gltf(*file);
     dsr::RenderSettings s;
     s.width = 1920;
     s.height = 1080;
