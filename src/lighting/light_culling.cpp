@@ -94,7 +94,9 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
       for (int corner = 0; corner < 4; ++corner) {
         const float px = float((corner & 1) ? x1 : x0), py = float((corner & 2) ? y1 : y0);
         const float nx = 2.0f * px / float(gb.width) - 1.0f, ny = 1.0f - 2.0f * py / float(gb.height);
-        const glm::vec3 a = unproject(nx, ny, 0.0f), b = unproject(nx, ny, 0.5f);
+        // Two points of the corner's ray; NDC depths 0.25 and 0.75 are finite for finite,
+        // infinite and reversed projections alike.
+        const glm::vec3 a = unproject(nx, ny, 0.25f), b = unproject(nx, ny, 0.75f);
         for (float depth : {zmin, zmax}) {
           // The point of the ray a + s (b - a) at view depth -z = depth.
           const float s = (-depth - a.z) / (b.z - a.z);

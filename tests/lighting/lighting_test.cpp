@@ -253,6 +253,29 @@ TEST(Lighting, DefaultLightAndLightsFiles) {
   }
 }
 
+TEST(Lighting, CullingWorksForReversedAndInfiniteProjections) {
+  DSR_REQUIRE_SCENES();
+  const Scene scene = helmet();
+  const std::vector<Light> lights = light_field(scene, 64, true);
+  for (bool reversed : {false, true})
+    for (bool infinite : {false, true}) {
+      RenderSettings s = test::settings(128, 96);
+      s.lights_file = lights;
+      s.lights_mode = LightsMode::Replace;
+      s.camera.reversed_z = reversed;
+      if (infinite) s.camera.zfar = std::numeric_limits<float>::infinity();
+      RenderStats tiled_stats, none_stats;
+      const RenderOutput tiled = render(scene, s, tiled_stats);
+      s.lighting.tiled_culling = false;
+      const RenderOutput none = render(scene, s, none_stats);
+      EXPECT_EQ(tiled.beauty.rgba[0], none.beauty.rgba[0]) << "reversed " << reversed << " infinite " << infinite;
+      // ... and the tiles did cull (a broken tile box culls nothing, or everything).
+      EXPECT_LT(tiled_stats.counters["pixel_light_evaluations"] * 2, none_stats.counters["pixel_light_evaluations"])
+          << "reversed " << reversed << " infinite " << infinite;
+      EXPECT_GT(tiled_stats.counters["pixel_light_evaluations"], 0u);
+    }
+}
+
 TEST(Lighting, IdenticalForOneAndTwoThreads) {
   DSR_REQUIRE_SCENES();
   const Scene scene = helmet();
