@@ -31,6 +31,7 @@ add_library(dsr
   src/scene/accessor.cpp
   src/scene/image_decode.cpp
   src/scene/scene_info.cpp
+  src/scene/tangents.cpp
   src/camera/camera.cpp
   src/texture/texture.cpp
   src/gbuffer/gbuffer.cpp

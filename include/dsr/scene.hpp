@@ -159,7 +159,9 @@ struct LoadCounters {
   uint64_t line_primitives_skipped = 0;
   uint64_t nonfinite_triangles_dropped = 0;
   uint64_t primitives_without_material = 0;
-  uint64_t normal_maps_without_tangents = 0;
+  uint64_t normal_maps_without_tangents = 0; // and without normals or uvs to generate them from
+  uint64_t tangents_generated = 0;           // primitives given MikkTSpace-construction tangents
+  uint64_t tangent_vertices_split = 0;
 };
 
 struct Scene {

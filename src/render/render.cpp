@@ -33,6 +33,7 @@ void add_load_counters(RenderStats &stats, const LoadCounters &c) {
   stats.add("line_primitives_skipped", c.line_primitives_skipped);
   stats.add("nonfinite_triangles_dropped", c.nonfinite_triangles_dropped);
   stats.add("normal_maps_without_tangents", c.normal_maps_without_tangents);
+  stats.add("tangents_generated", c.tangents_generated);
 }
 
 void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {

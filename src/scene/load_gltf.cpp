@@ -13,6 +13,7 @@
 #include "dsr/texture.hpp"
 #include "scene/accessor.hpp"
 #include "scene/image_decode.hpp"
+#include "scene/tangents.hpp"
 
 namespace dsr {
 
@@ -341,8 +342,17 @@ private:
       throw Error(where, "material " + std::to_string(p.material) + " does not exist");
     out.material = p.material;
     if (p.material < 0) ++scene_.counters.primitives_without_material;
-    if (out.material >= 0 && scene_.materials[size_t(out.material)].normal.present() && out.tangents.empty())
-      ++scene_.counters.normal_maps_without_tangents;
+    if (out.material >= 0 && scene_.materials[size_t(out.material)].normal.present() && out.tangents.empty()) {
+      const int set = scene_.materials[size_t(out.material)].normal.texcoord;
+      if (out.normals.empty() || out.texcoords[size_t(set)].empty()) {
+        ++scene_.counters.normal_maps_without_tangents; // nothing to build tangents from
+      } else {
+        TangentCounters tc;
+        generate_tangents(out, set, tc);
+        ++scene_.counters.tangents_generated;
+        scene_.counters.tangent_vertices_split += tc.vertices_split;
+      }
+    }
     for (const glm::vec3 &v : out.positions)
       if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) out.bounds.extend(v);
     return out;
