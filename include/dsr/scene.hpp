@@ -184,6 +184,9 @@ struct Scene {
 
   uint64_t triangle_count() const;
   const Material &material_of(const Primitive &p) const;
+  // The material with this index; the glTF default material for -1 or any index past the list
+  // (the G-buffer's id.mat writes 0xFFFFFFFE for it).
+  const Material &material(int64_t index) const;
 };
 
 } // namespace dsr

@@ -65,7 +65,6 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   const glm::vec3 backward = glm::normalize(glm::vec3(camera_to_world[2]));
   const bool orthographic = camera.type == ProjectionType::Orthographic;
   const bool ambient = settings.ambient != glm::vec3(0.0f);
-  static const Material default_material;
 
   const size_t tiles = size_t(grid.tiles_x) * size_t(grid.tiles_y);
   std::vector<TileCounters> tile_counters(tiles);
@@ -88,8 +87,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
             continue;
           }
           ++tc.pixels;
-          const uint32_t mat = gb.id[2][i];
-          const Material &m = mat < scene.materials.size() ? scene.materials[mat] : default_material;
+          const Material &m = scene.material(gb.id[2][i]);
           const glm::vec3 base = read3(gb, Layer::Albedo, i);
           BrdfValue<float> sum;
           if (m.unlit) {

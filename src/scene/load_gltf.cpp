@@ -42,14 +42,16 @@ uint64_t Scene::triangle_count() const {
   return n;
 }
 
-const Material &Scene::material_of(const Primitive &p) const {
+const Material &Scene::material(int64_t index) const {
   static const Material default_material = [] {
     Material m;
     m.name = "(glTF default material)";
     return m;
   }();
-  return p.material >= 0 ? materials[size_t(p.material)] : default_material;
+  return index >= 0 && size_t(index) < materials.size() ? materials[size_t(index)] : default_material;
 }
+
+const Material &Scene::material_of(const Primitive &p) const { return material(p.material); }
 
 namespace {
 
