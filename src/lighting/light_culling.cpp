@@ -74,6 +74,43 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
     const glm::vec4 p = clip_to_view * glm::vec4(x, y, z, 1.0f);
     return glm::vec3(p) / p.w;
   };
+  // Each light's conservative rectangle of tiles, from its view-space bounding box projected to
+  // the screen (the whole screen when the box reaches the near plane); tile rows then list the
+  // lights that may reach them, in light order, so a tile tests only those.
+  struct TileRect {
+    int x0, y0, x1, y1;
+  };
+  const TileRect everything{0, 0, grid.tiles_x - 1, grid.tiles_y - 1};
+  std::vector<std::vector<uint32_t>> row_lights(size_t(grid.tiles_y));
+  std::vector<TileRect> rects(bounds.size(), everything);
+  for (size_t i = 0; i < bounds.size(); ++i) {
+    const LightBounds &b = bounds[i];
+    TileRect &rect = rects[i];
+    if (!b.everywhere && b.center.z + b.radius < -camera.znear) {
+      glm::vec2 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+      for (int corner = 0; corner < 8; ++corner) {
+        const glm::vec3 p =
+            b.center + b.radius * glm::vec3((corner & 1) ? 1 : -1, (corner & 2) ? 1 : -1, (corner & 4) ? 1 : -1);
+        const glm::vec4 c = camera.projection * glm::vec4(p, 1.0f);
+        const glm::vec2 ndc = glm::vec2(c) / c.w;
+        lo = glm::min(lo, ndc);
+        hi = glm::max(hi, ndc);
+      }
+      // NDC to pixels (y down), widened by a pixel for rounding, then to tiles.
+      const float px0 = (lo.x + 1.0f) * 0.5f * float(gb.width) - 1.0f,
+                  px1 = (hi.x + 1.0f) * 0.5f * float(gb.width) + 1.0f;
+      const float py0 = (1.0f - hi.y) * 0.5f * float(gb.height) - 1.0f,
+                  py1 = (1.0f - lo.y) * 0.5f * float(gb.height) + 1.0f;
+      const auto to_tile = [&](float v, int count) {
+        return int(std::clamp(std::floor(v / float(grid.tile)), -1.0f, float(count)));
+      };
+      rect = {std::max(0, to_tile(px0, grid.tiles_x)), std::max(0, to_tile(py0, grid.tiles_y)),
+              std::min(grid.tiles_x - 1, to_tile(px1, grid.tiles_x)),
+              std::min(grid.tiles_y - 1, to_tile(py1, grid.tiles_y))};
+    }
+    for (int ty = rect.y0; ty <= rect.y1; ++ty)
+      row_lights[size_t(ty)].push_back(uint32_t(i));
+  }
   std::vector<std::vector<uint32_t>> lists(tiles);
   const float *view_depth = gb.plane(Layer::Z, 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 1), [&](const tbb::blocked_range<size_t> &r) {
@@ -111,11 +148,13 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
       box.max += slack;
       const glm::vec3 box_center = 0.5f * (box.min + box.max);
       const float box_radius = 0.5f * glm::length(box.max - box.min);
-      for (size_t i = 0; i < bounds.size(); ++i) {
+      const int tx = int(t % size_t(grid.tiles_x));
+      for (uint32_t i : row_lights[t / size_t(grid.tiles_x)]) {
+        if (tx < rects[i].x0 || tx > rects[i].x1) continue;
         const LightBounds &b = bounds[i];
         const bool reaches = b.everywhere || (sphere_meets_box(b.center, b.radius, box) &&
                                               (!b.spot || cone_meets_sphere(b, box_center, box_radius)));
-        if (reaches) lists[t].push_back(uint32_t(i));
+        if (reaches) lists[t].push_back(i);
       }
     }
   });
