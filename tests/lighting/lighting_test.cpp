@@ -11,6 +11,7 @@
 #include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/render.hpp"
+#include "scene_gen/scene_gen.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -125,6 +126,27 @@ TEST(Lighting, TiledCullingEqualsBruteForceWithFiniteRanges) {
   EXPECT_LT(tiled_stats.counters["pixel_light_evaluations"] * 4, pixels * 256);
   EXPECT_GT(std::count_if(tiled.beauty.rgba[0].begin(), tiled.beauty.rgba[0].end(), [](float v) { return v > 0; }),
             1000);
+}
+
+TEST(Lighting, TiledCullingEqualsBruteForceInTheAtrium) {
+  // Deep interiors, lights in front of, behind and crossing the near plane, seen by the scene's camera.
+  const auto file = test::temp_dir("atrium") / "atrium.gltf";
+  gen::write_atrium(file, 3, 0.2);
+  const Scene scene = load_gltf(file);
+  const std::vector<Light> lights = light_field(scene, 256, true);
+  RenderSettings s = test::settings(192, 108);
+  s.camera.gltf_camera = "0";
+  s.lights_file = lights;
+  s.lights_mode = LightsMode::Replace;
+  RenderStats tiled_stats, none_stats;
+  const RenderOutput tiled = render(scene, s, tiled_stats);
+  s.lighting.tiled_culling = false;
+  const RenderOutput none = render(scene, s, none_stats);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_EQ(tiled.beauty.rgba[size_t(c)], none.beauty.rgba[size_t(c)]) << "channel " << c;
+  EXPECT_LT(tiled_stats.counters["pixel_light_evaluations"] * 4, none_stats.counters["pixel_light_evaluations"]);
+  EXPECT_GT(std::count_if(tiled.beauty.rgba[0].begin(), tiled.beauty.rgba[0].end(), [](float v) { return v > 0; }),
+            500);
 }
 
 TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
