@@ -48,17 +48,8 @@ inline Scene make_scene(std::vector<glm::vec3> positions, std::vector<uint32_t> 
   Material m;
   m.double_sided = double_sided;
   s.materials.push_back(m);
-  Instance inst;
-  inst.world = world;
-  const glm::mat3 l(world);
-  const float det = glm::determinant(l);
-  inst.normal_matrix =
-      (det < 0 ? -1.0f : 1.0f) * glm::mat3(glm::cross(l[1], l[2]), glm::cross(l[2], l[0]), glm::cross(l[0], l[1]));
-  inst.flips_winding = det < 0;
-  inst.primitive = 0;
-  inst.world_bounds = transform_bounds(s.primitives[0].bounds, world);
-  s.instances.push_back(inst);
-  s.bounds = inst.world_bounds;
+  s.instances.push_back(make_instance(world, 0, -1, s.primitives[0].bounds));
+  s.bounds = s.instances[0].world_bounds;
   return s;
 }
 

@@ -123,6 +123,11 @@ struct Instance {
   Bounds world_bounds;
 };
 
+// The instance of `primitive` (with local bounds `bounds`) placed by world matrix `world`:
+// normal matrix = sign(det) * cofactor(world's 3x3), i.e. |det| times the inverse transpose, which
+// stays finite for singular matrices and keeps normals on the front side under mirroring.
+Instance make_instance(const glm::mat4 &world, int primitive, int node, const Bounds &bounds);
+
 enum class LightType : uint8_t { Directional, Point, Spot };
 
 // KHR_lights_punctual in world space (placed by its node; it shines down the node's -Z).

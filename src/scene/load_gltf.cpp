@@ -35,6 +35,20 @@ Bounds transform_bounds(const Bounds &b, const glm::mat4 &m) {
   return out;
 }
 
+Instance make_instance(const glm::mat4 &world, int primitive, int node, const Bounds &bounds) {
+  const glm::mat3 m(world);
+  const glm::mat3 cofactor(glm::cross(m[1], m[2]), glm::cross(m[2], m[0]), glm::cross(m[0], m[1]));
+  const float det = glm::determinant(m);
+  Instance inst;
+  inst.world = world;
+  inst.normal_matrix = (det < 0.0f ? -1.0f : 1.0f) * cofactor;
+  inst.primitive = primitive;
+  inst.node = node;
+  inst.flips_winding = det < 0.0f;
+  inst.world_bounds = transform_bounds(bounds, world);
+  return inst;
+}
+
 uint64_t Scene::triangle_count() const {
   uint64_t n = 0;
   for (const Instance &inst : instances)
@@ -116,10 +130,6 @@ glm::mat4 node_local_matrix(const tinygltf::Node &node, const std::string &where
   }
   if (node.scale.size() == 3) m = glm::scale(m, glm::vec3(node.scale[0], node.scale[1], node.scale[2]));
   return m;
-}
-
-glm::mat3 cofactor(const glm::mat3 &m) {
-  return glm::mat3(glm::cross(m[1], m[2]), glm::cross(m[2], m[0]), glm::cross(m[0], m[1]));
 }
 
 double number_or(const tinygltf::Value &obj, const char *key, double fallback) {
@@ -428,18 +438,8 @@ private:
     if (node.mesh >= 0) {
       if (size_t(node.mesh) >= model_.meshes.size())
         throw Error(where, "mesh " + std::to_string(node.mesh) + " does not exist");
-      const glm::mat3 linear(world);
-      const float det = glm::determinant(linear);
-      for (int prim : mesh_primitives(node.mesh)) {
-        Instance inst;
-        inst.world = world;
-        inst.normal_matrix = (det < 0.0f ? -1.0f : 1.0f) * cofactor(linear);
-        inst.primitive = prim;
-        inst.node = node_index;
-        inst.flips_winding = det < 0.0f;
-        inst.world_bounds = transform_bounds(scene_.primitives[size_t(prim)].bounds, world);
-        scene_.instances.push_back(inst);
-      }
+      for (int prim : mesh_primitives(node.mesh))
+        scene_.instances.push_back(make_instance(world, prim, node_index, scene_.primitives[size_t(prim)].bounds));
     }
     if (node.camera >= 0) add_camera(node, node.camera, world, where);
     if (auto it = node.extensions.find("KHR_lights_punctual"); it != node.extensions.end())
