@@ -36,8 +36,8 @@ struct GeometryCounters {
 };
 
 // The layers the G-buffer holds for a render that needs `requested` (the AOVs asked for plus what
-// shading reads): the request and the ids, less what is meaningless for the scene (no uv without
-// TEXCOORD_0, no emission when nothing emits).
+// shading reads), less what is meaningless for the scene (no uv without TEXCOORD_0, no emission
+// when nothing emits). The id planes are always allocated (GBuffer::allocate).
 LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested);
 
 // The geometry pass's working memory (clip-space vertices, triangle records, tile bins), kept

@@ -102,7 +102,12 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["height"] = s.height;
   if (a.scene) j["scene"] = *a.scene;
   if (a.camera) j["camera"] = *a.camera;
-  if (!a.eye.empty()) j["eye"] = a.eye, j["target"] = a.target, j["up"] = a.up, j["fov"] = a.fov;
+  if (!a.eye.empty()) {
+    j["eye"] = a.eye;
+    j["target"] = a.target;
+    j["up"] = a.up;
+    j["fov"] = a.fov;
+  }
   if (a.znear) j["near"] = *a.znear;
   if (a.zfar) j["far"] = *a.zfar;
   j["reversed_z"] = a.reversed_z;
@@ -114,7 +119,10 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["culling"] = a.culling;
   j["light_threshold"] = a.light_threshold;
   j["ambient"] = a.ambient;
-  if (!a.lights_file.empty()) j["lights"] = a.lights_file, j["lights_mode"] = a.lights_mode;
+  if (!a.lights_file.empty()) {
+    j["lights"] = a.lights_file;
+    j["lights_mode"] = a.lights_mode;
+  }
   return j.dump();
 }
 

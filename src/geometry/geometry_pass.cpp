@@ -16,7 +16,7 @@
 namespace dsr {
 
 LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested) {
-  LayerSet layers = requested | LayerSet{Layer::Id};
+  LayerSet layers = requested;
   bool any_uv = false, any_emission = false;
   for (const Instance &inst : scene.instances) {
     const Primitive &prim = scene.primitives[size_t(inst.primitive)];
