@@ -1,5 +1,5 @@
 // Lighting stage benchmark: light culling + shading of a 1920x1080 G-buffer of the generated
-// atrium and of Igea, with 1, 16, 256 and 4096 point lights (range = scene diagonal / 20), tiled
+// atrium and of Igea, with 1, 16, 64, 256 and 4096 point lights (range = scene diagonal / 20), tiled
 // culling versus none, 1 and 2 threads. For scale, BM_BareKernel runs a branch-free Cook-Torrance
 // loop over structure-of-arrays inputs (what the compiler auto-vectorizes) in the same run.
 //
@@ -172,11 +172,11 @@ void BM_BareKernel(benchmark::State &state) {
 
 BENCHMARK(BM_BareKernel)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Shading, Igea, std::string("Igea"))
-    ->ArgsProduct({{1, 16, 256, 4096}, {1, 0}, {1, 2}})
+    ->ArgsProduct({{1, 16, 64, 256, 4096}, {1, 0}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Shading, Atrium, std::string("atrium"))
-    ->ArgsProduct({{1, 16, 256, 4096}, {1, 0}, {1, 2}})
+    ->ArgsProduct({{1, 16, 64, 256, 4096}, {1, 0}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
