@@ -19,11 +19,16 @@ include(GNUInstallDirs)
 include(cmake/DsrDependencies.cmake)
 find_package(CLI11 REQUIRED)
 
-add_library(dsr_warnings INTERFACE)
-target_compile_options(dsr_warnings INTERFACE -Wall -Wextra ${DSR_ARCH_FLAGS})
+add_library(dsr_build_options INTERFACE)
+# -fno-math-errno and -fno-trapping-math change no result (dsr reads neither errno nor the
+# floating-point exception flags); they let the compiler vectorize loops with sqrt and selects.
+target_compile_options(dsr_build_options INTERFACE -Wall -Wextra -fno-math-errno -fno-trapping-math ${DSR_ARCH_FLAGS})
+# Highway targets below the x86-64-v3 baseline could never run, and would differ in their last bits
+# (no FMA); the lighting kernel is compiled for AVX2 and AVX-512 only.
+target_compile_definitions(dsr_build_options INTERFACE "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   # GCC 12 reports std::string concatenation as overlapping memcpy at -O3 (GCC bug 105651).
-  target_compile_options(dsr_warnings INTERFACE -Wno-restrict)
+  target_compile_options(dsr_build_options INTERFACE -Wno-restrict)
 endif()
 
 add_library(dsr
@@ -44,6 +49,7 @@ add_library(dsr
   src/lighting/lights.cpp
   src/lighting/light_culling.cpp
   src/lighting/lighting_pass.cpp
+  src/lighting/shade_kernel.cpp
   src/render/render.cpp
 )
 add_library(dsr::dsr ALIAS dsr)
@@ -54,20 +60,20 @@ target_include_directories(dsr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(dsr PRIVATE DSR_VERSION="${PROJECT_VERSION}")
 target_link_libraries(dsr
   PUBLIC glm::glm
-  PRIVATE $<BUILD_INTERFACE:dsr_warnings> TBB::tbb OpenEXR::OpenEXR PkgConfig::OpenImageIO
+  PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy OpenEXR::OpenEXR PkgConfig::OpenImageIO
           TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp)
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(dsr_cli PRIVATE dsr dsr_warnings nlohmann_json::nlohmann_json)
+target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)
 target_link_libraries(dsr_cli PRIVATE CLI11::CLI11)
 
 add_library(dsr_scene_gen STATIC tools/scene_gen/scene_gen.cpp)
 target_include_directories(dsr_scene_gen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-target_link_libraries(dsr_scene_gen PUBLIC glm::glm PRIVATE dsr_warnings nlohmann_json::nlohmann_json)
+target_link_libraries(dsr_scene_gen PUBLIC glm::glm PRIVATE dsr_build_options nlohmann_json::nlohmann_json)
 add_executable(dsr-gen tools/dsr_gen.cpp)
-target_link_libraries(dsr-gen PRIVATE dsr_scene_gen dsr_warnings CLI11::CLI11)
+target_link_libraries(dsr-gen PRIVATE dsr_scene_gen dsr_build_options CLI11::CLI11)
 
 install(TARGETS dsr EXPORT dsrTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,8 +1,8 @@
 find_package(benchmark REQUIRED)
 add_executable(geometry_pass_bench geometry_pass_bench.cpp)
-target_link_libraries(geometry_pass_bench PRIVATE dsr dsr_scene_gen dsr_warnings benchmark::benchmark TBB::tbb)
+target_link_libraries(geometry_pass_bench PRIVATE dsr dsr_scene_gen dsr_build_options benchmark::benchmark TBB::tbb)
 target_compile_definitions(geometry_pass_bench PRIVATE DSR_DEFAULT_SCENES_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes")
 
 add_executable(shading_bench shading_bench.cpp)
-target_link_libraries(shading_bench PRIVATE dsr dsr_scene_gen dsr_warnings benchmark::benchmark TBB::tbb)
+target_link_libraries(shading_bench PRIVATE dsr dsr_scene_gen dsr_build_options benchmark::benchmark TBB::tbb)
 target_compile_definitions(shading_bench PRIVATE DSR_DEFAULT_SCENES_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes")

@@ -8,7 +8,7 @@ target_compile_definitions(dsr_test_util INTERFACE
   DSR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DSR_CLI="$<TARGET_FILE:dsr_cli>"
   DSR_GEN="$<TARGET_FILE:dsr-gen>")
-target_link_libraries(dsr_test_util INTERFACE dsr dsr_scene_gen dsr_warnings GTest::gtest_main TBB::tbb
+target_link_libraries(dsr_test_util INTERFACE dsr dsr_scene_gen dsr_build_options GTest::gtest_main TBB::tbb
   OpenEXR::OpenEXR nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF)
 
 function(dsr_test name)
@@ -30,6 +30,8 @@ dsr_test(exr_output_test output/exr_output_test.cpp)
 dsr_test(render_test app/render_test.cpp)
 dsr_test(shading_test shading/shading_test.cpp)
 dsr_test(lighting_test lighting/lighting_test.cpp)
+dsr_test(shade_kernel_test lighting/shade_kernel_test.cpp)
+target_link_libraries(shade_kernel_test PRIVATE hwy::hwy)
 
 # find_package(dsr) from another project, against an install of this build.
 add_test(NAME InstalledPackage.FindPackageAndLink

@@ -60,6 +60,10 @@ struct ShadedImage {
   std::vector<uint32_t> lights;               // when lights_layer
 };
 
+// The Highway target shade() runs on this CPU ("AVX2", "AVX3" for AVX-512); the output is the
+// same on every target.
+const char *shading_simd_target();
+
 // The G-buffer layers shading reads.
 LayerSet lighting_inputs(const LightingSettings &settings);
 

@@ -19,6 +19,7 @@ struct RenderStats {
   std::map<std::string, StageTime> stages;
   std::map<std::string, uint64_t> counters;
   std::map<std::string, double> measures; // non-integer statistics (averages, ratios)
+  std::map<std::string, std::string> run; // how the render ran (e.g. the SIMD target)
 
   void add(const std::string &counter, uint64_t value) { counters[counter] += value; }
   std::string to_json() const;

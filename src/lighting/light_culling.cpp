@@ -111,59 +111,102 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
     for (int ty = rect.y0; ty <= rect.y1; ++ty)
       row_lights[size_t(ty)].push_back(uint32_t(i));
   }
-  std::vector<std::vector<uint32_t>> lists(tiles);
+  // Each tile's view-space box between its nearest and farthest visible depth.
+  struct TileBox {
+    bool visible = false;
+    Box box;
+    glm::vec3 center{0.0f};
+    float radius = 0.0f;
+  };
+  std::vector<TileBox> boxes(tiles);
   const float *view_depth = gb.plane(Layer::Z, 0);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 1), [&](const tbb::blocked_range<size_t> &r) {
-    for (size_t t = r.begin(); t != r.end(); ++t) {
-      const int x0 = int(t % size_t(grid.tiles_x)) * grid.tile, y0 = int(t / size_t(grid.tiles_x)) * grid.tile;
-      const int x1 = std::min(x0 + grid.tile, gb.width), y1 = std::min(y0 + grid.tile, gb.height);
-      float zmin = std::numeric_limits<float>::infinity(), zmax = -zmin;
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-          if (!gb.covered(i)) continue;
-          zmin = std::min(zmin, view_depth[i]);
-          zmax = std::max(zmax, view_depth[i]);
-        }
-      if (!(zmin <= zmax)) continue; // nothing visible: nothing to shade
-      // The tile's view-space box: its four corner rays between the two depths.
-      Box box;
-      for (int corner = 0; corner < 4; ++corner) {
-        const float px = float((corner & 1) ? x1 : x0), py = float((corner & 2) ? y1 : y0);
-        const float nx = 2.0f * px / float(gb.width) - 1.0f, ny = 1.0f - 2.0f * py / float(gb.height);
-        // Two points of the corner's ray; NDC depths 0.25 and 0.75 are finite for finite,
-        // infinite and reversed projections alike.
-        const glm::vec3 a = unproject(nx, ny, 0.25f), b = unproject(nx, ny, 0.75f);
-        for (float depth : {zmin, zmax}) {
-          // The point of the ray a + s (b - a) at view depth -z = depth.
-          const float s = (-depth - a.z) / (b.z - a.z);
-          const glm::vec3 p = a + s * (b - a);
-          box.min = glm::min(box.min, p);
-          box.max = glm::max(box.max, p);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(grid.tiles_y), 1), [&](const tbb::blocked_range<size_t> &r) {
+    std::vector<float> zmin(size_t(grid.tiles_x)), zmax(size_t(grid.tiles_x));
+    for (size_t ty = r.begin(); ty != r.end(); ++ty) {
+      const int y0 = int(ty) * grid.tile, y1 = std::min(y0 + grid.tile, gb.height);
+      // Whole image rows, in memory order. Sky pixels hold depth +infinity (the clear value): they
+      // lower no bound and raise none.
+      std::fill(zmin.begin(), zmin.end(), std::numeric_limits<float>::infinity());
+      std::fill(zmax.begin(), zmax.end(), -std::numeric_limits<float>::infinity());
+      for (int y = y0; y < y1; ++y) {
+        const float *row = view_depth + size_t(y) * size_t(gb.width);
+        for (int tx = 0; tx < grid.tiles_x; ++tx) {
+          float lo = zmin[size_t(tx)], hi = zmax[size_t(tx)];
+          for (int x = tx * grid.tile; x < std::min((tx + 1) * grid.tile, gb.width); ++x) {
+            const float z = row[x];
+            lo = std::min(lo, z);
+            hi = std::max(hi, z < std::numeric_limits<float>::infinity() ? z : -std::numeric_limits<float>::infinity());
+          }
+          zmin[size_t(tx)] = lo;
+          zmax[size_t(tx)] = hi;
         }
       }
-      // Slack for the float rounding of the corners: a tile must never lose a light that reaches it.
-      const glm::vec3 slack = 1e-4f * (glm::abs(box.min) + glm::abs(box.max)) + 1e-6f;
-      box.min -= slack;
-      box.max += slack;
-      const glm::vec3 box_center = 0.5f * (box.min + box.max);
-      const float box_radius = 0.5f * glm::length(box.max - box.min);
-      const int tx = int(t % size_t(grid.tiles_x));
-      for (uint32_t i : row_lights[t / size_t(grid.tiles_x)]) {
-        if (tx < rects[i].x0 || tx > rects[i].x1) continue;
-        const LightBounds &b = bounds[i];
-        const bool reaches = b.everywhere || (sphere_meets_box(b.center, b.radius, box) &&
-                                              (!b.spot || cone_meets_sphere(b, box_center, box_radius)));
-        if (reaches) lists[t].push_back(i);
+      for (int tx = 0; tx < grid.tiles_x; ++tx) {
+        if (!(zmin[size_t(tx)] <= zmax[size_t(tx)])) continue; // nothing visible: nothing to shade
+        TileBox &tile = boxes[ty * size_t(grid.tiles_x) + size_t(tx)];
+        // The tile's four corner rays between the two depths.
+        const int x0 = tx * grid.tile, x1 = std::min(x0 + grid.tile, gb.width);
+        for (int corner = 0; corner < 4; ++corner) {
+          const float px = float((corner & 1) ? x1 : x0), py = float((corner & 2) ? y1 : y0);
+          const float nx = 2.0f * px / float(gb.width) - 1.0f, ny = 1.0f - 2.0f * py / float(gb.height);
+          // Two points of the corner's ray; NDC depths 0.25 and 0.75 are finite for finite,
+          // infinite and reversed projections alike.
+          const glm::vec3 a = unproject(nx, ny, 0.25f), b = unproject(nx, ny, 0.75f);
+          for (float depth : {zmin[size_t(tx)], zmax[size_t(tx)]}) {
+            // The point of the ray a + s (b - a) at view depth -z = depth.
+            const float s = (-depth - a.z) / (b.z - a.z);
+            const glm::vec3 p = a + s * (b - a);
+            tile.box.min = glm::min(tile.box.min, p);
+            tile.box.max = glm::max(tile.box.max, p);
+          }
+        }
+        // Slack for the float rounding of the corners: a tile must never lose a light that reaches it.
+        const glm::vec3 slack = 1e-4f * (glm::abs(tile.box.min) + glm::abs(tile.box.max)) + 1e-6f;
+        tile.box.min -= slack;
+        tile.box.max += slack;
+        tile.visible = true;
+        tile.center = 0.5f * (tile.box.min + tile.box.max);
+        tile.radius = 0.5f * glm::length(tile.box.max - tile.box.min);
       }
     }
   });
+  // Per tile row: each light tests only the tiles of its rectangle, lights in order, so every
+  // tile's list comes out in light order; a stable sort by tile then makes the row's CSR lists.
+  std::vector<std::vector<uint32_t>> row_offsets(size_t(grid.tiles_y)), row_lists(size_t(grid.tiles_y));
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(grid.tiles_y), 1), [&](const tbb::blocked_range<size_t> &r) {
+    std::vector<std::pair<uint32_t, uint32_t>> hits; // (tile x, light)
+    for (size_t ty = r.begin(); ty != r.end(); ++ty) {
+      hits.clear();
+      for (uint32_t i : row_lights[ty]) {
+        const LightBounds &b = bounds[i];
+        for (int tx = rects[i].x0; tx <= rects[i].x1; ++tx) {
+          const TileBox &tb = boxes[ty * size_t(grid.tiles_x) + size_t(tx)];
+          if (!tb.visible) continue;
+          const bool reaches = b.everywhere || (sphere_meets_box(b.center, b.radius, tb.box) &&
+                                                (!b.spot || cone_meets_sphere(b, tb.center, tb.radius)));
+          if (reaches) hits.emplace_back(uint32_t(tx), i);
+        }
+      }
+      std::vector<uint32_t> &offsets = row_offsets[ty];
+      offsets.assign(size_t(grid.tiles_x) + 1, 0);
+      for (const auto &[tx, light] : hits)
+        ++offsets[tx + 1];
+      for (size_t tx = 0; tx < size_t(grid.tiles_x); ++tx)
+        offsets[tx + 1] += offsets[tx];
+      std::vector<uint32_t> &list = row_lists[ty];
+      list.resize(hits.size());
+      std::vector<uint32_t> cursor(offsets.begin(), offsets.end() - 1);
+      for (const auto &[tx, light] : hits)
+        list[cursor[tx]++] = light;
+    }
+  });
   grid.offsets.assign(tiles + 1, 0);
-  for (size_t t = 0; t < tiles; ++t)
-    grid.offsets[t + 1] = grid.offsets[t] + uint32_t(lists[t].size());
-  grid.lights.reserve(grid.offsets.back());
-  for (const auto &list : lists)
-    grid.lights.insert(grid.lights.end(), list.begin(), list.end());
+  for (size_t ty = 0; ty < size_t(grid.tiles_y); ++ty) {
+    const uint32_t base = grid.offsets[ty * size_t(grid.tiles_x)];
+    for (size_t tx = 0; tx < size_t(grid.tiles_x); ++tx)
+      grid.offsets[ty * size_t(grid.tiles_x) + tx + 1] = base + row_offsets[ty][tx + 1];
+    grid.lights.insert(grid.lights.end(), row_lists[ty].begin(), row_lists[ty].end());
+  }
   return grid;
 }
 

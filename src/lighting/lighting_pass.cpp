@@ -1,10 +1,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include <hwy/aligned_allocator.h>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "dsr/lighting_pass.hpp"
+#include "lighting/shade_kernel.hpp"
 
 namespace dsr {
 
@@ -40,7 +43,45 @@ struct TileCounters {
   uint64_t pixels = 0, evaluations = 0, nonfinite = 0;
 };
 
+// One tile's lit samples as the kernel reads them, reused from tile to tile by each thread.
+struct TileScratch {
+  static constexpr int kInputs = 14, kOutputs = 6;
+  size_t capacity = 0;
+  hwy::AlignedFreeUniquePtr<float[]> storage; // (kInputs + kOutputs) planes of `capacity` floats, vector-aligned
+  std::vector<uint32_t> pixel;
+
+  float *plane(int k) { return storage.get() + size_t(k) * capacity; }
+
+  kernel::SampleBlock block(size_t count) {
+    kernel::SampleBlock b;
+    b.count = count;
+    for (int c = 0; c < 3; ++c) {
+      b.position[c] = plane(c);
+      b.normal[c] = plane(3 + c);
+      b.to_eye[c] = plane(6 + c);
+      b.base_color[c] = plane(9 + c);
+      b.diffuse[c] = plane(kInputs + c);
+      b.specular[c] = plane(kInputs + 3 + c);
+    }
+    b.metallic = plane(12);
+    b.perceptual_roughness = plane(13);
+    return b;
+  }
+
+  void reserve(size_t pixels) {
+    const size_t padded = (pixels + kernel::kMaxLanes - 1) / kernel::kMaxLanes * kernel::kMaxLanes;
+    if (padded <= capacity) return;
+    capacity = padded;
+    const size_t floats = size_t(kInputs + kOutputs) * capacity;
+    storage = hwy::AllocateAligned<float>(floats);
+    std::fill_n(storage.get(), floats, 0.0f); // padding lanes hold finite values
+    pixel.resize(capacity);
+  }
+};
+
 } // namespace
+
+const char *shading_simd_target() { return kernel::shade_block_target(); }
 
 void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const std::vector<Light> &lights,
            const LightGrid &grid, const LightingSettings &settings, ShadedImage &out, LightingCounters &counters) {
@@ -56,72 +97,108 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   }
   out.lights.resize(settings.lights_layer ? n : 0);
 
-  std::vector<PunctualLight<float>> punctual;
-  punctual.reserve(lights.size());
+  std::vector<kernel::KernelLight> kernel_lights;
+  kernel_lights.reserve(lights.size());
   for (const Light &l : lights)
-    punctual.push_back(to_punctual(l));
+    kernel_lights.push_back(kernel::make_kernel_light(to_punctual(l)));
   const glm::mat4 camera_to_world = glm::inverse(camera.world_to_camera);
   const glm::vec3 eye(camera_to_world[3]);
   const glm::vec3 backward = glm::normalize(glm::vec3(camera_to_world[2]));
   const bool orthographic = camera.type == ProjectionType::Orthographic;
   const bool ambient = settings.ambient != glm::vec3(0.0f);
+  const bool emission = gb.layers.contains(Layer::Emission);
+  const bool any_unlit =
+      std::any_of(scene.materials.begin(), scene.materials.end(), [](const Material &m) { return m.unlit; });
 
   const size_t tiles = size_t(grid.tiles_x) * size_t(grid.tiles_y);
   std::vector<TileCounters> tile_counters(tiles);
+  std::vector<const float *> prefetched;
+  for (Layer layer : {Layer::P, Layer::N, Layer::Albedo})
+    for (int c = 0; c < 3; ++c)
+      prefetched.push_back(gb.plane(layer, c));
+  prefetched.push_back(gb.plane(Layer::Metallic, 0));
+  prefetched.push_back(gb.plane(Layer::Roughness, 0));
+  tbb::enumerable_thread_specific<TileScratch> scratches;
+  auto write = [&](size_t i, const glm::vec3 &diffuse, const glm::vec3 &specular, float coverage, uint32_t count) {
+    for (int c = 0; c < 3; ++c) {
+      out.rgba[size_t(c)][i] = diffuse[c] + specular[c];
+      if (settings.split_layers) {
+        out.diffuse[size_t(c)][i] = diffuse[c];
+        out.specular[size_t(c)][i] = specular[c];
+      }
+    }
+    out.rgba[3][i] = coverage;
+    if (settings.lights_layer) out.lights[i] = count;
+  };
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 1), [&](const tbb::blocked_range<size_t> &r) {
+    TileScratch &scratch = scratches.local();
+    scratch.reserve(size_t(grid.tile) * size_t(grid.tile));
     for (size_t t = r.begin(); t != r.end(); ++t) {
       TileCounters &tc = tile_counters[t];
       const uint32_t *list = grid.lights.data() + grid.offsets[t];
       const uint32_t list_size = grid.offsets[t + 1] - grid.offsets[t];
       const int x0 = int(t % size_t(grid.tiles_x)) * grid.tile, y0 = int(t / size_t(grid.tiles_x)) * grid.tile;
       const int x1 = std::min(x0 + grid.tile, gb.width), y1 = std::min(y0 + grid.tile, gb.height);
+      // Sky and unlit pixels are written here; lit ones are gathered for the kernel.
+      size_t lit = 0;
+      // The next tile's rows of every plane read or written here: one cache line per row per
+      // plane, rows a whole image row apart, a pattern the hardware prefetcher misses.
+      if (t + 1 < tiles) {
+        const size_t next_x = ((t + 1) % size_t(grid.tiles_x)) * size_t(grid.tile);
+        const size_t next_y = ((t + 1) / size_t(grid.tiles_x)) * size_t(grid.tile);
+        for (size_t y = next_y; y < std::min(next_y + size_t(grid.tile), size_t(gb.height)); ++y) {
+          const size_t i = y * size_t(gb.width) + next_x;
+          __builtin_prefetch(&gb.id[1][i]);
+          for (const float *plane : prefetched)
+            __builtin_prefetch(plane + i);
+          for (auto &plane : out.rgba)
+            __builtin_prefetch(&plane[i], 1);
+        }
+      }
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
           const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-          if (!gb.covered(i)) { // sky: nothing to shade
-            for (auto &plane : out.rgba)
-              plane[i] = 0.0f;
-            for (int c = 0; c < 3 && settings.split_layers; ++c)
-              out.diffuse[size_t(c)][i] = out.specular[size_t(c)][i] = 0.0f;
-            if (settings.lights_layer) out.lights[i] = 0u;
+          if (!gb.covered(i)) {
+            write(i, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 0u);
             continue;
           }
           ++tc.pixels;
-          const Material &m = scene.material(gb.id[2][i]);
           const glm::vec3 base = read3(gb, Layer::Albedo, i);
-          BrdfValue<float> sum;
-          if (m.unlit) {
-            sum.diffuse = base; // KHR_materials_unlit: the base color is the result
-          } else {
-            SurfaceSample<float> s;
-            s.position = read3(gb, Layer::P, i);
-            s.normal = read3(gb, Layer::N, i);
-            s.to_eye = orthographic ? backward : glm::normalize(eye - s.position);
-            s.base_color = base;
-            s.metallic = gb.plane(Layer::Metallic, 0)[i];
-            s.perceptual_roughness = gb.plane(Layer::Roughness, 0)[i];
-            for (uint32_t k = 0; k < list_size; ++k) {
-              const LightContribution<float> c = evaluate_light(s, punctual[list[k]], settings.mix);
-              sum.diffuse += c.radiance.diffuse;
-              sum.specular += c.radiance.specular;
-              tc.nonfinite += c.nonfinite;
-            }
-            tc.evaluations += list_size;
-            if (gb.layers.contains(Layer::Emission)) sum.diffuse += read3(gb, Layer::Emission, i);
-            if (ambient)
-              sum.diffuse += settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (base * (1.0f - s.metallic));
+          if (any_unlit && scene.material(gb.id[2][i]).unlit) { // KHR_materials_unlit: the base color is the result
+            write(i, base, glm::vec3(0.0f), 1.0f, 0u);
+            continue;
           }
-          const glm::vec3 total = sum.total();
+          const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
+          const glm::vec3 v = orthographic ? backward : glm::normalize(eye - p);
           for (int c = 0; c < 3; ++c) {
-            out.rgba[size_t(c)][i] = total[c];
-            if (settings.split_layers) {
-              out.diffuse[size_t(c)][i] = sum.diffuse[c];
-              out.specular[size_t(c)][i] = sum.specular[c];
-            }
+            scratch.plane(c)[lit] = p[c];
+            scratch.plane(3 + c)[lit] = nrm[c];
+            scratch.plane(6 + c)[lit] = v[c];
+            scratch.plane(9 + c)[lit] = base[c];
           }
-          out.rgba[3][i] = 1.0f;
-          if (settings.lights_layer) out.lights[i] = m.unlit ? 0u : list_size;
+          scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
+          scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
+          scratch.pixel[lit] = uint32_t(i);
+          ++lit;
         }
+      if (lit == 0) continue;
+      tc.nonfinite += kernel::shade_block(scratch.block(lit), kernel_lights.data(), list, list_size, settings.mix);
+      tc.evaluations += uint64_t(lit) * list_size;
+      for (size_t k = 0; k < lit; ++k) {
+        const size_t i = scratch.pixel[k];
+        glm::vec3 diffuse, specular;
+        for (int c = 0; c < 3; ++c) {
+          diffuse[c] = scratch.plane(TileScratch::kInputs + c)[k];
+          specular[c] = scratch.plane(TileScratch::kInputs + 3 + c)[k];
+        }
+        if (emission) diffuse += read3(gb, Layer::Emission, i);
+        if (ambient) {
+          const float metallic = scratch.plane(12)[k];
+          diffuse +=
+              settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (read3(gb, Layer::Albedo, i) * (1.0f - metallic));
+        }
+        write(i, diffuse, specular, 1.0f, list_size);
+      }
     }
   });
 

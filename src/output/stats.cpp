@@ -39,6 +39,9 @@ std::string RenderStats::to_json() const {
     j["counters"][name] = v;
   for (const auto &[name, v] : measures)
     j["counters"][name] = v;
+  j["run"] = nlohmann::ordered_json::object();
+  for (const auto &[name, v] : run)
+    j["run"][name] = v;
   return j.dump(2);
 }
 

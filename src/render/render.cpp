@@ -26,6 +26,7 @@ void add_geometry_counters(RenderStats &stats, const GeometryCounters &c) {
   stats.add("samples_alpha_discarded", c.samples_alpha_discarded);
   stats.add("blend_primitives_deferred", c.blend_primitives_deferred);
   stats.add("nonfinite_replaced", c.nonfinite_replaced);
+  stats.run["shading_simd_target"] = shading_simd_target();
 }
 
 void add_load_counters(RenderStats &stats, const LoadCounters &c) {
@@ -43,6 +44,7 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
   stats.add("pixels_shaded", c.pixels_shaded);
   stats.add("pixel_light_evaluations", c.pixel_light_evaluations);
   stats.add("nonfinite_replaced", c.nonfinite_replaced);
+  stats.run["shading_simd_target"] = shading_simd_target();
 }
 
 } // namespace

@@ -94,6 +94,8 @@ TEST(Cli, DefaultSceneRendersToExrPngAndStats) {
                           "pixels_covered", "nonfinite_replaced", "threads"})
     EXPECT_TRUE(stats["counters"].contains(key)) << key;
   EXPECT_EQ(stats["counters"]["triangles_submitted"], 2846);
+  const std::string target = stats["run"]["shading_simd_target"];
+  EXPECT_TRUE(target == "AVX2" || target == "AVX3") << target;
 }
 
 TEST(Cli, ThreadCountDoesNotChangeTheFile) {

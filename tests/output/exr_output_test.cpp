@@ -1,4 +1,5 @@
 // EXR files written by dsr, read back with OpenEXR: exact channel set, types and values.
+#include <array>
 #include <limits>
 #include <map>
 
@@ -17,12 +18,15 @@ namespace {
 
 constexpr int W = 40, H = 30;
 
-// A quad at z = -5 facing the camera at the origin, covering the centre of the view only.
+// A quad at z = -5 facing the camera at the origin, covering the centre of the view only. Unlit
+// unless `shading_layers`: then a dielectric lit by the default light, with the diffuse, specular
+// and lights layers.
 std::filesystem::path write_plane(LayerSet aovs, bool half, const std::string &name, bool shading_layers = false) {
   Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {-1, 1, -5}, {1, 1, -5}}, {0, 1, 2, 1, 3, 2});
   scene.materials[0].base_color_factor = glm::vec4(0.25f, 0.5f, 0.75f, 1.0f);
   scene.materials[0].roughness_factor = 0.3f;
-  scene.materials[0].unlit = true; // the beauty is then the base color, exactly
+  scene.materials[0].metallic_factor = 0.0f;
+  scene.materials[0].unlit = !shading_layers; // unlit: the beauty is the base color, exactly
   RenderSettings s = test::settings(W, H);
   s.camera.eye = glm::vec3(0, 0, 0);
   s.camera.target = glm::vec3(0, 0, -1);
@@ -108,14 +112,34 @@ TEST(ExrOutput, ShadingLayersAddUpToTheBeauty) {
   for (const char *name : {"diffuse.R", "diffuse.G", "diffuse.B", "specular.R", "specular.G", "specular.B"})
     EXPECT_EQ(channels.at(name), Imf::FLOAT) << name;
   EXPECT_EQ(channels.at("lights"), Imf::UINT);
-  const auto red = read_channel<float>(in, "R", Imf::FLOAT);
-  const auto diffuse = read_channel<float>(in, "diffuse.R", Imf::FLOAT);
-  const auto specular = read_channel<float>(in, "specular.R", Imf::FLOAT);
+  const auto alpha = read_channel<float>(in, "A", Imf::FLOAT);
   const auto lights = read_channel<uint32_t>(in, "lights", Imf::UINT);
-  const size_t centre = size_t(H / 2 * W + W / 2);
-  EXPECT_FLOAT_EQ(red[centre], diffuse[centre] + specular[centre]);
-  EXPECT_EQ(lights[centre], 0u); // unlit material: no light evaluated
-  EXPECT_EQ(lights[0], 0u);      // sky
+  std::array<std::vector<float>, 3> beauty, diffuse, specular;
+  for (int c = 0; c < 3; ++c) {
+    beauty[size_t(c)] = read_channel<float>(in, std::string(1, "RGB"[c]).c_str(), Imf::FLOAT);
+    diffuse[size_t(c)] = read_channel<float>(in, (std::string("diffuse.") + "RGB"[c]).c_str(), Imf::FLOAT);
+    specular[size_t(c)] = read_channel<float>(in, (std::string("specular.") + "RGB"[c]).c_str(), Imf::FLOAT);
+  }
+  int lit = 0;
+  for (size_t i = 0; i < size_t(W) * H; ++i) {
+    if (alpha[i] == 0.0f) { // sky
+      EXPECT_EQ(lights[i], 0u);
+      EXPECT_EQ(beauty[0][i], 0.0f);
+      continue;
+    }
+    ++lit;
+    EXPECT_EQ(lights[i], 1u) << "the default light, at pixel " << i;
+    for (int c = 0; c < 3; ++c)
+      EXPECT_EQ(beauty[size_t(c)][i], diffuse[size_t(c)][i] + specular[size_t(c)][i]) << "pixel " << i;
+    // The diffuse half follows the base color (0.25, 0.5, 0.75) under a white light; a dielectric's
+    // specular half is the same in every channel.
+    EXPECT_GT(diffuse[0][i], 0.0f);
+    EXPECT_NEAR(diffuse[0][i] / diffuse[2][i], 1.0f / 3.0f, 1e-6f);
+    EXPECT_NEAR(diffuse[1][i] / diffuse[2][i], 2.0f / 3.0f, 1e-6f);
+    EXPECT_GT(specular[0][i], 0.0f);
+    EXPECT_EQ(specular[0][i], specular[2][i]);
+  }
+  EXPECT_GT(lit, 0);
 }
 
 TEST(ExrOutput, NoTemporaryFileIsLeftBehind) {

@@ -1,0 +1,232 @@
+// Compiled once per Highway target (foreach_target.h re-includes this file).
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "lighting/shade_kernel.cpp"
+#include <hwy/foreach_target.h> // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include "lighting/shade_kernel.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace dsr::kernel::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using D = hn::ScalableTag<float>;
+using V = hn::Vec<D>;
+
+// The per-sample terms that do not depend on the light.
+struct Surface {
+  V n[3], v[3];
+  V base[3];
+  V metallic;
+  V alpha, alpha2;
+  V NoV;
+  V lambda_v; // sqrt(NoV^2 (1 - alpha^2) + alpha^2), the view half of V_SmithGGXCorrelated
+};
+
+HWY_INLINE V dot3(const V a[3], const V b[3]) {
+  return hn::MulAdd(a[2], b[2], hn::MulAdd(a[1], b[1], hn::Mul(a[0], b[0])));
+}
+
+// D_GGX(NoH, |N x H|^2, alpha) of shading.hpp.
+HWY_INLINE V d_ggx(V NoH, V NxH_squared, V alpha) {
+  const D d;
+  const V a = hn::Mul(NoH, alpha);
+  const V k = hn::Div(alpha, hn::MulAdd(a, a, NxH_squared));
+  return hn::Mul(hn::Mul(k, k), hn::Set(d, 1.0f / kPi<float>));
+}
+
+// V_SmithGGXCorrelated of shading.hpp with its NoV half precomputed.
+HWY_INLINE V v_smith_ggx_correlated(const Surface &s, V NoL) {
+  const D d;
+  const V one_minus_a2 = hn::Sub(hn::Set(d, 1.0f), s.alpha2);
+  const V lambda_l = hn::Sqrt(hn::MulAdd(hn::Mul(NoL, NoL), one_minus_a2, s.alpha2));
+  const V denominator = hn::MulAdd(s.NoV, lambda_l, hn::Mul(NoL, s.lambda_v));
+  return hn::IfThenElseZero(hn::Gt(denominator, hn::Zero(d)), hn::Div(hn::Set(d, 0.5f), denominator));
+}
+
+// (1 - VoH)^5, the Schlick weight of F_Schlick.
+HWY_INLINE V schlick_weight(V VoH) {
+  const D d;
+  const V x = hn::Sub(hn::Set(d, 1.0f), VoH);
+  const V x2 = hn::Mul(x, x);
+  return hn::Mul(hn::Mul(x2, x2), x);
+}
+
+template <MaterialMix kMix>
+uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size) {
+  const D d;
+  const size_t lanes = hn::Lanes(d);
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  uint64_t nonfinite = 0;
+  for (size_t i = 0; i < block.count; i += lanes) {
+    Surface s;
+    for (int c = 0; c < 3; ++c) {
+      s.n[c] = hn::Load(d, block.normal[c] + i);
+      s.v[c] = hn::Load(d, block.to_eye[c] + i);
+      s.base[c] = hn::Load(d, block.base_color[c] + i);
+    }
+    V p[3];
+    for (int c = 0; c < 3; ++c)
+      p[c] = hn::Load(d, block.position[c] + i);
+    s.metallic = hn::Load(d, block.metallic + i);
+    const V r = hn::Clamp(hn::Load(d, block.perceptual_roughness + i), hn::Set(d, kMinPerceptualRoughness<float>), one);
+    s.alpha = hn::Mul(r, r);
+    s.alpha2 = hn::Mul(s.alpha, s.alpha);
+    s.NoV = hn::Max(dot3(s.n, s.v), hn::Set(d, kMinNoV<float>));
+    s.lambda_v = hn::Sqrt(hn::MulAdd(hn::Mul(s.NoV, s.NoV), hn::Sub(one, s.alpha2), s.alpha2));
+    const auto valid = hn::FirstN(d, block.count - i);
+
+    V diffuse[3] = {zero, zero, zero}, specular[3] = {zero, zero, zero};
+    for (size_t k = 0; k < list_size; ++k) {
+      const KernelLight &light = lights[list[k]];
+      V l[3];
+      V attenuation = one;
+      auto reached = hn::FirstN(d, lanes);
+      if (light.type == PunctualType::Directional) {
+        for (int c = 0; c < 3; ++c)
+          l[c] = hn::Set(d, light.to_light[c]);
+      } else {
+        V to_light[3];
+        for (int c = 0; c < 3; ++c)
+          to_light[c] = hn::Sub(hn::Set(d, light.position[c]), p[c]);
+        const V d2 = dot3(to_light, to_light);
+        const V distance = hn::Sqrt(d2);
+        reached = hn::Gt(distance, zero); // the light is at the sample: no direction to light from
+        const V inv_distance = hn::Div(one, distance);
+        for (int c = 0; c < 3; ++c)
+          l[c] = hn::Mul(to_light[c], inv_distance);
+        // inverse_square()
+        attenuation = hn::Div(one, hn::Max(d2, hn::Set(d, kMinDistanceSquared<float>)));
+        if (light.inv_range > 0.0f) { // range_window()
+          const V q = hn::Mul(distance, hn::Set(d, light.inv_range));
+          const V q2 = hn::Mul(q, q);
+          attenuation = hn::Mul(attenuation, hn::Clamp(hn::NegMulAdd(q2, q2, one), zero, one));
+        }
+        if (light.type == PunctualType::Spot) { // spot_factor()
+          const V direction[3] = {hn::Set(d, light.direction[0]), hn::Set(d, light.direction[1]),
+                                  hn::Set(d, light.direction[2])};
+          const V cos_angle = hn::Neg(dot3(l, direction));
+          const V t =
+              hn::Clamp(hn::MulAdd(cos_angle, hn::Set(d, light.spot_scale), hn::Set(d, light.spot_offset)), zero, one);
+          attenuation = hn::Mul(attenuation, hn::Mul(t, t));
+        }
+      }
+      // brdf_angles()
+      const V NoL = dot3(s.n, l);
+      reached = hn::And(reached, hn::And(hn::Gt(NoL, zero), hn::Gt(attenuation, zero)));
+      if (hn::AllFalse(d, reached)) continue;
+      V h[3];
+      for (int c = 0; c < 3; ++c)
+        h[c] = hn::Add(l[c], s.v[c]);
+      const V h_len2 = dot3(h, h);
+      const auto has_half = hn::Gt(h_len2, zero);
+      const V inv_h = hn::Div(one, hn::Sqrt(h_len2));
+      for (int c = 0; c < 3; ++c) // l = -v: no half vector; any finite choice
+        h[c] = hn::IfThenElse(has_half, hn::Mul(h[c], inv_h), s.n[c]);
+      const V NoH = dot3(s.n, h);
+      const V nxh[3] = {hn::MulSub(s.n[1], h[2], hn::Mul(s.n[2], h[1])),
+                        hn::MulSub(s.n[2], h[0], hn::Mul(s.n[0], h[2])),
+                        hn::MulSub(s.n[0], h[1], hn::Mul(s.n[1], h[0]))};
+      const V VoH = hn::Clamp(dot3(s.v, h), zero, one);
+
+      const V specular_lobe = hn::Mul(d_ggx(NoH, dot3(nxh, nxh), s.alpha), v_smith_ggx_correlated(s, NoL));
+      const V w = schlick_weight(VoH);
+      const V scale = hn::IfThenElseZero(reached, hn::Mul(attenuation, NoL));
+      V f_diffuse[3], f_specular[3];
+      if constexpr (kMix == MaterialMix::Specification) { // brdf_specification()
+        const V dielectric = hn::Sub(one, s.metallic);
+        const V f_dielectric = hn::MulAdd(hn::Set(d, 1.0f - kDielectricF0<float>), w, hn::Set(d, kDielectricF0<float>));
+        const V diffuse_weight =
+            hn::Mul(hn::Mul(dielectric, hn::Sub(one, f_dielectric)), hn::Set(d, 1.0f / kPi<float>));
+        for (int c = 0; c < 3; ++c) {
+          const V f_metal = hn::MulAdd(hn::Sub(one, s.base[c]), w, s.base[c]);
+          f_diffuse[c] = hn::Mul(diffuse_weight, s.base[c]);
+          f_specular[c] = hn::Mul(hn::MulAdd(dielectric, f_dielectric, hn::Mul(s.metallic, f_metal)), specular_lobe);
+        }
+      } else { // brdf_simplified()
+        const V dielectric_albedo = hn::Mul(hn::Sub(one, s.metallic), hn::Set(d, 1.0f / kPi<float>));
+        for (int c = 0; c < 3; ++c) {
+          const V f0 = hn::MulAdd(s.metallic, hn::Sub(s.base[c], hn::Set(d, kDielectricF0<float>)),
+                                  hn::Set(d, kDielectricF0<float>));
+          const V f = hn::MulAdd(hn::Sub(one, f0), w, f0);
+          f_diffuse[c] = hn::Mul(hn::Mul(hn::Sub(one, f), s.base[c]), dielectric_albedo);
+          f_specular[c] = hn::Mul(f, specular_lobe);
+        }
+      }
+      V add_diffuse[3], add_specular[3];
+      for (int c = 0; c < 3; ++c) {
+        const V radiance = hn::Mul(hn::Set(d, light.radiance[c]), scale);
+        add_diffuse[c] = hn::Mul(f_diffuse[c], radiance);
+        add_specular[c] = hn::Mul(f_specular[c], radiance);
+      }
+      // A NaN or infinity never reaches the image: each non-finite term becomes 0, and the pair is
+      // counted. The sum of the six terms is finite in the common case, checked once.
+      const V all = hn::Add(hn::Add(hn::Add(add_diffuse[0], add_diffuse[1]), hn::Add(add_diffuse[2], add_specular[0])),
+                            hn::Add(add_specular[1], add_specular[2]));
+      if (!hn::AllTrue(d, hn::IsFinite(all))) {
+        auto replaced = hn::Not(hn::FirstN(d, lanes)); // all false
+        for (V *term : {&add_diffuse[0], &add_diffuse[1], &add_diffuse[2], &add_specular[0], &add_specular[1],
+                        &add_specular[2]}) {
+          const auto finite = hn::IsFinite(*term);
+          replaced = hn::Or(replaced, hn::Not(finite));
+          *term = hn::IfThenElseZero(finite, *term);
+        }
+        nonfinite += hn::CountTrue(d, hn::And(replaced, hn::And(reached, valid)));
+      }
+      for (int c = 0; c < 3; ++c) {
+        diffuse[c] = hn::Add(diffuse[c], add_diffuse[c]);
+        specular[c] = hn::Add(specular[c], add_specular[c]);
+      }
+    }
+    for (int c = 0; c < 3; ++c) {
+      hn::Store(diffuse[c], d, block.diffuse[c] + i);
+      hn::Store(specular[c], d, block.specular[c] + i);
+    }
+  }
+  return nonfinite;
+}
+
+uint64_t ShadeBlock(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
+                    MaterialMix mix) {
+  return mix == MaterialMix::Specification ? ShadeBlockMix<MaterialMix::Specification>(block, lights, list, list_size)
+                                           : ShadeBlockMix<MaterialMix::Simplified>(block, lights, list, list_size);
+}
+
+const char *ShadeBlockTarget() { return hwy::TargetName(HWY_TARGET); }
+
+} // namespace dsr::kernel::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+#include <cmath>
+
+namespace dsr::kernel {
+
+HWY_EXPORT(ShadeBlock);
+HWY_EXPORT(ShadeBlockTarget);
+
+uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
+                     MaterialMix mix) {
+  return HWY_DYNAMIC_DISPATCH(ShadeBlock)(block, lights, list, list_size, mix);
+}
+
+const char *shade_block_target() { return HWY_DYNAMIC_DISPATCH(ShadeBlockTarget)(); }
+
+KernelLight make_kernel_light(const PunctualLight<float> &light) {
+  KernelLight k;
+  k.type = light.type;
+  for (int c = 0; c < 3; ++c) {
+    k.position[c] = light.position[c];
+    k.to_light[c] = -light.direction[c];
+    k.direction[c] = light.direction[c];
+    k.radiance[c] = light.color[c] * light.intensity;
+  }
+  k.inv_range = light.range > 0.0f && std::isfinite(light.range) ? 1.0f / light.range : 0.0f;
+  k.spot_scale = 1.0f / std::max(0.001f, light.cos_inner - light.cos_outer);
+  k.spot_offset = -light.cos_outer * k.spot_scale;
+  return k;
+}
+
+} // namespace dsr::kernel
+#endif

@@ -1,0 +1,55 @@
+// The lighting stage's inner loop: the Cook-Torrance terms of include/dsr/shading.hpp evaluated
+// for a block of G-buffer samples against a list of lights, vectorized across samples with
+// Highway and dispatched at run time to the widest target the CPU has (AVX2 or AVX-512).
+//
+// Every lane performs the same IEEE operations in the same order on every target (FMA on both,
+// exact division and square root, no approximate reciprocals), so the result does not depend on
+// the vector width: AVX2 and AVX-512 machines write byte-identical images.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "dsr/shading.hpp"
+
+namespace dsr::kernel {
+
+// A light as the kernel reads it, with its per-light constants computed once.
+struct KernelLight {
+  PunctualType type = PunctualType::Point;
+  float position[3] = {0, 0, 0};
+  float to_light[3] = {0, 0, 1};   // directional: -direction
+  float direction[3] = {0, 0, -1}; // spot: where it shines
+  float radiance[3] = {0, 0, 0};   // color * intensity
+  float inv_range = 0.0f;          // 1 / range; 0: no range window
+  float spot_scale = 0.0f, spot_offset = 0.0f;
+};
+
+KernelLight make_kernel_light(const PunctualLight<float> &light);
+
+// Samples in structure-of-arrays planes; every plane holds `capacity` floats, a multiple of the
+// widest vector, and lanes past `count` are read but their results are ignored.
+struct SampleBlock {
+  size_t count = 0;
+  const float *position[3];
+  const float *normal[3];
+  const float *to_eye[3];
+  const float *base_color[3];
+  const float *metallic;
+  const float *perceptual_roughness;
+  float *diffuse[3];  // written: the sum over the lights
+  float *specular[3]; // written
+};
+
+// The widest vector the kernel uses, in floats: block planes are padded to a multiple of it.
+constexpr size_t kMaxLanes = 16;
+
+// Sums evaluate_light() over `list` for each sample of the block; returns the number of
+// sample-light pairs whose non-finite result was replaced by 0.
+uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
+                     MaterialMix mix);
+
+// The name of the Highway target shade_block() dispatches to on this CPU, e.g. "AVX3".
+const char *shade_block_target();
+
+} // namespace dsr::kernel
