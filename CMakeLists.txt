@@ -50,6 +50,7 @@ add_library(dsr
   src/lighting/light_culling.cpp
   src/lighting/lighting_pass.cpp
   src/lighting/shade_kernel.cpp
+  src/raytrace/ray_scene.cpp
   src/render/render.cpp
 )
 add_library(dsr::dsr ALIAS dsr)
@@ -60,7 +61,7 @@ target_include_directories(dsr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(dsr PRIVATE DSR_VERSION="${PROJECT_VERSION}")
 target_link_libraries(dsr
   PUBLIC glm::glm
-  PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy OpenEXR::OpenEXR PkgConfig::OpenImageIO
+  PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy embree OpenEXR::OpenEXR PkgConfig::OpenImageIO
           TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp)

@@ -91,7 +91,7 @@ void BM_Shading(benchmark::State &state, const std::string &name, bool unbounded
       const double cpu0 = dsr::process_cpu_ms();
       const dsr::LightGrid grid = dsr::cull_lights(f->gbuffer, f->camera, lights, settings);
       const double cpu1 = dsr::process_cpu_ms();
-      dsr::shade(f->scene, f->gbuffer, f->camera, lights, grid, settings, image, counters);
+      dsr::shade(f->scene, f->gbuffer, f->camera, lights, grid, nullptr, settings, image, counters);
       benchmark::DoNotOptimize(image.rgba[0].data());
       cull_cpu_ms += cpu1 - cpu0;
       cpu_ms += dsr::process_cpu_ms() - cpu0;
@@ -222,7 +222,7 @@ void BM_Frame(benchmark::State &state) {
       dsr::LightingCounters lc;
       dsr::render_gbuffer(f->scene, f->camera, s, layers, gbuffer, gc, &workspace);
       const dsr::LightGrid grid = dsr::cull_lights(gbuffer, f->camera, lights, lighting);
-      dsr::shade(f->scene, gbuffer, f->camera, lights, grid, lighting, image, lc);
+      dsr::shade(f->scene, gbuffer, f->camera, lights, grid, nullptr, lighting, image, lc);
       benchmark::DoNotOptimize(image.rgba[0].data());
     });
   };

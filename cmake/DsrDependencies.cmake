@@ -5,6 +5,7 @@ find_package(OpenEXR 3 REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(hwy REQUIRED)
+find_package(embree 3 REQUIRED)
 # Debian 12's OpenImageIO CMake config needs openimageio-tools (and Qt) installed and lists
 # /usr/include/opencv4 even without OpenCV; its pkg-config file needs neither.
 find_package(PkgConfig REQUIRED)

@@ -8,6 +8,7 @@
 
 #include "dsr/camera.hpp"
 #include "dsr/gbuffer.hpp"
+#include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/shading.hpp"
 
@@ -23,6 +24,7 @@ struct LightingSettings {
   // most f * threshold * NoL <= f * threshold, f the BRDF value there (albedo / pi for a diffuse
   // surface); with every range finite, culling drops nothing.
   float light_threshold = 1e-4f;
+  bool shadows = true;       // ray-traced shadows (Embree); false: every light is unoccluded
   bool split_layers = false; // also keep the diffuse and specular halves
   bool lights_layer = false; // also keep the number of lights evaluated per pixel
 };
@@ -50,6 +52,10 @@ struct LightingCounters {
   uint64_t pixels_shaded = 0;
   uint64_t pixel_light_evaluations = 0;
   uint64_t nonfinite_replaced = 0;
+  // Shadows: one ray per pair that contributes; the other pairs of the lit pixels are skipped,
+  // counted by reason (NoL <= 0 or out of range or cone; light not in the pixel's tile list).
+  uint64_t shadow_rays = 0, shadow_rays_occluded = 0;
+  uint64_t shadow_pairs_unreached = 0, shadow_pairs_culled = 0;
 };
 
 struct ShadedImage {
@@ -68,9 +74,11 @@ const char *shading_simd_target();
 LayerSet lighting_inputs(const LightingSettings &settings);
 
 // Shades every visible pixel into `out` (resized; its storage is reused across frames):
-// emission + ambient + the sum over the tile's lights; unlit materials (KHR_materials_unlit)
-// give their base color. Sky pixels are 0 with A = 0.
+// emission + ambient + the sum over the tile's lights, each times its visibility along a shadow
+// ray through `shadows` (nullptr: unshadowed; needs the G-buffer's Ng); unlit materials
+// (KHR_materials_unlit) give their base color. Sky pixels are 0 with A = 0.
 void shade(const Scene &scene, const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
-           const LightGrid &grid, const LightingSettings &settings, ShadedImage &out, LightingCounters &counters);
+           const LightGrid &grid, const RayScene *shadows, const LightingSettings &settings, ShadedImage &out,
+           LightingCounters &counters);
 
 } // namespace dsr

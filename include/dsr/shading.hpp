@@ -8,7 +8,9 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 #include <glm/glm.hpp>
 
@@ -134,6 +136,20 @@ template <typename T> T spot_factor(const Vec3<T> &spot_direction, const Vec3<T>
   const T offset = -cos_outer * scale;
   const T t = std::clamp(glm::dot(spot_direction, -to_light) * scale + offset, T(0), T(1));
   return t * t;
+}
+
+// A shadow ray's origin moved off its surface against self-intersection (Wachter and Binder, Ray
+// Tracing Gems ch. 6): by 256 ulps along n in integer space, or by n / 65536 for a coordinate
+// below 1/32 in magnitude, where ulps are too small. The offset scales with the point's magnitude.
+inline glm::vec3 offset_ray_origin(const glm::vec3 &p, const glm::vec3 &n) {
+  constexpr float kOrigin = 1.0f / 32.0f, kFloatScale = 1.0f / 65536.0f, kIntScale = 256.0f;
+  glm::vec3 out;
+  for (int c = 0; c < 3; ++c) {
+    const int32_t ulps = int32_t(kIntScale * n[c]);
+    const int32_t bits = std::bit_cast<int32_t>(p[c]) + (p[c] < 0.0f ? -ulps : ulps);
+    out[c] = std::abs(p[c]) < kOrigin ? p[c] + kFloatScale * n[c] : std::bit_cast<float>(bits);
+  }
+  return out;
 }
 
 enum class PunctualType { Directional, Point, Spot };

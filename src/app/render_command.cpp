@@ -26,7 +26,8 @@ struct RenderArgs {
   bool reversed_z = false;
   std::string aov;
   int width = 1280, height = 720, threads = 0, raster_tile = 32, light_tile = 16;
-  std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled";
+  std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled",
+                           shadows = "raytraced";
   float light_threshold = 1e-4f;
   bool half = false;
   std::string stats_file, png_file;
@@ -80,6 +81,7 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.lighting.ambient = parse_vec3(a.ambient, "--ambient");
   s.lighting.mix = a.brdf == "simplified" ? MaterialMix::Simplified : MaterialMix::Specification;
   s.lighting.tiled_culling = a.culling == "tiled";
+  s.lighting.shadows = a.shadows == "raytraced";
   s.lighting.light_threshold = a.light_threshold;
   if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file);
   s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
@@ -117,6 +119,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["tile_size"] = s.lighting.tile;
   j["brdf"] = a.brdf;
   j["culling"] = a.culling;
+  j["shadows"] = a.shadows;
   j["light_threshold"] = a.light_threshold;
   j["ambient"] = a.ambient;
   if (!a.lights_file.empty()) {
@@ -149,7 +152,8 @@ void render_to_files(const RenderArgs &args, RenderStats &stats) {
   exr.scene_file = args.scene_file;
   exr.settings_json = settings_json(args, settings);
   exr.beauty_note = std::string("lit: ") + (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") +
-                    " BRDF, " + std::to_string(out.lights.lights.size()) + " light(s), unshadowed, emission" +
+                    " BRDF, " + std::to_string(out.lights.lights.size()) + " light(s), " +
+                    (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
                     (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "");
   write_exr(args.output, out, exr);
   if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
@@ -195,6 +199,8 @@ std::function<int()> add_render_command(CLI::App &cli) {
       ->check(CLI::IsMember({"spec", "simplified"}));
   cmd->add_option("--culling", args->culling, "tiled, or none: every light shades every pixel (default tiled)")
       ->check(CLI::IsMember({"tiled", "none"}));
+  cmd->add_option("--shadows", args->shadows, "raytraced (Embree occlusion rays) or none (default raytraced)")
+      ->check(CLI::IsMember({"raytraced", "none"}));
   cmd->add_option("--light-threshold", args->light_threshold,
                   "illuminance (lux) below which a light without range is culled (default 1e-4)")
       ->check(CLI::PositiveNumber);

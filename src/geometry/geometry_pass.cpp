@@ -12,6 +12,7 @@
 #include "dsr/error.hpp"
 #include "dsr/texture.hpp"
 #include "geometry/clip.hpp"
+#include "texture/surface_textures.hpp"
 
 namespace dsr {
 
@@ -106,12 +107,6 @@ struct Viewport {
   int tile_count() const { return tiles_x * tiles_y; }
 };
 
-// Screen-space interpolation of one sample: barycentrics of the ORIGINAL triangle's vertices,
-// perspective-correct, with their derivatives along window x and y.
-struct Interpolant {
-  glm::vec3 b, ddx, ddy;
-};
-
 // The per-triangle constants of interpolate(), computed once for a run of pixels.
 struct InterpolationSetup {
   Edge e[3];
@@ -163,40 +158,6 @@ Interpolant interpolate(const InterpolationSetup &s, int px, int py, bool deriva
   if (!s.identity) out = {s.to_original * out.b, s.to_original * out.ddx, s.to_original * out.ddy};
   return out;
 }
-
-template <typename T> T blend(const std::vector<T> &values, const uint32_t *tri, const glm::vec3 &w) {
-  return w.x * values[tri[0]] + w.y * values[tri[1]] + w.z * values[tri[2]];
-}
-
-struct TextureContext {
-  const Scene &scene;
-  const Primitive &prim;
-  const uint32_t *tri;
-  const Interpolant &ip;
-
-  bool has_texcoord(int set) const { return !prim.texcoords[size_t(set)].empty(); }
-
-  // The texture's value, or `fallback` when the texture or its TEXCOORD set is absent.
-  glm::vec4 sample(const TextureRef &ref, glm::vec4 fallback) const {
-    if (!ref.present() || !has_texcoord(ref.texcoord)) return fallback;
-    const auto &uv = prim.texcoords[size_t(ref.texcoord)];
-    glm::vec2 st = blend(uv, tri, ip.b);
-    UvDerivatives d{blend(uv, tri, ip.ddx), blend(uv, tri, ip.ddy)};
-    if (!ref.transform.identity) {
-      st = ref.transform.linear * st + ref.transform.offset;
-      d = {ref.transform.linear * d.ddx, ref.transform.linear * d.ddy};
-    }
-    static const Sampler default_sampler;
-    const Sampler &s = ref.sampler >= 0 ? scene.samplers[size_t(ref.sampler)] : default_sampler;
-    return sample_texture(scene.mip_chains[size_t(ref.mip_chain)], s, st, d);
-  }
-
-  glm::vec4 base_color(const Material &m) const {
-    glm::vec4 c = m.base_color_factor * sample(m.base_color, glm::vec4(1.0f));
-    if (!prim.colors.empty()) c *= blend(prim.colors, tri, ip.b);
-    return c;
-  }
-};
 
 struct InstanceView {
   const Instance *inst;

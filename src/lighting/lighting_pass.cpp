@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <hwy/aligned_allocator.h>
 #include <tbb/blocked_range.h>
@@ -15,6 +16,7 @@ LayerSet lighting_inputs(const LightingSettings &settings) {
   LayerSet in{Layer::Z,         Layer::P,        Layer::N,        Layer::Albedo,
               Layer::Roughness, Layer::Metallic, Layer::Emission, Layer::Id};
   if (settings.ambient != glm::vec3(0.0f)) in.insert(Layer::Occlusion);
+  if (settings.shadows) in.insert(Layer::Ng);
   return in;
 }
 
@@ -41,14 +43,26 @@ glm::vec3 read3(const GBuffer &gb, Layer layer, size_t i) {
 
 struct TileCounters {
   uint64_t pixels = 0, evaluations = 0, nonfinite = 0;
+  uint64_t shadow_rays = 0, shadow_rays_occluded = 0;
+  uint64_t lit = 0; // pixels given to the kernel (covered, not unlit)
 };
 
 // One tile's lit samples as the kernel reads them, reused from tile to tile by each thread.
 struct TileScratch {
-  static constexpr int kInputs = 14, kOutputs = 6;
+  static constexpr int kInputs = 14, kOutputs = 6, kNg = kInputs + kOutputs; // Ng: 3 planes for shadow rays
   size_t capacity = 0;
-  hwy::AlignedFreeUniquePtr<float[]> storage; // (kInputs + kOutputs) planes of `capacity` floats, vector-aligned
+  hwy::AlignedFreeUniquePtr<float[]> storage; // kNg + 3 planes of `capacity` floats, vector-aligned
   std::vector<uint32_t> pixel;
+  hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
+  size_t visibility_lights = 0;
+
+  float *visibility_for(size_t lights) {
+    if (lights > visibility_lights) {
+      visibility_lights = std::max(lights, 2 * visibility_lights);
+      visibility = hwy::AllocateAligned<float>(visibility_lights * capacity);
+    }
+    return visibility.get();
+  }
 
   float *plane(int k) { return storage.get() + size_t(k) * capacity; }
 
@@ -72,19 +86,72 @@ struct TileScratch {
     const size_t padded = (pixels + kernel::kMaxLanes - 1) / kernel::kMaxLanes * kernel::kMaxLanes;
     if (padded <= capacity) return;
     capacity = padded;
-    const size_t floats = size_t(kInputs + kOutputs) * capacity;
+    const size_t floats = size_t(kNg + 3) * capacity;
     storage = hwy::AllocateAligned<float>(floats);
     std::fill_n(storage.get(), floats, 0.0f); // padding lanes hold finite values
     pixel.resize(capacity);
   }
 };
 
+// Casts one occlusion ray for each sample-light pair marked in `visibility` (1: the light reaches
+// the sample before shadowing) and clears the pairs that are occluded. Rays of one light over
+// consecutive samples (neighbouring pixels of the tile) travel together in packets of 16. The
+// origin is offset along the geometric normal (facing the viewer), the segment starts one offset
+// further and stops short of the light by the light's offset (DESIGN.md §5).
+void cast_shadow_rays(const RayScene &rays, TileScratch &scratch, size_t count, const std::vector<Light> &lights,
+                      const uint32_t *list, size_t list_size, float *visibility, TileCounters &tc) {
+  RayScene::OcclusionPacket packet;
+  for (size_t k = 0; k < list_size; ++k) {
+    const Light &light = lights[list[k]];
+    float *v = visibility + k * scratch.capacity;
+    for (size_t first = 0; first < count; first += 16) {
+      int active = 0;
+      for (size_t j = 0; j < 16; ++j) {
+        const size_t i = first + j;
+        packet.valid[j] = i < count && v[i] > 0.0f ? -1 : 0;
+        if (!packet.valid[j]) continue;
+        ++active;
+        const glm::vec3 p(scratch.plane(0)[i], scratch.plane(1)[i], scratch.plane(2)[i]);
+        const glm::vec3 ng(scratch.plane(TileScratch::kNg)[i], scratch.plane(TileScratch::kNg + 1)[i],
+                           scratch.plane(TileScratch::kNg + 2)[i]);
+        const glm::vec3 origin = offset_ray_origin(p, ng);
+        glm::vec3 dir;
+        float tfar;
+        if (light.type == LightType::Directional) {
+          dir = -light.direction;
+          tfar = std::numeric_limits<float>::infinity();
+        } else {
+          dir = glm::normalize(light.position - origin);
+          tfar = glm::dot(offset_ray_origin(light.position, -dir) - origin, dir);
+        }
+        for (int c = 0; c < 3; ++c) {
+          packet.origin[c][j] = origin[c];
+          packet.direction[c][j] = dir[c];
+        }
+        // Hits nearer than the offset are ignored as well: they are a surface that the shaded point
+        // lies on, such as the other face of a corner (the ray touches it, it does not cross it).
+        packet.tnear[j] = glm::length(origin - p);
+        packet.tfar[j] = tfar;
+      }
+      if (active == 0) continue;
+      rays.occluded(packet);
+      tc.shadow_rays += uint64_t(active);
+      for (size_t j = 0; j < 16; ++j)
+        if (packet.valid[j] && packet.occluded[j]) {
+          v[first + j] = 0.0f;
+          ++tc.shadow_rays_occluded;
+        }
+    }
+  }
+}
+
 } // namespace
 
 const char *shading_simd_target() { return kernel::shade_block_target(); }
 
 void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const std::vector<Light> &lights,
-           const LightGrid &grid, const LightingSettings &settings, ShadedImage &out, LightingCounters &counters) {
+           const LightGrid &grid, const RayScene *shadows, const LightingSettings &settings, ShadedImage &out,
+           LightingCounters &counters) {
   out.width = gb.width;
   out.height = gb.height;
   const size_t n = gb.pixel_count();
@@ -176,14 +243,27 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
             scratch.plane(6 + c)[lit] = v[c];
             scratch.plane(9 + c)[lit] = base[c];
           }
+          if (shadows)
+            for (int c = 0; c < 3; ++c)
+              scratch.plane(TileScratch::kNg + c)[lit] = gb.plane(Layer::Ng, c)[i];
           scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
           scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
           scratch.pixel[lit] = uint32_t(i);
           ++lit;
         }
       if (lit == 0) continue;
-      tc.nonfinite += kernel::shade_block(scratch.block(lit), kernel_lights.data(), list, list_size, settings.mix);
+      const kernel::SampleBlock block = scratch.block(lit);
+      const float *visibility = nullptr;
+      if (shadows && list_size > 0) {
+        float *v = scratch.visibility_for(list_size);
+        kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
+        cast_shadow_rays(*shadows, scratch, lit, lights, list, list_size, v, tc);
+        visibility = v;
+      }
+      tc.nonfinite +=
+          kernel::shade_block(block, kernel_lights.data(), list, list_size, settings.mix, visibility, scratch.capacity);
       tc.evaluations += uint64_t(lit) * list_size;
+      tc.lit += lit;
       for (size_t k = 0; k < lit; ++k) {
         const size_t i = scratch.pixel[k];
         glm::vec3 diffuse, specular;
@@ -203,12 +283,15 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   });
 
   counters.lights_total = lights.size();
-  uint64_t lit_tiles = 0, listed = 0;
+  uint64_t lit_tiles = 0, listed = 0, lit_pixels = 0;
   for (size_t t = 0; t < tiles; ++t) {
     const TileCounters &tc = tile_counters[t];
     counters.pixels_shaded += tc.pixels;
     counters.pixel_light_evaluations += tc.evaluations;
     counters.nonfinite_replaced += tc.nonfinite;
+    counters.shadow_rays += tc.shadow_rays;
+    lit_pixels += tc.lit;
+    counters.shadow_rays_occluded += tc.shadow_rays_occluded;
     if (tc.pixels == 0) continue;
     const uint64_t size = grid.offsets[t + 1] - grid.offsets[t];
     ++lit_tiles;
@@ -216,6 +299,10 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     counters.lights_per_tile_max = std::max(counters.lights_per_tile_max, size);
   }
   counters.lights_per_tile_avg = lit_tiles ? double(listed) / double(lit_tiles) : 0.0;
+  if (shadows) {
+    counters.shadow_pairs_unreached = counters.pixel_light_evaluations - counters.shadow_rays;
+    counters.shadow_pairs_culled = lit_pixels * lights.size() - counters.pixel_light_evaluations;
+  }
 }
 
 } // namespace dsr

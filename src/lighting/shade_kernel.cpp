@@ -53,8 +53,75 @@ HWY_INLINE V schlick_weight(V VoH) {
   return hn::Mul(hn::Mul(x2, x2), x);
 }
 
+// The light's direction and attenuation at a vector of samples, and which samples it reaches:
+// evaluate_light() up to the BRDF (NoL > 0, attenuation > 0).
+struct LightGeometry {
+  V l[3];
+  V attenuation;
+  V NoL;
+  hn::Mask<D> reached;
+};
+
+HWY_INLINE LightGeometry light_geometry(const KernelLight &light, const V p[3], const V n[3]) {
+  const D d;
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  LightGeometry g;
+  g.attenuation = one;
+  g.reached = hn::FirstN(d, hn::Lanes(d));
+  if (light.type == PunctualType::Directional) {
+    for (int c = 0; c < 3; ++c)
+      g.l[c] = hn::Set(d, light.to_light[c]);
+  } else {
+    V to_light[3];
+    for (int c = 0; c < 3; ++c)
+      to_light[c] = hn::Sub(hn::Set(d, light.position[c]), p[c]);
+    const V d2 = dot3(to_light, to_light);
+    const V distance = hn::Sqrt(d2);
+    g.reached = hn::Gt(distance, zero); // the light is at the sample: no direction to light from
+    const V inv_distance = hn::Div(one, distance);
+    for (int c = 0; c < 3; ++c)
+      g.l[c] = hn::Mul(to_light[c], inv_distance);
+    // inverse_square()
+    g.attenuation = hn::Div(one, hn::Max(d2, hn::Set(d, kMinDistanceSquared<float>)));
+    if (light.inv_range > 0.0f) { // range_window()
+      const V q = hn::Mul(distance, hn::Set(d, light.inv_range));
+      const V q2 = hn::Mul(q, q);
+      g.attenuation = hn::Mul(g.attenuation, hn::Clamp(hn::NegMulAdd(q2, q2, one), zero, one));
+    }
+    if (light.type == PunctualType::Spot) { // spot_factor()
+      const V direction[3] = {hn::Set(d, light.direction[0]), hn::Set(d, light.direction[1]),
+                              hn::Set(d, light.direction[2])};
+      const V cos_angle = hn::Neg(dot3(g.l, direction));
+      const V t =
+          hn::Clamp(hn::MulAdd(cos_angle, hn::Set(d, light.spot_scale), hn::Set(d, light.spot_offset)), zero, one);
+      g.attenuation = hn::Mul(g.attenuation, hn::Mul(t, t));
+    }
+  }
+  g.NoL = dot3(n, g.l);
+  g.reached = hn::And(g.reached, hn::And(hn::Gt(g.NoL, zero), hn::Gt(g.attenuation, zero)));
+  return g;
+}
+
+void MarkReached(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
+                 float *reached, size_t stride) {
+  const D d;
+  const size_t lanes = hn::Lanes(d);
+  for (size_t i = 0; i < block.count; i += lanes) {
+    V p[3], n[3];
+    for (int c = 0; c < 3; ++c) {
+      p[c] = hn::Load(d, block.position[c] + i);
+      n[c] = hn::Load(d, block.normal[c] + i);
+    }
+    for (size_t k = 0; k < list_size; ++k) {
+      const LightGeometry g = light_geometry(lights[list[k]], p, n);
+      hn::Store(hn::IfThenElseZero(g.reached, hn::Set(d, 1.0f)), d, reached + k * stride + i);
+    }
+  }
+}
+
 template <MaterialMix kMix>
-uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size) {
+uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
+                       const float *visibility, size_t stride) {
   const D d;
   const size_t lanes = hn::Lanes(d);
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0f);
@@ -80,42 +147,13 @@ uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, cons
     V diffuse[3] = {zero, zero, zero}, specular[3] = {zero, zero, zero};
     for (size_t k = 0; k < list_size; ++k) {
       const KernelLight &light = lights[list[k]];
-      V l[3];
-      V attenuation = one;
-      auto reached = hn::FirstN(d, lanes);
-      if (light.type == PunctualType::Directional) {
-        for (int c = 0; c < 3; ++c)
-          l[c] = hn::Set(d, light.to_light[c]);
-      } else {
-        V to_light[3];
-        for (int c = 0; c < 3; ++c)
-          to_light[c] = hn::Sub(hn::Set(d, light.position[c]), p[c]);
-        const V d2 = dot3(to_light, to_light);
-        const V distance = hn::Sqrt(d2);
-        reached = hn::Gt(distance, zero); // the light is at the sample: no direction to light from
-        const V inv_distance = hn::Div(one, distance);
-        for (int c = 0; c < 3; ++c)
-          l[c] = hn::Mul(to_light[c], inv_distance);
-        // inverse_square()
-        attenuation = hn::Div(one, hn::Max(d2, hn::Set(d, kMinDistanceSquared<float>)));
-        if (light.inv_range > 0.0f) { // range_window()
-          const V q = hn::Mul(distance, hn::Set(d, light.inv_range));
-          const V q2 = hn::Mul(q, q);
-          attenuation = hn::Mul(attenuation, hn::Clamp(hn::NegMulAdd(q2, q2, one), zero, one));
-        }
-        if (light.type == PunctualType::Spot) { // spot_factor()
-          const V direction[3] = {hn::Set(d, light.direction[0]), hn::Set(d, light.direction[1]),
-                                  hn::Set(d, light.direction[2])};
-          const V cos_angle = hn::Neg(dot3(l, direction));
-          const V t =
-              hn::Clamp(hn::MulAdd(cos_angle, hn::Set(d, light.spot_scale), hn::Set(d, light.spot_offset)), zero, one);
-          attenuation = hn::Mul(attenuation, hn::Mul(t, t));
-        }
-      }
-      // brdf_angles()
-      const V NoL = dot3(s.n, l);
-      reached = hn::And(reached, hn::And(hn::Gt(NoL, zero), hn::Gt(attenuation, zero)));
+      const LightGeometry g = light_geometry(light, p, s.n);
+      const V(&l)[3] = g.l;
+      const V attenuation = g.attenuation, NoL = g.NoL;
+      auto reached = g.reached;
+      if (visibility) reached = hn::And(reached, hn::Gt(hn::Load(d, visibility + k * stride + i), zero));
       if (hn::AllFalse(d, reached)) continue;
+      // brdf_angles()
       V h[3];
       for (int c = 0; c < 3; ++c)
         h[c] = hn::Add(l[c], s.v[c]);
@@ -188,9 +226,10 @@ uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, cons
 }
 
 uint64_t ShadeBlock(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
-                    MaterialMix mix) {
-  return mix == MaterialMix::Specification ? ShadeBlockMix<MaterialMix::Specification>(block, lights, list, list_size)
-                                           : ShadeBlockMix<MaterialMix::Simplified>(block, lights, list, list_size);
+                    MaterialMix mix, const float *visibility, size_t stride) {
+  return mix == MaterialMix::Specification
+             ? ShadeBlockMix<MaterialMix::Specification>(block, lights, list, list_size, visibility, stride)
+             : ShadeBlockMix<MaterialMix::Simplified>(block, lights, list, list_size, visibility, stride);
 }
 
 const char *ShadeBlockTarget() { return hwy::TargetName(HWY_TARGET); }
@@ -204,11 +243,17 @@ HWY_AFTER_NAMESPACE();
 namespace dsr::kernel {
 
 HWY_EXPORT(ShadeBlock);
+HWY_EXPORT(MarkReached);
 HWY_EXPORT(ShadeBlockTarget);
 
 uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
-                     MaterialMix mix) {
-  return HWY_DYNAMIC_DISPATCH(ShadeBlock)(block, lights, list, list_size, mix);
+                     MaterialMix mix, const float *visibility, size_t stride) {
+  return HWY_DYNAMIC_DISPATCH(ShadeBlock)(block, lights, list, list_size, mix, visibility, stride);
+}
+
+void mark_reached(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
+                  float *reached, size_t stride) {
+  HWY_DYNAMIC_DISPATCH(MarkReached)(block, lights, list, list_size, reached, stride);
 }
 
 const char *shade_block_target() { return HWY_DYNAMIC_DISPATCH(ShadeBlockTarget)(); }

@@ -44,10 +44,16 @@ struct SampleBlock {
 // The widest vector the kernel uses, in floats: block planes are padded to a multiple of it.
 constexpr size_t kMaxLanes = 16;
 
-// Sums evaluate_light() over `list` for each sample of the block; returns the number of
-// sample-light pairs whose non-finite result was replaced by 0.
+// Sums evaluate_light() over `list` for each sample of the block, times the light's visibility:
+// visibility[k * stride + i] > 0 where light list[k] is unoccluded at sample i (nullptr: all
+// visible). Returns the number of sample-light pairs whose non-finite result was replaced by 0.
 uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
-                     MaterialMix mix);
+                     MaterialMix mix, const float *visibility, size_t stride);
+
+// reached[k * stride + i] = 1 where light list[k] contributes at sample i before shadowing (NoL > 0,
+// inside range and cone: evaluate_light()'s `reached`), else 0. `stride` >= the block's padded count.
+void mark_reached(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
+                  float *reached, size_t stride);
 
 // The name of the Highway target shade_block() dispatches to on this CPU, e.g. "AVX3".
 const char *shade_block_target();

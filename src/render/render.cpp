@@ -1,5 +1,7 @@
 #include "dsr/render.hpp"
 
+#include <memory>
+
 #include <thread>
 
 #include <tbb/task_arena.h>
@@ -26,7 +28,6 @@ void add_geometry_counters(RenderStats &stats, const GeometryCounters &c) {
   stats.add("samples_alpha_discarded", c.samples_alpha_discarded);
   stats.add("blend_primitives_deferred", c.blend_primitives_deferred);
   stats.add("nonfinite_replaced", c.nonfinite_replaced);
-  stats.run["shading_simd_target"] = shading_simd_target();
 }
 
 void add_load_counters(RenderStats &stats, const LoadCounters &c) {
@@ -44,6 +45,10 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
   stats.add("pixels_shaded", c.pixels_shaded);
   stats.add("pixel_light_evaluations", c.pixel_light_evaluations);
   stats.add("nonfinite_replaced", c.nonfinite_replaced);
+  stats.add("shadow_rays", c.shadow_rays);
+  stats.add("shadow_rays_occluded", c.shadow_rays_occluded);
+  stats.add("shadow_pairs_skipped_unreached", c.shadow_pairs_unreached);
+  stats.add("shadow_pairs_skipped_culled", c.shadow_pairs_culled);
   stats.run["shading_simd_target"] = shading_simd_target();
 }
 
@@ -68,10 +73,21 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       StageTimer timer(stats, "culling");
       grid = cull_lights(out.gbuffer, out.camera, out.lights.lights, settings.lighting);
     }
+    // The BVH only when a light can cast a shadow on something.
+    std::unique_ptr<RayScene> rays;
+    if (settings.lighting.shadows && !out.lights.lights.empty() && scene.triangle_count() > 0) {
+      StageTimer timer(stats, "bvh");
+      RaySceneStats ray_stats;
+      rays = std::make_unique<RayScene>(scene, ray_stats);
+      stats.add("bvh_triangles", ray_stats.triangles);
+      stats.add("bvh_shared_vertex_buffers", ray_stats.shared_vertex_buffers);
+      stats.add("bvh_copied_vertex_buffers", ray_stats.copied_vertex_buffers);
+    }
     {
       StageTimer timer(stats, "shading");
       LightingCounters lighting;
-      shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, settings.lighting, out.beauty, lighting);
+      shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, rays.get(), settings.lighting, out.beauty,
+            lighting);
       add_lighting_counters(stats, lighting);
     }
     add_geometry_counters(stats, counters);

@@ -58,7 +58,7 @@ TEST(Lighting, PlaneUnderAPointLightMatchesTheClosedForm) {
   const std::vector<Light> lights = {light};
   LightingCounters lc;
   ShadedImage img;
-  shade(scene, gb, cam, lights, cull_lights(gb, cam, lights, ls), ls, img, lc);
+  shade(scene, gb, cam, lights, cull_lights(gb, cam, lights, ls), nullptr, ls, img, lc);
   EXPECT_EQ(lc.pixels_shaded, uint64_t(W * H));
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
@@ -99,9 +99,10 @@ std::vector<Light> light_field(const Scene &scene, int count, bool with_range) {
 }
 
 RenderOutput render_with(const Scene &scene, const std::vector<Light> &lights, bool tiled, int threads = 2,
-                         RenderStats *stats_out = nullptr) {
+                         RenderStats *stats_out = nullptr, bool shadows = true) {
   RenderSettings s = test::settings(256, 192);
   s.threads = threads;
+  s.lighting.shadows = shadows;
   s.lights_file = lights;
   s.lights_mode = LightsMode::Replace;
   s.lighting.tiled_culling = tiled;
@@ -157,6 +158,7 @@ TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
   s.lights_file = lights;
   s.lights_mode = LightsMode::Replace;
   s.lighting.light_threshold = 0.05f; // coarse, so that something is dropped
+  s.lighting.shadows = false;         // the bound is on unshadowed radiance
   s.lighting.split_layers = true;
   RenderStats st;
   const RenderOutput tiled = render(scene, s, st);
@@ -202,7 +204,7 @@ TEST(Lighting, RadianceRecomputedFromTheWrittenLayers) {
   DSR_REQUIRE_SCENES();
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 16, true);
-  const RenderOutput out = render_with(scene, lights, true);
+  const RenderOutput out = render_with(scene, lights, true, 2, nullptr, false); // the BRDF alone, unshadowed
   const GBuffer &gb = out.gbuffer;
   int checked = 0;
   for (size_t i = 0; i < gb.pixel_count(); i += 97) {

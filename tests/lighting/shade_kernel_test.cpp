@@ -93,7 +93,7 @@ ShadedImage shade_brute_force(const SyntheticFrame &f, LightingSettings settings
   settings.split_layers = true;
   const LightGrid grid = cull_lights(f.gbuffer, f.camera, f.lights, settings);
   ShadedImage img;
-  shade(f.scene, f.gbuffer, f.camera, f.lights, grid, settings, img, counters);
+  shade(f.scene, f.gbuffer, f.camera, f.lights, grid, nullptr, settings, img, counters);
   return img;
 }
 

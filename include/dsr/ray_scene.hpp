@@ -1,0 +1,60 @@
+// Embree's view of a scene (DESIGN.md §1): built from the same triangles as the rasterizer, one
+// Embree mesh per primitive sharing dsr's vertex and index buffers, placed by one Embree instance
+// per dsr instance; alpha-MASK materials are honoured by a filter function. Serves shadow rays
+// (the lighting stage) and primary rays (`dsr validate`). Embree types stay out of this header.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+#include "dsr/scene.hpp"
+
+namespace dsr {
+
+struct RaySceneStats {
+  double build_cpu_ms = 0.0, build_wall_ms = 0.0;
+  uint64_t triangles = 0;
+  uint64_t shared_vertex_buffers = 0; // primitives whose vertices Embree reads in place
+  uint64_t copied_vertex_buffers = 0; // primitives whose vertex storage lacked Embree's padding
+};
+
+class RayScene {
+public:
+  // Builds the BVH over every opaque and alpha-MASK instance of `scene` (BLEND ones are left
+  // out, as in the G-buffer). Keeps a reference to `scene`, which must outlive it. Embree errors
+  // become dsr::Error.
+  RayScene(const Scene &scene, RaySceneStats &stats);
+  ~RayScene();
+  RayScene(const RayScene &) = delete;
+  RayScene &operator=(const RayScene &) = delete;
+
+  // Up to 16 occlusion rays (structure of arrays, lanes with valid[i] == 0 are ignored): sets
+  // occluded[i] to 1 when something lies on the segment [tnear, tfar] of ray i, else 0.
+  struct OcclusionPacket {
+    int32_t valid[16];
+    float origin[3][16];
+    float direction[3][16];
+    float tnear[16];
+    float tfar[16];
+    uint8_t occluded[16];
+  };
+  void occluded(OcclusionPacket &packet) const;
+
+  // The nearest hit of up to 16 rays; instance = kNoHit (id.inst) where a ray hits nothing.
+  struct HitPacket {
+    int32_t valid[16];
+    float origin[3][16];
+    float direction[3][16];
+    float tfar[16];
+    uint32_t instance[16], triangle[16];
+    float t[16], u[16], v[16]; // barycentrics of the hit: (1 - u - v, u, v)
+  };
+  void intersect(HitPacket &packet) const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace dsr

@@ -1,0 +1,228 @@
+#include "dsr/ray_scene.hpp"
+
+#include <chrono>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <embree3/rtcore.h>
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include "dsr/error.hpp"
+#include "dsr/gbuffer.hpp"
+#include "dsr/stats.hpp"
+#include "texture/surface_textures.hpp"
+
+namespace dsr {
+
+namespace {
+
+// What the alpha-mask filter needs to know about the primitive a candidate hit lies on.
+struct MaskedPrimitive {
+  const Scene *scene;
+  const Primitive *prim;
+  const Material *material;
+};
+
+// Rejects hits where the material's alpha (glTF: base color alpha, texture at level 0 for a ray)
+// is below the cutoff, as the rasterizer's alpha test does.
+void alpha_mask_filter(const RTCFilterFunctionNArguments *args) {
+  const auto &m = *static_cast<const MaskedPrimitive *>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const uint32_t tri = RTCHitN_primID(args->hit, args->N, i);
+    const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+    const Interpolant ip{glm::vec3(1.0f - u - v, u, v), glm::vec3(0.0f), glm::vec3(0.0f)};
+    const TextureContext tc{*m.scene, *m.prim, m.prim->indices.data() + 3 * size_t(tri), ip};
+    if (tc.base_color(*m.material).a < m.material->alpha_cutoff) args->valid[i] = 0;
+  }
+}
+
+// Embree asks for flush-to-zero and denormals-are-zero on every thread that traces. They are set
+// around each Embree call only, so that the shading arithmetic elsewhere stays IEEE.
+class FlushDenormals {
+public:
+  FlushDenormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | _MM_FLUSH_ZERO_ON | _MM_DENORMALS_ZERO_ON); }
+  ~FlushDenormals() { _mm_setcsr(saved_); }
+  FlushDenormals(const FlushDenormals &) = delete;
+  FlushDenormals &operator=(const FlushDenormals &) = delete;
+
+private:
+  unsigned saved_;
+};
+
+} // namespace
+
+struct RayScene::Impl {
+  const Scene &scene;
+  RTCDevice device = nullptr;
+  RTCScene top = nullptr;
+  std::vector<RTCScene> meshes; // one per primitive; nullptr when no instance uses it
+  std::vector<MaskedPrimitive> masked;
+  std::vector<std::vector<glm::vec3>> padded_vertices; // copies for buffers without Embree's padding
+  std::vector<uint32_t> instance_of_geometry;          // top-level geomID -> id.inst
+
+  std::mutex error_mutex;
+  std::string error; // the first Embree error, thrown after the call that raised it
+
+  explicit Impl(const Scene &s) : scene(s) {}
+
+  ~Impl() {
+    for (RTCScene m : meshes)
+      if (m) rtcReleaseScene(m);
+    if (top) rtcReleaseScene(top);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  void throw_if_failed(const std::string &what) {
+    std::lock_guard lock(error_mutex);
+    if (!error.empty()) throw Error(scene.file.empty() ? "scene" : scene.file, "Embree (" + what + "): " + error);
+  }
+};
+
+RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_unique<Impl>(scene)) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = process_cpu_ms();
+  Impl &im = *impl_;
+  im.device = rtcNewDevice(nullptr);
+  if (!im.device)
+    throw Error("Embree", "cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  rtcSetDeviceErrorFunction(
+      im.device,
+      [](void *user, RTCError code, const char *message) {
+        auto &impl = *static_cast<Impl *>(user);
+        std::lock_guard lock(impl.error_mutex);
+        if (impl.error.empty()) impl.error = "error " + std::to_string(int(code)) + ": " + (message ? message : "");
+      },
+      &im);
+
+  // One Embree mesh per primitive that an opaque or alpha-MASK instance uses.
+  std::vector<bool> used(scene.primitives.size(), false);
+  for (const Instance &inst : scene.instances)
+    if (scene.material_of(scene.primitives[size_t(inst.primitive)]).alpha_mode != AlphaMode::Blend)
+      used[size_t(inst.primitive)] = true;
+  im.meshes.assign(scene.primitives.size(), nullptr);
+  im.masked.resize(scene.primitives.size());
+  for (size_t p = 0; p < scene.primitives.size(); ++p) {
+    if (!used[p]) continue;
+    const Primitive &prim = scene.primitives[p];
+    RTCGeometry g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    // Embree reads the last vertex with a 16-byte load: it may share dsr's vertex storage only
+    // when the allocation extends past the last vertex.
+    if (prim.positions.capacity() > prim.positions.size()) {
+      rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, prim.positions.data(), 0,
+                                 sizeof(glm::vec3), prim.positions.size());
+      ++stats.shared_vertex_buffers;
+    } else {
+      auto &copy = im.padded_vertices.emplace_back();
+      copy.reserve(prim.positions.size() + 1);
+      copy.assign(prim.positions.begin(), prim.positions.end());
+      rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, copy.data(), 0, sizeof(glm::vec3),
+                                 copy.size());
+      ++stats.copied_vertex_buffers;
+    }
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, prim.indices.data(), 0,
+                               3 * sizeof(uint32_t), prim.triangle_count());
+    const Material &m = scene.material_of(prim);
+    if (m.alpha_mode == AlphaMode::Mask) {
+      im.masked[p] = {&scene, &prim, &m};
+      rtcSetGeometryUserData(g, &im.masked[p]);
+      rtcSetGeometryIntersectFilterFunction(g, alpha_mask_filter);
+      rtcSetGeometryOccludedFilterFunction(g, alpha_mask_filter);
+    }
+    rtcCommitGeometry(g);
+    im.meshes[p] = rtcNewScene(im.device);
+    rtcSetSceneFlags(im.meshes[p], RTC_SCENE_FLAG_ROBUST);
+    rtcAttachGeometry(im.meshes[p], g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(im.meshes[p]);
+  }
+
+  im.top = rtcNewScene(im.device);
+  rtcSetSceneFlags(im.top, RTC_SCENE_FLAG_ROBUST);
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance &inst = scene.instances[i];
+    RTCScene mesh = im.meshes[size_t(inst.primitive)];
+    if (!mesh) continue;
+    RTCGeometry g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(g, mesh);
+    rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &inst.world[0][0]);
+    rtcCommitGeometry(g);
+    const unsigned id = rtcAttachGeometry(im.top, g);
+    rtcReleaseGeometry(g);
+    if (im.instance_of_geometry.size() <= id) im.instance_of_geometry.resize(id + 1, kNoHit);
+    im.instance_of_geometry[id] = uint32_t(i);
+    stats.triangles += scene.primitives[size_t(inst.primitive)].triangle_count();
+  }
+  rtcCommitScene(im.top);
+  im.throw_if_failed("building the scene");
+  stats.build_cpu_ms += process_cpu_ms() - cpu0;
+  stats.build_wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
+}
+
+RayScene::~RayScene() = default;
+
+void RayScene::occluded(OcclusionPacket &p) const {
+  RTCRay16 ray;
+  for (int i = 0; i < 16; ++i) {
+    ray.org_x[i] = p.origin[0][i];
+    ray.org_y[i] = p.origin[1][i];
+    ray.org_z[i] = p.origin[2][i];
+    ray.dir_x[i] = p.direction[0][i];
+    ray.dir_y[i] = p.direction[1][i];
+    ray.dir_z[i] = p.direction[2][i];
+    ray.tnear[i] = p.tnear[i];
+    ray.tfar[i] = p.tfar[i];
+    ray.time[i] = 0.0f;
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.id[i] = unsigned(i);
+    ray.flags[i] = 0;
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  {
+    FlushDenormals ftz;
+    rtcOccluded16(p.valid, impl_->top, &context, &ray);
+  }
+  // Embree sets tfar to -inf for an occluded ray.
+  for (int i = 0; i < 16; ++i)
+    p.occluded[i] = p.valid[i] && ray.tfar[i] < 0.0f && std::isinf(ray.tfar[i]) ? 1 : 0;
+}
+
+void RayScene::intersect(HitPacket &p) const {
+  RTCRayHit16 rh;
+  for (int i = 0; i < 16; ++i) {
+    rh.ray.org_x[i] = p.origin[0][i];
+    rh.ray.org_y[i] = p.origin[1][i];
+    rh.ray.org_z[i] = p.origin[2][i];
+    rh.ray.dir_x[i] = p.direction[0][i];
+    rh.ray.dir_y[i] = p.direction[1][i];
+    rh.ray.dir_z[i] = p.direction[2][i];
+    rh.ray.tnear[i] = 0.0f;
+    rh.ray.tfar[i] = p.tfar[i];
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.id[i] = unsigned(i);
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  {
+    FlushDenormals ftz;
+    rtcIntersect16(p.valid, impl_->top, &context, &rh);
+  }
+  for (int i = 0; i < 16; ++i) {
+    const unsigned inst = rh.hit.instID[0][i];
+    const bool hit = p.valid[i] && inst != RTC_INVALID_GEOMETRY_ID;
+    p.instance[i] = hit ? impl_->instance_of_geometry[inst] : kNoHit;
+    p.triangle[i] = hit ? rh.hit.primID[i] : kNoHit;
+    p.t[i] = hit ? rh.ray.tfar[i] : 0.0f;
+    p.u[i] = hit ? rh.hit.u[i] : 0.0f;
+    p.v[i] = hit ? rh.hit.v[i] : 0.0f;
+  }
+}
+
+} // namespace dsr
