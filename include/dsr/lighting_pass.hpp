@@ -56,6 +56,7 @@ struct LightingCounters {
   // counted by reason (NoL <= 0 or out of range or cone; light not in the pixel's tile list).
   uint64_t shadow_rays = 0, shadow_rays_occluded = 0;
   uint64_t shadow_pairs_unreached = 0, shadow_pairs_culled = 0;
+  uint64_t shadow_trace_ns = 0; // thread time inside Embree's occlusion calls, summed over threads
 };
 
 struct ShadedImage {

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -43,15 +44,16 @@ glm::vec3 read3(const GBuffer &gb, Layer layer, size_t i) {
 
 struct TileCounters {
   uint64_t pixels = 0, evaluations = 0, nonfinite = 0;
-  uint64_t shadow_rays = 0, shadow_rays_occluded = 0;
+  uint64_t shadow_rays = 0, shadow_rays_occluded = 0, shadow_trace_ns = 0;
   uint64_t lit = 0; // pixels given to the kernel (covered, not unlit)
 };
 
 // One tile's lit samples as the kernel reads them, reused from tile to tile by each thread.
 struct TileScratch {
-  static constexpr int kInputs = 14, kOutputs = 6, kNg = kInputs + kOutputs; // Ng: 3 planes for shadow rays
+  // Shadow rays: origin (3 planes, offset off the surface) and tnear, one per sample.
+  static constexpr int kInputs = 14, kOutputs = 6, kRayOrigin = kInputs + kOutputs, kRayNear = kRayOrigin + 3;
   size_t capacity = 0;
-  hwy::AlignedFreeUniquePtr<float[]> storage; // kNg + 3 planes of `capacity` floats, vector-aligned
+  hwy::AlignedFreeUniquePtr<float[]> storage; // kRayNear + 1 planes of `capacity` floats, vector-aligned
   std::vector<uint32_t> pixel;
   hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
   size_t visibility_lights = 0;
@@ -86,7 +88,7 @@ struct TileScratch {
     const size_t padded = (pixels + kernel::kMaxLanes - 1) / kernel::kMaxLanes * kernel::kMaxLanes;
     if (padded <= capacity) return;
     capacity = padded;
-    const size_t floats = size_t(kNg + 3) * capacity;
+    const size_t floats = size_t(kRayNear + 1) * capacity;
     storage = hwy::AllocateAligned<float>(floats);
     std::fill_n(storage.get(), floats, 0.0f); // padding lanes hold finite values
     pixel.resize(capacity);
@@ -111,10 +113,8 @@ void cast_shadow_rays(const RayScene &rays, TileScratch &scratch, size_t count, 
         packet.valid[j] = i < count && v[i] > 0.0f ? -1 : 0;
         if (!packet.valid[j]) continue;
         ++active;
-        const glm::vec3 p(scratch.plane(0)[i], scratch.plane(1)[i], scratch.plane(2)[i]);
-        const glm::vec3 ng(scratch.plane(TileScratch::kNg)[i], scratch.plane(TileScratch::kNg + 1)[i],
-                           scratch.plane(TileScratch::kNg + 2)[i]);
-        const glm::vec3 origin = offset_ray_origin(p, ng);
+        const glm::vec3 origin(scratch.plane(TileScratch::kRayOrigin)[i], scratch.plane(TileScratch::kRayOrigin + 1)[i],
+                               scratch.plane(TileScratch::kRayOrigin + 2)[i]);
         glm::vec3 dir;
         float tfar;
         if (light.type == LightType::Directional) {
@@ -128,13 +128,14 @@ void cast_shadow_rays(const RayScene &rays, TileScratch &scratch, size_t count, 
           packet.origin[c][j] = origin[c];
           packet.direction[c][j] = dir[c];
         }
-        // Hits nearer than the offset are ignored as well: they are a surface that the shaded point
-        // lies on, such as the other face of a corner (the ray touches it, it does not cross it).
-        packet.tnear[j] = glm::length(origin - p);
+        packet.tnear[j] = scratch.plane(TileScratch::kRayNear)[i];
         packet.tfar[j] = tfar;
       }
       if (active == 0) continue;
+      const auto start = std::chrono::steady_clock::now();
       rays.occluded(packet);
+      tc.shadow_trace_ns += uint64_t(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
       tc.shadow_rays += uint64_t(active);
       for (size_t j = 0; j < 16; ++j)
         if (packet.valid[j] && packet.occluded[j]) {
@@ -185,6 +186,9 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       prefetched.push_back(gb.plane(layer, c));
   prefetched.push_back(gb.plane(Layer::Metallic, 0));
   prefetched.push_back(gb.plane(Layer::Roughness, 0));
+  if (shadows)
+    for (int c = 0; c < 3; ++c)
+      prefetched.push_back(gb.plane(Layer::Ng, c));
   tbb::enumerable_thread_specific<TileScratch> scratches;
   auto write = [&](size_t i, const glm::vec3 &diffuse, const glm::vec3 &specular, float coverage, uint32_t count) {
     for (int c = 0; c < 3; ++c) {
@@ -243,9 +247,14 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
             scratch.plane(6 + c)[lit] = v[c];
             scratch.plane(9 + c)[lit] = base[c];
           }
-          if (shadows)
+          if (shadows) {
+            const glm::vec3 origin = offset_ray_origin(p, read3(gb, Layer::Ng, i));
             for (int c = 0; c < 3; ++c)
-              scratch.plane(TileScratch::kNg + c)[lit] = gb.plane(Layer::Ng, c)[i];
+              scratch.plane(TileScratch::kRayOrigin + c)[lit] = origin[c];
+            // Hits nearer than the offset are ignored as well: they are a surface that the shaded
+            // point lies on, such as the other face of a corner (touched, not crossed).
+            scratch.plane(TileScratch::kRayNear)[lit] = glm::length(origin - p);
+          }
           scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
           scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
           scratch.pixel[lit] = uint32_t(i);
@@ -292,6 +301,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     counters.shadow_rays += tc.shadow_rays;
     lit_pixels += tc.lit;
     counters.shadow_rays_occluded += tc.shadow_rays_occluded;
+    counters.shadow_trace_ns += tc.shadow_trace_ns;
     if (tc.pixels == 0) continue;
     const uint64_t size = grid.offsets[t + 1] - grid.offsets[t];
     ++lit_tiles;

@@ -49,6 +49,7 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
   stats.add("shadow_rays_occluded", c.shadow_rays_occluded);
   stats.add("shadow_pairs_skipped_unreached", c.shadow_pairs_unreached);
   stats.add("shadow_pairs_skipped_culled", c.shadow_pairs_culled);
+  stats.measures["shadow_trace_thread_ms"] = double(c.shadow_trace_ns) * 1e-6;
   stats.run["shading_simd_target"] = shading_simd_target();
 }
 
