@@ -23,51 +23,9 @@
 
 namespace {
 
-struct Frame {
-  dsr::Scene scene;
-  dsr::Camera camera;
-  dsr::GBuffer gbuffer;
-};
-
-const Frame *frame(const std::string &name) {
-  static std::map<std::string, std::unique_ptr<Frame>> cache;
-  auto &slot = cache[name];
-  if (!slot) {
-    const auto file = dsr::bench::scene_file(name);
-    if (!file) return nullptr;
-    slot = std::make_unique<Frame>();
-    slot->scene = dsr::load_gltf(*file);
-    dsr::RenderSettings s;
-    s.width = 1920;
-    s.height = 1080;
-    if (name == "atrium") s.camera.gltf_camera = "0";
-    slot->camera = dsr::make_camera(slot->scene, s.camera, s.width, s.height);
-    dsr::GeometryCounters gc;
-    dsr::render_gbuffer(slot->scene, slot->camera, s, dsr::gbuffer_layers_needed(slot->scene, dsr::lighting_inputs({})),
-                        slot->gbuffer, gc);
-  }
-  return slot.get();
-}
-
-// Point lights spread through the scene's bounds with range = diagonal / 20, or, `unbounded`, with
-// no range at all (every light then reaches every pixel: the dense case, comparable with the bare kernel).
-std::vector<dsr::Light> point_lights(const dsr::Scene &scene, int count, bool unbounded = false) {
-  std::vector<dsr::Light> out;
-  const glm::vec3 lo = scene.bounds.min, hi = scene.bounds.max;
-  uint32_t state = 5;
-  auto rnd = [&] {
-    state = state * 1664525u + 1013904223u;
-    return float(state >> 8) / float(1 << 24);
-  };
-  for (int i = 0; i < count; ++i) {
-    dsr::Light l;
-    l.position = lo + glm::vec3(rnd(), rnd(), rnd()) * (hi - lo);
-    l.intensity = 1.0f;
-    if (!unbounded) l.range = glm::length(hi - lo) / 20.0f;
-    out.push_back(l);
-  }
-  return out;
-}
+using dsr::bench::frame;
+using dsr::bench::Frame;
+using dsr::bench::point_lights;
 
 void BM_Shading(benchmark::State &state, const std::string &name, bool unbounded) {
   const Frame *f = frame(name);

@@ -26,60 +26,35 @@
 
 namespace {
 
-struct Frame {
-  dsr::Scene scene;
-  dsr::Camera camera;
-  dsr::GBuffer gbuffer;
+// The benchmark frame with its BVH, built once with one thread.
+struct ShadowFrame {
+  const dsr::bench::Frame *frame;
   std::unique_ptr<dsr::RayScene> rays;
   dsr::RaySceneStats ray_stats;
 };
 
-const Frame *frame(const std::string &name) {
-  static std::map<std::string, std::unique_ptr<Frame>> cache;
+const ShadowFrame *shadow_frame(const std::string &name) {
+  static std::map<std::string, std::unique_ptr<ShadowFrame>> cache;
   auto &slot = cache[name];
   if (!slot) {
-    const auto file = dsr::bench::scene_file(name);
-    if (!file) return nullptr;
-    slot = std::make_unique<Frame>();
-    slot->scene = dsr::load_gltf(*file);
-    dsr::RenderSettings s;
-    s.width = 1920;
-    s.height = 1080;
-    if (name == "atrium") s.camera.gltf_camera = "0";
-    slot->camera = dsr::make_camera(slot->scene, s.camera, s.width, s.height);
-    dsr::GeometryCounters gc;
-    dsr::render_gbuffer(slot->scene, slot->camera, s, dsr::gbuffer_layers_needed(slot->scene, dsr::lighting_inputs({})),
-                        slot->gbuffer, gc);
+    const dsr::bench::Frame *f = dsr::bench::frame(name);
+    if (!f) return nullptr;
+    slot = std::make_unique<ShadowFrame>();
+    slot->frame = f;
     tbb::task_arena one(1);
-    one.execute([&] { slot->rays = std::make_unique<dsr::RayScene>(slot->scene, slot->ray_stats); });
+    one.execute([&] { slot->rays = std::make_unique<dsr::RayScene>(f->scene, slot->ray_stats); });
   }
   return slot.get();
 }
 
-std::vector<dsr::Light> point_lights(const dsr::Scene &scene, int count) {
-  std::vector<dsr::Light> out;
-  const glm::vec3 lo = scene.bounds.min, hi = scene.bounds.max;
-  uint32_t state = 5;
-  auto rnd = [&] {
-    state = state * 1664525u + 1013904223u;
-    return float(state >> 8) / float(1 << 24);
-  };
-  for (int i = 0; i < count; ++i) {
-    dsr::Light l;
-    l.position = lo + glm::vec3(rnd(), rnd(), rnd()) * (hi - lo);
-    l.intensity = 1.0f;
-    out.push_back(l);
-  }
-  return out;
-}
-
 void BM_Shadows(benchmark::State &state, const std::string &name) {
-  const Frame *f = frame(name);
-  if (!f) {
+  const ShadowFrame *sf = shadow_frame(name);
+  if (!sf) {
     state.SkipWithError("scene not found");
     return;
   }
-  const std::vector<dsr::Light> lights = point_lights(f->scene, int(state.range(0)));
+  const dsr::bench::Frame *f = sf->frame;
+  const std::vector<dsr::Light> lights = dsr::bench::point_lights(f->scene, int(state.range(0)), true);
   const dsr::LightingSettings settings;
   tbb::task_arena arena(1);
   dsr::ShadedImage image;
@@ -102,7 +77,7 @@ void BM_Shadows(benchmark::State &state, const std::string &name) {
     unshadowed += stage(nullptr) / 3.0;
   double cpu_ms = 0.0, trace_ms = 0.0;
   for (auto _ : state) {
-    cpu_ms += stage(f->rays.get());
+    cpu_ms += stage(sf->rays.get());
     trace_ms += double(counters.shadow_trace_ns) * 1e-6;
   }
   const double frames = double(state.iterations());
@@ -117,7 +92,7 @@ void BM_Shadows(benchmark::State &state, const std::string &name) {
   state.counters["mrays_per_s"] = trace_ms > 0.0 ? double(counters.shadow_rays) / trace_ms * 1e-3 : 0.0;
   state.counters["skipped_unreached"] = pairs > 0.0 ? double(counters.shadow_pairs_unreached) / pairs : 0.0;
   state.counters["skipped_culled"] = pairs > 0.0 ? double(counters.shadow_pairs_culled) / pairs : 0.0;
-  state.counters["bvh_ms"] = f->ray_stats.build_cpu_ms;
+  state.counters["bvh_ms"] = sf->ray_stats.build_cpu_ms;
 }
 
 } // namespace

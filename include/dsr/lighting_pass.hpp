@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -28,6 +29,22 @@ struct LightingSettings {
   bool split_layers = false; // also keep the diffuse and specular halves
   bool lights_layer = false; // also keep the number of lights evaluated per pixel
 };
+
+// A scene light as shading.hpp's evaluate_light() takes it, in float or double.
+template <typename T> PunctualLight<T> to_punctual(const Light &l) {
+  PunctualLight<T> p;
+  p.type = l.type == LightType::Directional ? PunctualType::Directional
+           : l.type == LightType::Spot      ? PunctualType::Spot
+                                            : PunctualType::Point;
+  p.color = l.color;
+  p.intensity = l.intensity;
+  p.range = l.range.value_or(0.0f);
+  p.position = l.position;
+  p.direction = l.direction;
+  p.cos_inner = std::cos(T(l.inner_cone_angle));
+  p.cos_outer = std::cos(T(l.outer_cone_angle));
+  return p;
+}
 
 // The culling radius of a light: its range, the threshold distance when it has none, or
 // infinity for a directional light.

@@ -23,21 +23,6 @@ LayerSet lighting_inputs(const LightingSettings &settings) {
 
 namespace {
 
-PunctualLight<float> to_punctual(const Light &l) {
-  PunctualLight<float> p;
-  p.type = l.type == LightType::Directional ? PunctualType::Directional
-           : l.type == LightType::Spot      ? PunctualType::Spot
-                                            : PunctualType::Point;
-  p.color = l.color;
-  p.intensity = l.intensity;
-  p.range = l.range.value_or(0.0f);
-  p.position = l.position;
-  p.direction = l.direction;
-  p.cos_inner = std::cos(l.inner_cone_angle);
-  p.cos_outer = std::cos(l.outer_cone_angle);
-  return p;
-}
-
 glm::vec3 read3(const GBuffer &gb, Layer layer, size_t i) {
   return {gb.plane(layer, 0)[i], gb.plane(layer, 1)[i], gb.plane(layer, 2)[i]};
 }
@@ -168,7 +153,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   std::vector<kernel::KernelLight> kernel_lights;
   kernel_lights.reserve(lights.size());
   for (const Light &l : lights)
-    kernel_lights.push_back(kernel::make_kernel_light(to_punctual(l)));
+    kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
   const glm::mat4 camera_to_world = glm::inverse(camera.world_to_camera);
   const glm::vec3 eye(camera_to_world[3]);
   const glm::vec3 backward = glm::normalize(glm::vec3(camera_to_world[2]));

@@ -97,21 +97,6 @@ ShadedImage shade_brute_force(const SyntheticFrame &f, LightingSettings settings
   return img;
 }
 
-PunctualLight<double> to_double(const Light &l) {
-  PunctualLight<double> p;
-  p.type = l.type == LightType::Directional ? PunctualType::Directional
-           : l.type == LightType::Spot      ? PunctualType::Spot
-                                            : PunctualType::Point;
-  p.color = l.color;
-  p.intensity = l.intensity;
-  p.range = l.range.value_or(0.0f);
-  p.position = l.position;
-  p.direction = l.direction;
-  p.cos_inner = std::cos(double(l.inner_cone_angle));
-  p.cos_outer = std::cos(double(l.outer_cone_angle));
-  return p;
-}
-
 class ShadeKernel : public testing::TestWithParam<MaterialMix> {};
 
 TEST_P(ShadeKernel, MatchesTheScalarFunctionsInDoublePrecision) {
@@ -138,7 +123,7 @@ TEST_P(ShadeKernel, MatchesTheScalarFunctionsInDoublePrecision) {
     s.perceptual_roughness = gb.plane(Layer::Roughness, 0)[i];
     BrdfValue<double> sum;
     for (const Light &l : f.lights) {
-      const LightContribution<double> c = evaluate_light(s, to_double(l), settings.mix);
+      const LightContribution<double> c = evaluate_light(s, to_punctual<double>(l), settings.mix);
       sum.diffuse += c.radiance.diffuse;
       sum.specular += c.radiance.specular;
     }
