@@ -51,6 +51,7 @@ add_library(dsr
   src/lighting/lighting_pass.cpp
   src/lighting/shade_kernel.cpp
   src/raytrace/ray_scene.cpp
+  src/validate/validate.cpp
   src/render/render.cpp
 )
 add_library(dsr::dsr ALIAS dsr)
@@ -64,7 +65,8 @@ target_link_libraries(dsr
   PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy embree OpenEXR::OpenEXR PkgConfig::OpenImageIO
           TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
-add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp)
+add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp
+  src/app/render_options.cpp src/app/validate_command.cpp)
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)

@@ -33,6 +33,7 @@ dsr_test(lighting_test lighting/lighting_test.cpp)
 dsr_test(shade_kernel_test lighting/shade_kernel_test.cpp)
 target_link_libraries(shade_kernel_test PRIVATE hwy::hwy)
 dsr_test(shadows_test raytrace/shadows_test.cpp)
+dsr_test(validate_test validate/validate_test.cpp)
 
 # find_package(dsr) from another project, against an install of this build.
 add_test(NAME InstalledPackage.FindPackageAndLink

@@ -3,6 +3,8 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "dsr/render.hpp"
 
@@ -18,6 +20,10 @@ struct ExrOptions {
 
 // Written atomically: a temporary file beside `file`, renamed over it when complete.
 void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options);
+
+// Float channels by name (e.g. "mask.edge"), row-major planes of width x height; written atomically.
+void write_exr_channels(const std::filesystem::path &file, int width, int height,
+                        const std::vector<std::pair<std::string, const float *>> &channels);
 
 // sRGB-encoded 8-bit preview of the beauty, clamped to [0, 1]; written atomically.
 void write_png_preview(const std::filesystem::path &file, const ShadedImage &beauty);

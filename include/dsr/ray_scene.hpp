@@ -31,7 +31,8 @@ public:
 
   // Up to 16 occlusion rays (structure of arrays, lanes with valid[i] == 0 are ignored): sets
   // occluded[i] to 1 when something lies on the segment [tnear, tfar] of ray i, else 0.
-  struct OcclusionPacket {
+  // 64-byte aligned, as Embree requires of 16-wide packets and their valid masks.
+  struct alignas(64) OcclusionPacket {
     int32_t valid[16];
     float origin[3][16];
     float direction[3][16];
@@ -41,8 +42,9 @@ public:
   };
   void occluded(OcclusionPacket &packet) const;
 
-  // The nearest hit of up to 16 rays; instance = kNoHit (id.inst) where a ray hits nothing.
-  struct HitPacket {
+  // The nearest hit of up to 16 rays as the rasterizer would see it (alpha test; back faces of
+  // single-sided materials ignored); instance = kNoHit (id.inst) where a ray hits nothing.
+  struct alignas(64) HitPacket {
     int32_t valid[16];
     float origin[3][16];
     float direction[3][16];

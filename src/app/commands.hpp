@@ -12,5 +12,6 @@ namespace dsr::app {
 // Adds the subcommand to `cli`; the returned function runs it and gives the exit status.
 std::function<int()> add_render_command(CLI::App &cli);
 std::function<int()> add_info_command(CLI::App &cli);
+std::function<int()> add_validate_command(CLI::App &cli);
 
 } // namespace dsr::app

@@ -11,6 +11,7 @@ int main(int argc, char **argv) {
   cli.require_subcommand(1);
   auto render = dsr::app::add_render_command(cli);
   auto info = dsr::app::add_info_command(cli);
+  auto validate = dsr::app::add_validate_command(cli);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp &e) {
@@ -24,6 +25,7 @@ int main(int argc, char **argv) {
   try {
     if (cli.got_subcommand("render")) return render();
     if (cli.got_subcommand("info")) return info();
+    if (cli.got_subcommand("validate")) return validate();
   } catch (const dsr::Error &e) {
     std::cerr << "dsr: " << e.what() << '\n';
     return 2;

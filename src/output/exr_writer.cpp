@@ -33,6 +33,19 @@ std::string channel_name(const LayerInfo &info, int channel) {
   return std::string(info.name) + "." + std::string(info.channels[size_t(channel)]);
 }
 
+void write_header_and_pixels(const std::filesystem::path &file, const Imf::Header &header, const Imf::FrameBuffer &fb,
+                             int height) {
+  write_atomically(file, [&](const std::filesystem::path &tmp) {
+    try {
+      Imf::OutputFile out(tmp.c_str(), header);
+      out.setFrameBuffer(fb);
+      out.writePixels(height);
+    } catch (const std::exception &e) {
+      throw Error(file.string(), std::string("cannot write EXR: ") + e.what());
+    }
+  });
+}
+
 } // namespace
 
 void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options) {
@@ -107,15 +120,21 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
     fb.insert("lights", Imf::Slice(Imf::UINT, const_cast<char *>(reinterpret_cast<const char *>(beauty.lights.data())),
                                    4, 4 * size_t(w)));
   }
-  write_atomically(file, [&](const std::filesystem::path &tmp) {
-    try {
-      Imf::OutputFile out(tmp.c_str(), header);
-      out.setFrameBuffer(fb);
-      out.writePixels(h);
-    } catch (const std::exception &e) {
-      throw Error(file.string(), std::string("cannot write EXR: ") + e.what());
-    }
-  });
+  write_header_and_pixels(file, header, fb, h);
+}
+
+void write_exr_channels(const std::filesystem::path &file, int width, int height,
+                        const std::vector<std::pair<std::string, const float *>> &channels) {
+  Imf::Header header(width, height);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
+  Imf::FrameBuffer fb;
+  for (const auto &[name, data] : channels) {
+    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+    fb.insert(name,
+              Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(width)));
+  }
+  write_header_and_pixels(file, header, fb, height);
 }
 
 } // namespace dsr

@@ -18,24 +18,59 @@ namespace dsr {
 
 namespace {
 
-// What the alpha-mask filter needs to know about the primitive a candidate hit lies on.
-struct MaskedPrimitive {
+// What the filters need to know about the primitive a candidate hit lies on.
+struct PrimitiveInfo {
   const Scene *scene;
   const Primitive *prim;
   const Material *material;
+  const std::vector<uint32_t> *instance_of_geometry; // top-level geomID -> id.inst
 };
 
-// Rejects hits where the material's alpha (glTF: base color alpha, texture at level 0 for a ray)
-// is below the cutoff, as the rasterizer's alpha test does.
-void alpha_mask_filter(const RTCFilterFunctionNArguments *args) {
-  const auto &m = *static_cast<const MaskedPrimitive *>(args->geometryUserPtr);
+// The glTF alpha test at a hit (base color alpha, texture at level 0 for a ray), as the
+// rasterizer's alpha test does it.
+bool alpha_passes(const PrimitiveInfo &m, const RTCFilterFunctionNArguments *args, unsigned i) {
+  const uint32_t tri = RTCHitN_primID(args->hit, args->N, i);
+  const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+  const Interpolant ip{glm::vec3(1.0f - u - v, u, v), glm::vec3(0.0f), glm::vec3(0.0f)};
+  const TextureContext tc{*m.scene, *m.prim, m.prim->indices.data() + 3 * size_t(tri), ip};
+  return tc.base_color(*m.material).a >= m.material->alpha_cutoff;
+}
+
+void occlusion_filter(const RTCFilterFunctionNArguments *args) {
+  const auto &m = *static_cast<const PrimitiveInfo *>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i)
+    if (args->valid[i] == -1 && !alpha_passes(m, args, i)) args->valid[i] = 0;
+}
+
+// Primary rays carry their world-space directions, so that the filter can tell front from back
+// faces whatever space Embree hands it the ray in.
+struct PrimaryContext {
+  RTCIntersectContext base; // first: Embree passes &base to the filter
+  const float (*direction)[16];
+};
+
+// Primary visibility as the rasterizer has it: the alpha test, and back faces of single-sided
+// materials culled. A face is front-facing when its normal (normal matrix times the counter-
+// clockwise cross product, which mirrors account for) points against the ray.
+void primary_filter(const RTCFilterFunctionNArguments *args) {
+  const auto &m = *static_cast<const PrimitiveInfo *>(args->geometryUserPtr);
+  const auto &context = *reinterpret_cast<const PrimaryContext *>(args->context);
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
+    if (m.material->alpha_mode == AlphaMode::Mask && !alpha_passes(m, args, i)) {
+      args->valid[i] = 0;
+      continue;
+    }
+    if (m.material->double_sided) continue;
     const uint32_t tri = RTCHitN_primID(args->hit, args->N, i);
-    const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
-    const Interpolant ip{glm::vec3(1.0f - u - v, u, v), glm::vec3(0.0f), glm::vec3(0.0f)};
-    const TextureContext tc{*m.scene, *m.prim, m.prim->indices.data() + 3 * size_t(tri), ip};
-    if (tc.base_color(*m.material).a < m.material->alpha_cutoff) args->valid[i] = 0;
+    const uint32_t *t = m.prim->indices.data() + 3 * size_t(tri);
+    const glm::vec3 &a = m.prim->positions[t[0]], &b = m.prim->positions[t[1]], &c = m.prim->positions[t[2]];
+    const unsigned geometry = RTCHitN_instID(args->hit, args->N, i, 0);
+    const Instance &inst = m.scene->instances[(*m.instance_of_geometry)[geometry]];
+    const glm::vec3 n = inst.normal_matrix * glm::cross(b - a, c - a);
+    const unsigned lane = RTCRayN_id(args->ray, args->N, i);
+    const glm::vec3 dir(context.direction[0][lane], context.direction[1][lane], context.direction[2][lane]);
+    if (glm::dot(n, dir) >= 0.0f) args->valid[i] = 0;
   }
 }
 
@@ -58,8 +93,8 @@ struct RayScene::Impl {
   const Scene &scene;
   RTCDevice device = nullptr;
   RTCScene top = nullptr;
-  std::vector<RTCScene> meshes; // one per primitive; nullptr when no instance uses it
-  std::vector<MaskedPrimitive> masked;
+  std::vector<RTCScene> meshes;                        // one per primitive; nullptr when no instance uses it
+  std::vector<PrimitiveInfo> info;                     // per primitive, the filters' user data
   std::vector<std::vector<glm::vec3>> padded_vertices; // copies for buffers without Embree's padding
   std::vector<uint32_t> instance_of_geometry;          // top-level geomID -> id.inst
 
@@ -103,7 +138,7 @@ RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_u
     if (scene.material_of(scene.primitives[size_t(inst.primitive)]).alpha_mode != AlphaMode::Blend)
       used[size_t(inst.primitive)] = true;
   im.meshes.assign(scene.primitives.size(), nullptr);
-  im.masked.resize(scene.primitives.size());
+  im.info.resize(scene.primitives.size());
   for (size_t p = 0; p < scene.primitives.size(); ++p) {
     if (!used[p]) continue;
     const Primitive &prim = scene.primitives[p];
@@ -125,12 +160,10 @@ RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_u
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, prim.indices.data(), 0,
                                3 * sizeof(uint32_t), prim.triangle_count());
     const Material &m = scene.material_of(prim);
-    if (m.alpha_mode == AlphaMode::Mask) {
-      im.masked[p] = {&scene, &prim, &m};
-      rtcSetGeometryUserData(g, &im.masked[p]);
-      rtcSetGeometryIntersectFilterFunction(g, alpha_mask_filter);
-      rtcSetGeometryOccludedFilterFunction(g, alpha_mask_filter);
-    }
+    im.info[p] = {&scene, &prim, &m, &im.instance_of_geometry};
+    rtcSetGeometryUserData(g, &im.info[p]);
+    if (m.alpha_mode == AlphaMode::Mask) rtcSetGeometryOccludedFilterFunction(g, occlusion_filter);
+    if (m.alpha_mode == AlphaMode::Mask || !m.double_sided) rtcSetGeometryIntersectFilterFunction(g, primary_filter);
     rtcCommitGeometry(g);
     im.meshes[p] = rtcNewScene(im.device);
     rtcSetSceneFlags(im.meshes[p], RTC_SCENE_FLAG_ROBUST);
@@ -208,11 +241,12 @@ void RayScene::intersect(HitPacket &p) const {
     rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   }
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+  PrimaryContext context;
+  rtcInitIntersectContext(&context.base);
+  context.direction = p.direction;
   {
     FlushDenormals ftz;
-    rtcIntersect16(p.valid, impl_->top, &context, &rh);
+    rtcIntersect16(p.valid, impl_->top, &context.base, &rh);
   }
   for (int i = 0; i < 16; ++i) {
     const unsigned inst = rh.hit.instID[0][i];

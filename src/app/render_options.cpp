@@ -1,0 +1,148 @@
+#include "app/render_options.hpp"
+
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "dsr/error.hpp"
+#include "dsr/lights.hpp"
+
+namespace dsr::app {
+namespace {
+
+glm::vec3 parse_vec3(const std::string &text, const char *option) {
+  std::istringstream in(text);
+  glm::vec3 v;
+  char comma1 = 0, comma2 = 0;
+  in >> v.x >> comma1 >> v.y >> comma2 >> v.z;
+  if (!in || comma1 != ',' || comma2 != ',' || !(in >> std::ws).eof())
+    throw Error(option, "'" + text + "' is not X,Y,Z");
+  return v;
+}
+
+// G-buffer layers go to settings.aovs; the shading layers diffuse, specular and lights to the
+// lighting settings.
+void parse_aovs(const std::string &text, RenderSettings &s) {
+  if (text.empty()) return;
+  if (text == "all") {
+    s.aovs = LayerSet::all();
+    s.lighting.split_layers = true;
+    return;
+  }
+  std::istringstream in(text);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    if (name == "diffuse" || name == "specular") {
+      s.lighting.split_layers = true;
+    } else if (name == "lights") {
+      s.lighting.lights_layer = true;
+    } else if (auto layer = layer_from_name(name)) {
+      s.aovs.insert(*layer);
+    } else {
+      throw Error("--aov", "'" + name +
+                               "' is not a layer (Z, P, N, Ng, albedo, roughness, metallic, occlusion, "
+                               "emission, uv, id, diffuse, specular, lights, coverage, or all)");
+    }
+  }
+}
+
+} // namespace
+
+RenderSettings to_settings(const RenderArgs &a) {
+  RenderSettings s;
+  s.width = a.width;
+  s.height = a.height;
+  s.threads = a.threads;
+  parse_aovs(a.aov, s);
+  s.half = a.half;
+  s.raster_tile = a.raster_tile;
+  s.lighting.tile = a.light_tile;
+  s.lighting.ambient = parse_vec3(a.ambient, "--ambient");
+  s.lighting.mix = a.brdf == "simplified" ? MaterialMix::Simplified : MaterialMix::Specification;
+  s.lighting.tiled_culling = a.culling == "tiled";
+  s.lighting.shadows = a.shadows == "raytraced";
+  s.lighting.light_threshold = a.light_threshold;
+  if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file);
+  s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
+  s.camera.gltf_camera = a.camera;
+  if (!a.eye.empty()) s.camera.eye = parse_vec3(a.eye, "--eye");
+  if (!a.target.empty()) s.camera.target = parse_vec3(a.target, "--target");
+  if (s.camera.eye.has_value() != s.camera.target.has_value()) throw Error("--eye/--target", "give both or neither");
+  if (s.camera.gltf_camera && s.camera.eye) throw Error("--camera", "cannot be combined with --eye/--target");
+  s.camera.up = parse_vec3(a.up, "--up");
+  s.camera.yfov_degrees = a.fov;
+  s.camera.znear = a.znear;
+  s.camera.zfar = a.zfar;
+  s.camera.reversed_z = a.reversed_z;
+  return s;
+}
+
+std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
+  nlohmann::ordered_json j;
+  j["width"] = s.width;
+  j["height"] = s.height;
+  if (a.scene) j["scene"] = *a.scene;
+  if (a.camera) j["camera"] = *a.camera;
+  if (!a.eye.empty()) {
+    j["eye"] = a.eye;
+    j["target"] = a.target;
+    j["up"] = a.up;
+    j["fov"] = a.fov;
+  }
+  if (a.znear) j["near"] = *a.znear;
+  if (a.zfar) j["far"] = *a.zfar;
+  j["reversed_z"] = a.reversed_z;
+  j["aov"] = a.aov;
+  j["half"] = s.half;
+  j["raster_tile"] = s.raster_tile;
+  j["tile_size"] = s.lighting.tile;
+  j["brdf"] = a.brdf;
+  j["culling"] = a.culling;
+  j["shadows"] = a.shadows;
+  j["light_threshold"] = a.light_threshold;
+  j["ambient"] = a.ambient;
+  if (!a.lights_file.empty()) {
+    j["lights"] = a.lights_file;
+    j["lights_mode"] = a.lights_mode;
+  }
+  return j.dump();
+}
+
+void add_view_options(CLI::App *cmd, RenderArgs *args) {
+  cmd->add_option("scene", args->scene_file, "glTF file (.gltf or .glb)")->required();
+  cmd->add_option("--width", args->width, "image width in pixels (default 1280)")->check(CLI::Range(1, 16384));
+  cmd->add_option("--height", args->height, "image height in pixels (default 720)")->check(CLI::Range(1, 16384));
+  cmd->add_option("--scene", args->scene, "glTF scene index (default: the file's default scene)");
+  cmd->add_option("--camera", args->camera, "glTF camera, by index or by camera or node name");
+  cmd->add_option("--eye", args->eye, "camera position X,Y,Z (with --target)");
+  cmd->add_option("--target", args->target, "point the camera looks at X,Y,Z");
+  cmd->add_option("--up", args->up, "camera up vector X,Y,Z (default 0,1,0)");
+  cmd->add_option("--fov", args->fov, "vertical field of view in degrees (default 45)");
+  cmd->add_option("--near", args->znear, "near plane distance (default: fitted to the scene)");
+  cmd->add_option("--far", args->zfar, "far plane distance (default: fitted to the scene; 'inf' for infinite)");
+  cmd->add_flag("--reversed-z", args->reversed_z, "depth 1 at the near plane, test GREATER");
+  cmd->add_option("--threads", args->threads, "worker threads (default: all)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--raster-tile", args->raster_tile, "rasterizer bin tile in pixels (default 32)")
+      ->check(CLI::Range(4, 256));
+}
+
+void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
+  cmd->add_option("--tile-size", args->light_tile, "light culling tile in pixels (default 16)")
+      ->check(CLI::Range(1, 256));
+  cmd->add_option("--lights", args->lights_file, "lights JSON file {\"lights\": [...]}, world space");
+  cmd->add_option("--lights-mode", args->lights_mode, "add to the scene's lights or replace them (default add)")
+      ->check(CLI::IsMember({"add", "replace"}));
+  cmd->add_option("--ambient", args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
+  cmd->add_option("--brdf", args->brdf, "material mix: spec (glTF specification) or simplified (default spec)")
+      ->check(CLI::IsMember({"spec", "simplified"}));
+  cmd->add_option("--culling", args->culling, "tiled, or none: every light shades every pixel (default tiled)")
+      ->check(CLI::IsMember({"tiled", "none"}));
+  cmd->add_option("--shadows", args->shadows, "raytraced (Embree occlusion rays) or none (default raytraced)")
+      ->check(CLI::IsMember({"raytraced", "none"}));
+  cmd->add_option("--light-threshold", args->light_threshold,
+                  "illuminance (lux) below which a light without range is culled (default 1e-4)")
+      ->check(CLI::PositiveNumber);
+}
+
+} // namespace dsr::app

@@ -1,0 +1,43 @@
+// The options `dsr render` and `dsr validate` share: scene, image size, camera, lighting.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "dsr/settings.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace dsr::app {
+
+struct RenderArgs {
+  std::string scene_file;
+  std::string output;
+  std::optional<int> scene;
+  std::optional<std::string> camera;
+  std::string eye, target, up = "0,1,0";
+  float fov = 45.0f;
+  std::optional<float> znear, zfar;
+  bool reversed_z = false;
+  std::string aov;
+  int width = 1280, height = 720, threads = 0, raster_tile = 32, light_tile = 16;
+  std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled",
+                           shadows = "raytraced";
+  float light_threshold = 1e-4f;
+  bool half = false;
+  std::string stats_file, png_file;
+};
+
+// The scene file, scene index, image size, camera and thread options.
+void add_view_options(CLI::App *cmd, RenderArgs *args);
+// The lights, culling, BRDF and shadow options.
+void add_lighting_options(CLI::App *cmd, RenderArgs *args);
+
+// Throws dsr::Error for malformed values (names the option).
+RenderSettings to_settings(const RenderArgs &args);
+// The settings as recorded in an EXR header (dsr:settings).
+std::string settings_json(const RenderArgs &args, const RenderSettings &settings);
+
+} // namespace dsr::app

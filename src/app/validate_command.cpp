@@ -1,0 +1,82 @@
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include <CLI/CLI.hpp>
+#include <tbb/task_arena.h>
+
+#include "app/commands.hpp"
+#include "app/render_options.hpp"
+#include "dsr/error.hpp"
+#include "dsr/load_gltf.hpp"
+#include "dsr/output.hpp"
+#include "dsr/validate.hpp"
+#include "output/atomic_file.hpp"
+
+namespace dsr::app {
+namespace {
+
+struct ValidateArgs {
+  RenderArgs render;
+  std::string report_file, mask_file;
+};
+
+int run_validate(const ValidateArgs &args) {
+  const RenderSettings settings = to_settings(args.render);
+  LoadOptions load;
+  load.scene = args.render.scene;
+  const Scene scene = load_gltf(args.render.scene_file, load);
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  ValidationReport report;
+  arena.execute([&] {
+    RaySceneStats ray_stats;
+    const RayScene rays(scene, ray_stats);
+    report = validate(scene, settings, rays);
+  });
+  std::cout << args.render.scene_file << " at " << report.width << "x" << report.height << ": "
+            << (report.passed() ? "PASSED" : "FAILED") << "\n"
+            << "  pixels: " << report.agree << " agree (" << report.both_sky << " sky), " << report.edge
+            << " differ at an edge, " << report.interior << " differ in the interior\n"
+            << "  max relative depth error " << report.max_relative_depth_error << ", " << report.depth_over_tolerance
+            << " over tolerance\n"
+            << "  max normal angle: Ng " << report.max_ng_angle_deg << " deg, N " << report.max_n_angle_deg << " deg; "
+            << report.normal_over_tolerance << " over tolerance; " << report.n_not_compared
+            << " normal-mapped pixels not compared\n"
+            << "  CPU: rasterizer " << report.raster_cpu_ms << " ms, ray casting " << report.ray_cpu_ms << " ms\n";
+  if (!args.report_file.empty())
+    write_atomically(args.report_file, [&](const std::filesystem::path &tmp) {
+      std::ofstream out(tmp);
+      out << report.to_json() << '\n';
+      if (!out) throw Error(args.report_file, "cannot write the report");
+    });
+  if (!args.mask_file.empty()) {
+    const size_t n = report.classes.size();
+    std::vector<float> agree(n), edge(n), interior(n);
+    for (size_t i = 0; i < n; ++i) {
+      agree[i] = report.classes[i] == PixelClass::Agree ? 1.0f : 0.0f;
+      edge[i] = report.classes[i] == PixelClass::Edge ? 1.0f : 0.0f;
+      interior[i] = report.classes[i] == PixelClass::Interior ? 1.0f : 0.0f;
+    }
+    write_exr_channels(args.mask_file, report.width, report.height,
+                       {{"agree", agree.data()},
+                        {"edge", edge.data()},
+                        {"interior", interior.data()},
+                        {"depth_error", report.depth_error.data()}});
+  }
+  return report.passed() ? 0 : 1;
+}
+
+} // namespace
+
+std::function<int()> add_validate_command(CLI::App &cli) {
+  auto args = std::make_shared<ValidateArgs>();
+  CLI::App *cmd = cli.add_subcommand("validate", "Check the rasterizer against Embree ray casting: one primary ray "
+                                                 "per pixel centre; exit 1 if an interior pixel disagrees or an "
+                                                 "error exceeds its tolerance.");
+  add_view_options(cmd, &args->render);
+  cmd->add_option("--report", args->report_file, "write the comparison as JSON");
+  cmd->add_option("--mask", args->mask_file, "write an EXR with a layer per pixel class (agree, edge, interior)");
+  return [args] { return run_validate(*args); };
+}
+
+} // namespace dsr::app

@@ -1,0 +1,249 @@
+#include "dsr/validate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "dsr/geometry_pass.hpp"
+#include "dsr/stats.hpp"
+
+namespace dsr {
+
+namespace {
+
+constexpr double kFloatEpsilon = 1.0 / 16777216.0; // 2^-24, float32's unit roundoff
+// A vertex snapped to 1/256 pixel moves by at most 1/512 pixel in x and in y.
+constexpr double kSnapShift = 1.4142135623730951 / 512.0;
+
+glm::vec3 safe_normalize(const glm::vec3 &v) {
+  const float len2 = glm::dot(v, v);
+  return len2 > 0.0f && std::isfinite(len2) ? v / std::sqrt(len2) : glm::vec3(0.0f);
+}
+
+// atan2(|a x b|, a . b): accurate for nearly parallel vectors, where acos(a . b) is not.
+double angle_deg(const glm::vec3 &a, const glm::vec3 &b) {
+  const glm::dvec3 da(a), db(b);
+  return std::atan2(glm::length(glm::cross(da, db)), glm::dot(da, db)) * 180.0 / 3.14159265358979323846;
+}
+
+// The ray-traced G-buffer: what the primary ray through each pixel centre hits.
+struct RayBuffer {
+  std::vector<uint32_t> instance, triangle;
+  std::vector<glm::vec3> position, ng, n;
+  std::vector<float> depth;                // view depth of the hit
+  std::vector<float> depth_tolerance;      // relative, from the snapping shift and float rounding
+  std::vector<float> normal_tolerance_deg; // for N; negative: N not compared (normal map)
+};
+
+uint64_t pixel_key(uint32_t instance, uint32_t triangle) { return uint64_t(instance) << 32 | triangle; }
+
+} // namespace
+
+ValidationReport validate(const Scene &scene, const RenderSettings &settings, const RayScene &rays) {
+  ValidationReport report;
+  const int W = settings.width, H = settings.height;
+  report.width = W;
+  report.height = H;
+  const size_t n = size_t(W) * size_t(H);
+  const Camera camera = make_camera(scene, settings.camera, W, H);
+
+  GBuffer gb;
+  {
+    // Timed on a second frame, with the G-buffer and working memory already there, as the ray
+    // pass below has its buffers before it is timed.
+    const LayerSet layers{Layer::Z, Layer::P, Layer::N, Layer::Ng, Layer::Id};
+    GeometryWorkspace workspace;
+    GeometryCounters counters;
+    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace);
+    const double cpu0 = process_cpu_ms();
+    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace);
+    report.raster_cpu_ms = process_cpu_ms() - cpu0;
+  }
+
+  // Rays through pixel centres, from the near plane to the far plane, unprojected in double.
+  const glm::dmat4 clip_to_world = glm::inverse(glm::dmat4(camera.world_to_clip()));
+  const double near_ndc = camera.reversed_z ? 1.0 : 0.0, far_ndc = camera.reversed_z ? 0.0 : 1.0;
+  const auto unproject = [&](double x, double y, double z) {
+    const glm::dvec4 p = clip_to_world * glm::dvec4(x, y, z, 1.0);
+    return p;
+  };
+  const glm::mat4 world_to_clip = camera.world_to_clip();
+  const bool orthographic = camera.type == ProjectionType::Orthographic;
+  // World size of a pixel at unit depth (perspective) or anywhere (orthographic).
+  const double pixel_size = 2.0 / (double(H) * double(camera.projection[1][1]));
+  const glm::vec3 eye = camera.eye();
+
+  RayBuffer rb;
+  rb.instance.assign(n, kNoHit);
+  rb.triangle.assign(n, kNoHit);
+  rb.position.assign(n, glm::vec3(0.0f));
+  rb.ng.assign(n, glm::vec3(0.0f));
+  rb.n.assign(n, glm::vec3(0.0f));
+  rb.depth.assign(n, 0.0f);
+  rb.depth_tolerance.assign(n, 0.0f);
+  rb.normal_tolerance_deg.assign(n, 0.0f);
+  const double ray_cpu0 = process_cpu_ms();
+  tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int> &rows) {
+    RayScene::HitPacket packet;
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x0 = 0; x0 < W; x0 += 16) {
+        for (int j = 0; j < 16; ++j) {
+          const int x = x0 + j;
+          packet.valid[j] = x < W ? -1 : 0;
+          if (!packet.valid[j]) continue;
+          const double nx = 2.0 * (x + 0.5) / W - 1.0, ny = 1.0 - 2.0 * (y + 0.5) / H;
+          const glm::dvec4 a = unproject(nx, ny, near_ndc), b = unproject(nx, ny, 0.5);
+          const glm::dvec3 origin = glm::dvec3(a) / a.w, dir = glm::normalize(glm::dvec3(b) / b.w - origin);
+          const glm::dvec4 f = unproject(nx, ny, far_ndc);
+          const double tfar = f.w != 0.0 ? glm::length(glm::dvec3(f) / f.w - origin) : HUGE_VAL;
+          for (int c = 0; c < 3; ++c) {
+            packet.origin[c][j] = float(origin[c]);
+            packet.direction[c][j] = float(dir[c]);
+          }
+          packet.tfar[j] = std::isfinite(tfar) ? float(tfar) : std::numeric_limits<float>::infinity();
+        }
+        rays.intersect(packet);
+        for (int j = 0; j < 16 && x0 + j < W; ++j) {
+          if (packet.instance[j] == kNoHit) continue;
+          const size_t i = size_t(y) * size_t(W) + size_t(x0 + j);
+          const Instance &inst = scene.instances[packet.instance[j]];
+          const Primitive &prim = scene.primitives[size_t(inst.primitive)];
+          const Material &m = scene.material_of(prim);
+          const uint32_t *t = prim.indices.data() + 3 * size_t(packet.triangle[j]);
+          const glm::vec3 bary(1.0f - packet.u[j] - packet.v[j], packet.u[j], packet.v[j]);
+          const glm::vec3 dir(packet.direction[0][j], packet.direction[1][j], packet.direction[2][j]);
+          rb.instance[i] = packet.instance[j];
+          rb.triangle[i] = packet.triangle[j];
+          // The hit point from the ray itself; the normals with the geometry pass's formulas at the
+          // ray's barycentrics.
+          const glm::vec3 &p0 = prim.positions[t[0]], &p1 = prim.positions[t[1]], &p2 = prim.positions[t[2]];
+          const glm::vec3 origin(packet.origin[0][j], packet.origin[1][j], packet.origin[2][j]);
+          rb.position[i] = glm::vec3(glm::dvec3(origin) + double(packet.t[j]) * glm::dvec3(dir));
+          rb.depth[i] = -(camera.world_to_camera * glm::vec4(rb.position[i], 1.0f)).z;
+          glm::vec3 ng = safe_normalize(inst.normal_matrix * glm::cross(p1 - p0, p2 - p0));
+          const bool back = glm::dot(ng, dir) > 0.0f;
+          if (back) ng = -ng;
+          rb.ng[i] = ng;
+          glm::vec3 vn[3] = {ng, ng, ng};
+          if (!prim.normals.empty())
+            for (int k = 0; k < 3; ++k)
+              vn[k] = safe_normalize(inst.normal_matrix * prim.normals[t[k]]) * (back ? -1.0f : 1.0f);
+          rb.n[i] =
+              prim.normals.empty()
+                  ? ng
+                  : safe_normalize(inst.normal_matrix * (bary.x * prim.normals[t[0]] + bary.y * prim.normals[t[1]] +
+                                                         bary.z * prim.normals[t[2]])) *
+                        (back ? -1.0f : 1.0f);
+          // Depth: the snapping shift moves the surface along the ray by shift * tan(angle); float32
+          // rounding of the interpolated position is relative to |P| and the eye, not to the depth.
+          const double d = double(rb.depth[i]);
+          const double cos_angle = std::max(1e-3, std::abs(double(glm::dot(ng, dir))));
+          const double tan_angle = std::sqrt(1.0 - cos_angle * cos_angle) / cos_angle;
+          const double footprint = orthographic ? pixel_size : pixel_size * d;
+          const double magnitude = double(glm::length(rb.position[i])) + double(glm::length(eye));
+          rb.depth_tolerance[i] = float((kSnapShift * footprint * tan_angle + 64.0 * kFloatEpsilon * magnitude) / d);
+          // N: the shift moves barycentrics by at most shift / (the triangle's smallest altitude in
+          // pixels); N turns by at most that times the spread of its vertex normals.
+          if (m.normal.present() && !prim.tangents.empty()) {
+            rb.normal_tolerance_deg[i] = -1.0f;
+          } else {
+            glm::dvec2 s[3];
+            bool projectable = true;
+            for (int k = 0; k < 3; ++k) {
+              const glm::vec4 c = world_to_clip * (inst.world * glm::vec4(prim.positions[t[k]], 1.0f));
+              projectable = projectable && c.w > 0.0f;
+              s[k] = glm::dvec2(c.x / c.w * 0.5 * W, c.y / c.w * 0.5 * H);
+            }
+            const double area2 =
+                std::abs((s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x));
+            const double longest =
+                std::max({glm::length(s[1] - s[0]), glm::length(s[2] - s[1]), glm::length(s[0] - s[2])});
+            const double altitude = longest > 0.0 ? area2 / longest : 0.0;
+            const double spread = std::max({angle_deg(vn[0], vn[1]), angle_deg(vn[1], vn[2]), angle_deg(vn[2], vn[0])});
+            rb.normal_tolerance_deg[i] =
+                projectable && altitude > 0.0 ? float(2.0 * spread * kSnapShift / altitude + 1e-3) : 180.0f;
+          }
+        }
+      }
+  });
+  report.ray_cpu_ms = process_cpu_ms() - ray_cpu0;
+
+  // Classify each pixel and compare the agreeing ones.
+  const auto raster_key = [&](int x, int y) {
+    const size_t i = size_t(y) * size_t(W) + size_t(x);
+    return gb.covered(i) ? pixel_key(gb.id[1][i], gb.id[0][i]) : ~uint64_t(0);
+  };
+  const auto ray_key = [&](int x, int y) {
+    const size_t i = size_t(y) * size_t(W) + size_t(x);
+    return rb.instance[i] != kNoHit ? pixel_key(rb.instance[i], rb.triangle[i]) : ~uint64_t(0);
+  };
+  const auto uniform_neighbourhood = [&](auto key, int x, int y) {
+    const uint64_t centre = key(x, y);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = x + dx, ny = y + dy;
+        if (nx >= 0 && ny >= 0 && nx < W && ny < H && key(nx, ny) != centre) return false;
+      }
+    return true;
+  };
+  report.classes.assign(n, PixelClass::Agree);
+  report.depth_error.assign(n, 0.0f);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * size_t(W) + size_t(x);
+      const uint64_t r = raster_key(x, y), t = ray_key(x, y);
+      if (r != t) {
+        const bool edge = !uniform_neighbourhood(raster_key, x, y) || !uniform_neighbourhood(ray_key, x, y);
+        report.classes[i] = edge ? PixelClass::Edge : PixelClass::Interior;
+        ++(edge ? report.edge : report.interior);
+        continue;
+      }
+      ++report.agree;
+      if (r == ~uint64_t(0)) {
+        ++report.both_sky;
+        continue;
+      }
+      const double z_raster = gb.plane(Layer::Z, 0)[i], z_ray = rb.depth[i];
+      const double depth_error = std::abs(z_raster - z_ray) / z_ray;
+      report.depth_error[i] = float(depth_error);
+      report.max_relative_depth_error = std::max(report.max_relative_depth_error, depth_error);
+      if (depth_error > rb.depth_tolerance[i]) ++report.depth_over_tolerance;
+      const glm::vec3 ng(gb.plane(Layer::Ng, 0)[i], gb.plane(Layer::Ng, 1)[i], gb.plane(Layer::Ng, 2)[i]);
+      const double ng_angle = angle_deg(ng, rb.ng[i]);
+      report.max_ng_angle_deg = std::max(report.max_ng_angle_deg, ng_angle);
+      if (ng_angle > 1e-3) ++report.normal_over_tolerance; // the same triangle: the same formula
+      if (rb.normal_tolerance_deg[i] < 0.0f) {
+        ++report.n_not_compared;
+        continue;
+      }
+      const glm::vec3 nr(gb.plane(Layer::N, 0)[i], gb.plane(Layer::N, 1)[i], gb.plane(Layer::N, 2)[i]);
+      const double n_angle = angle_deg(nr, rb.n[i]);
+      report.max_n_angle_deg = std::max(report.max_n_angle_deg, n_angle);
+      if (n_angle > rb.normal_tolerance_deg[i]) ++report.normal_over_tolerance;
+    }
+  return report;
+}
+
+std::string ValidationReport::to_json() const {
+  nlohmann::ordered_json j;
+  j["width"] = width;
+  j["height"] = height;
+  j["pixels"] = {{"agree", agree}, {"agree_sky", both_sky}, {"edge", edge}, {"interior", interior}};
+  j["max_relative_depth_error"] = max_relative_depth_error;
+  j["max_ng_angle_deg"] = max_ng_angle_deg;
+  j["max_n_angle_deg"] = max_n_angle_deg;
+  j["depth_over_tolerance"] = depth_over_tolerance;
+  j["normal_over_tolerance"] = normal_over_tolerance;
+  j["n_not_compared_normal_mapped"] = n_not_compared;
+  j["raster_cpu_ms"] = raster_cpu_ms;
+  j["ray_cpu_ms"] = ray_cpu_ms;
+  j["ray_over_raster"] = raster_cpu_ms > 0.0 ? ray_cpu_ms / raster_cpu_ms : 0.0;
+  j["passed"] = passed();
+  return j.dump(2);
+}
+
+} // namespace dsr
