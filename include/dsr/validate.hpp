@@ -27,7 +27,13 @@ struct ValidationReport {
   double max_relative_depth_error = 0.0;
   double max_ng_angle_deg = 0.0, max_n_angle_deg = 0.0;
   uint64_t depth_over_tolerance = 0, normal_over_tolerance = 0;
-  uint64_t n_not_compared = 0;                  // normal-mapped surfaces: the ray has no texture LOD to match
+  uint64_t n_not_compared = 0; // normal-mapped surfaces: the ray has no texture LOD to match
+  // Both G-buffers shaded with the same lights, unshadowed: the relative difference
+  // |raster - traced| / max(traced, 1% of the image's brightest) per channel on agreeing pixels.
+  // Reported, not checked: textures are sampled at level 0 for a ray, at the rasterizer's LOD
+  // otherwise, and the tolerance of N carries into the BRDF.
+  double max_beauty_relative_error = 0.0, max_beauty_relative_error_textured = 0.0;
+  double mean_beauty_relative_error = 0.0;
   double raster_cpu_ms = 0.0, ray_cpu_ms = 0.0; // the two ways of making the same visibility
   std::vector<PixelClass> classes;              // per pixel, row-major
   std::vector<float> depth_error;               // per pixel, relative (0 where not compared)

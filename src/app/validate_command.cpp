@@ -42,6 +42,9 @@ int run_validate(const ValidateArgs &args) {
             << "  max normal angle: Ng " << report.max_ng_angle_deg << " deg, N " << report.max_n_angle_deg << " deg; "
             << report.normal_over_tolerance << " over tolerance; " << report.n_not_compared
             << " normal-mapped pixels not compared\n"
+            << "  beauty on agreeing pixels: max relative difference " << report.max_beauty_relative_error
+            << " (untextured), " << report.max_beauty_relative_error_textured << " (textured), mean "
+            << report.mean_beauty_relative_error << " (reported, not checked)\n"
             << "  CPU: rasterizer " << report.raster_cpu_ms << " ms, ray casting " << report.ray_cpu_ms << " ms\n";
   if (!args.report_file.empty())
     write_atomically(args.report_file, [&](const std::filesystem::path &tmp) {

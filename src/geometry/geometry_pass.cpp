@@ -588,48 +588,24 @@ private:
         n = safe_normalize(iv.inst->normal_matrix * blend(prim.normals, tri, ip.b));
         if (flip) n = -n;
       }
-      if (m.normal.present() && !prim.tangents.empty()) n = apply_normal_map(tc, m, prim, tri, ip, world, n);
+      if (m.normal.present() && !prim.tangents.empty()) n = tc.normal_mapped(m, world, n);
       write3(gb, Layer::N, pixel, n, counters);
     }
     if (layers_.contains(Layer::Ng)) write3(gb, Layer::Ng, pixel, surface.ng, counters);
     if (layers_.contains(Layer::Albedo)) write3(gb, Layer::Albedo, pixel, glm::vec3(tc.base_color(m)), counters);
     if (layers_.contains(Layer::Roughness) || layers_.contains(Layer::Metallic)) {
-      const glm::vec4 mr = tc.sample(m.metallic_roughness, glm::vec4(1.0f));
-      if (layers_.contains(Layer::Roughness))
-        gb.plane(Layer::Roughness, 0)[pixel] = finite_or_zero(m.roughness_factor * mr.g, counters);
-      if (layers_.contains(Layer::Metallic))
-        gb.plane(Layer::Metallic, 0)[pixel] = finite_or_zero(m.metallic_factor * mr.b, counters);
+      const glm::vec2 rm = tc.roughness_metallic(m);
+      if (layers_.contains(Layer::Roughness)) gb.plane(Layer::Roughness, 0)[pixel] = finite_or_zero(rm.x, counters);
+      if (layers_.contains(Layer::Metallic)) gb.plane(Layer::Metallic, 0)[pixel] = finite_or_zero(rm.y, counters);
     }
-    if (layers_.contains(Layer::Occlusion)) {
-      const float ao = tc.sample(m.occlusion, glm::vec4(1.0f)).r;
-      gb.plane(Layer::Occlusion, 0)[pixel] = finite_or_zero(1.0f + m.occlusion_strength * (ao - 1.0f), counters);
-    }
-    if (layers_.contains(Layer::Emission))
-      write3(gb, Layer::Emission, pixel, m.emissive_factor * glm::vec3(tc.sample(m.emissive, glm::vec4(1.0f))),
-             counters);
+    if (layers_.contains(Layer::Occlusion))
+      gb.plane(Layer::Occlusion, 0)[pixel] = finite_or_zero(tc.occlusion(m), counters);
+    if (layers_.contains(Layer::Emission)) write3(gb, Layer::Emission, pixel, tc.emission(m), counters);
     if (layers_.contains(Layer::UV)) {
       const glm::vec2 uv = prim.texcoords[0].empty() ? glm::vec2(0.0f) : blend(prim.texcoords[0], tri, ip.b);
       gb.plane(Layer::UV, 0)[pixel] = finite_or_zero(uv.x, counters);
       gb.plane(Layer::UV, 1)[pixel] = finite_or_zero(uv.y, counters);
     }
-  }
-
-  // Tangent-space normal mapping with the interpolated TANGENT (glTF 2.0 §3.9.3:
-  // bitangent = cross(normal, tangent.xyz) * tangent.w).
-  static glm::vec3 apply_normal_map(const TextureContext &tc, const Material &m, const Primitive &prim,
-                                    const uint32_t *tri, const Interpolant &ip, const glm::mat4 &world, glm::vec3 n) {
-    const glm::vec4 t4 = blend(prim.tangents, tri, ip.b);
-    glm::vec3 t = glm::vec3(world * glm::vec4(glm::vec3(t4), 0.0f));
-    t = safe_normalize(t - n * glm::dot(n, t));
-    const glm::vec3 b = glm::cross(n, t) * (t4.w < 0.0f ? -1.0f : 1.0f);
-    const glm::vec3 tex = glm::vec3(tc.sample(m.normal, glm::vec4(0.5f, 0.5f, 1.0f, 1.0f))) * 2.0f - 1.0f;
-    const glm::vec3 ts(tex.x * m.normal_scale, tex.y * m.normal_scale, tex.z);
-    return safe_normalize(t * ts.x + b * ts.y + n * ts.z);
-  }
-
-  static glm::vec3 safe_normalize(const glm::vec3 &v) {
-    const float len2 = glm::dot(v, v);
-    return len2 > 0.0f && std::isfinite(len2) ? v / std::sqrt(len2) : glm::vec3(0.0f);
   }
 
   static float finite_or_zero(float v, GeometryCounters &counters) {

@@ -3,6 +3,7 @@
 // Embree's alpha-mask filter (barycentrics of a ray hit, LOD 0).
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -11,6 +12,12 @@
 #include "dsr/texture.hpp"
 
 namespace dsr {
+
+// v / |v|, or 0 for a zero or non-finite vector.
+inline glm::vec3 safe_normalize(const glm::vec3 &v) {
+  const float len2 = glm::dot(v, v);
+  return len2 > 0.0f && std::isfinite(len2) ? v / std::sqrt(len2) : glm::vec3(0.0f);
+}
 
 // Barycentrics of a triangle's vertices at a sample, with their derivatives along window x and y
 // (zero where no screen exists, as for a ray hit: the texture is then sampled at level 0).
@@ -49,6 +56,32 @@ struct TextureContext {
     glm::vec4 c = m.base_color_factor * sample(m.base_color, glm::vec4(1.0f));
     if (!prim.colors.empty()) c *= blend(prim.colors, tri, ip.b);
     return c;
+  }
+
+  // (perceptual roughness, metallic): the factors times the texture's G and B channels.
+  glm::vec2 roughness_metallic(const Material &m) const {
+    const glm::vec4 mr = sample(m.metallic_roughness, glm::vec4(1.0f));
+    return {m.roughness_factor * mr.g, m.metallic_factor * mr.b};
+  }
+
+  float occlusion(const Material &m) const {
+    return 1.0f + m.occlusion_strength * (sample(m.occlusion, glm::vec4(1.0f)).r - 1.0f);
+  }
+
+  glm::vec3 emission(const Material &m) const {
+    return m.emissive_factor * glm::vec3(sample(m.emissive, glm::vec4(1.0f)));
+  }
+
+  // Tangent-space normal mapping of the unit normal n with the interpolated TANGENT (glTF 2.0
+  // §3.9.3: bitangent = cross(normal, tangent.xyz) * tangent.w).
+  glm::vec3 normal_mapped(const Material &m, const glm::mat4 &world, const glm::vec3 &n) const {
+    const glm::vec4 t4 = blend(prim.tangents, tri, ip.b);
+    glm::vec3 t = glm::vec3(world * glm::vec4(glm::vec3(t4), 0.0f));
+    t = safe_normalize(t - n * glm::dot(n, t));
+    const glm::vec3 b = glm::cross(n, t) * (t4.w < 0.0f ? -1.0f : 1.0f);
+    const glm::vec3 tex = glm::vec3(sample(m.normal, glm::vec4(0.5f, 0.5f, 1.0f, 1.0f))) * 2.0f - 1.0f;
+    const glm::vec3 ts(tex.x * m.normal_scale, tex.y * m.normal_scale, tex.z);
+    return safe_normalize(t * ts.x + b * ts.y + n * ts.z);
   }
 };
 

@@ -9,20 +9,19 @@
 #include <tbb/parallel_for.h>
 
 #include "dsr/geometry_pass.hpp"
+#include "dsr/lighting_pass.hpp"
+#include "dsr/lights.hpp"
 #include "dsr/stats.hpp"
+#include "texture/surface_textures.hpp"
 
 namespace dsr {
 
 namespace {
 
 constexpr double kFloatEpsilon = 1.0 / 16777216.0; // 2^-24, float32's unit roundoff
+const LayerSet kComparedLayers{Layer::Z, Layer::P, Layer::N, Layer::Ng, Layer::Id};
 // A vertex snapped to 1/256 pixel moves by at most 1/512 pixel in x and in y.
 constexpr double kSnapShift = 1.4142135623730951 / 512.0;
-
-glm::vec3 safe_normalize(const glm::vec3 &v) {
-  const float len2 = glm::dot(v, v);
-  return len2 > 0.0f && std::isfinite(len2) ? v / std::sqrt(len2) : glm::vec3(0.0f);
-}
 
 // atan2(|a x b|, a . b): accurate for nearly parallel vectors, where acos(a . b) is not.
 double angle_deg(const glm::vec3 &a, const glm::vec3 &b) {
@@ -33,13 +32,18 @@ double angle_deg(const glm::vec3 &a, const glm::vec3 &b) {
 // The ray-traced G-buffer: what the primary ray through each pixel centre hits.
 struct RayBuffer {
   std::vector<uint32_t> instance, triangle;
-  std::vector<glm::vec3> position, ng, n;
+  std::vector<glm::vec3> position, ng, n, barycentrics;
   std::vector<float> depth;                // view depth of the hit
   std::vector<float> depth_tolerance;      // relative, from the snapping shift and float rounding
   std::vector<float> normal_tolerance_deg; // for N; negative: N not compared (normal map)
 };
 
 uint64_t pixel_key(uint32_t instance, uint32_t triangle) { return uint64_t(instance) << 32 | triangle; }
+
+bool material_is_textured(const Material &m) {
+  return m.base_color.present() || m.metallic_roughness.present() || m.normal.present() || m.occlusion.present() ||
+         m.emissive.present();
+}
 
 } // namespace
 
@@ -55,7 +59,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   {
     // Timed on a second frame, with the G-buffer and working memory already there, as the ray
     // pass below has its buffers before it is timed.
-    const LayerSet layers{Layer::Z, Layer::P, Layer::N, Layer::Ng, Layer::Id};
+    const LayerSet layers = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers);
     GeometryWorkspace workspace;
     GeometryCounters counters;
     render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace);
@@ -83,6 +87,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   rb.position.assign(n, glm::vec3(0.0f));
   rb.ng.assign(n, glm::vec3(0.0f));
   rb.n.assign(n, glm::vec3(0.0f));
+  rb.barycentrics.assign(n, glm::vec3(0.0f));
   rb.depth.assign(n, 0.0f);
   rb.depth_tolerance.assign(n, 0.0f);
   rb.normal_tolerance_deg.assign(n, 0.0f);
@@ -118,6 +123,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
           const glm::vec3 dir(packet.direction[0][j], packet.direction[1][j], packet.direction[2][j]);
           rb.instance[i] = packet.instance[j];
           rb.triangle[i] = packet.triangle[j];
+          rb.barycentrics[i] = bary;
           // The hit point from the ray itself; the normals with the geometry pass's formulas at the
           // ray's barycentrics.
           const glm::vec3 &p0 = prim.positions[t[0]], &p1 = prim.positions[t[1]], &p2 = prim.positions[t[2]];
@@ -172,6 +178,65 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   });
   report.ray_cpu_ms = process_cpu_ms() - ray_cpu0;
 
+  // The ray-traced G-buffer with the geometry pass's material formulas at the ray's barycentrics
+  // (textures at level 0: a ray has no screen derivatives), shaded like the rasterized one.
+  GBuffer traced;
+  traced.allocate(W, H, gb.layers, gb.reversed_z);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t> &r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      for (size_t l = 0; l < kLayerCount; ++l)
+        for (auto &plane : traced.planes[l])
+          if (!plane.empty()) plane[i] = clear_value(Layer(l));
+      traced.id[0][i] = traced.id[1][i] = traced.id[2][i] = kNoHit;
+      if (rb.instance[i] == kNoHit) continue;
+      const Instance &inst = scene.instances[rb.instance[i]];
+      const Primitive &prim = scene.primitives[size_t(inst.primitive)];
+      const Material &m = scene.material_of(prim);
+      const uint32_t *t = prim.indices.data() + 3 * size_t(rb.triangle[i]);
+      const Interpolant ip{rb.barycentrics[i], glm::vec3(0.0f), glm::vec3(0.0f)};
+      const TextureContext tc{scene, prim, t, ip};
+      traced.id[0][i] = rb.triangle[i];
+      traced.id[1][i] = rb.instance[i];
+      traced.id[2][i] = prim.material >= 0 ? uint32_t(prim.material) : kDefaultMaterialId;
+      const glm::vec3 shading_normal =
+          m.normal.present() && !prim.tangents.empty() ? tc.normal_mapped(m, inst.world, rb.n[i]) : rb.n[i];
+      const auto put3 = [&](Layer layer, const glm::vec3 &v) {
+        if (traced.layers.contains(layer))
+          for (int c = 0; c < 3; ++c)
+            traced.plane(layer, c)[i] = v[c];
+      };
+      const auto put1 = [&](Layer layer, float v) {
+        if (traced.layers.contains(layer)) traced.plane(layer, 0)[i] = v;
+      };
+      put1(Layer::Z, rb.depth[i]);
+      put3(Layer::P, rb.position[i]);
+      put3(Layer::N, shading_normal);
+      put3(Layer::Ng, rb.ng[i]);
+      put3(Layer::Albedo, glm::vec3(tc.base_color(m)));
+      const glm::vec2 rm = tc.roughness_metallic(m);
+      put1(Layer::Roughness, rm.x);
+      put1(Layer::Metallic, rm.y);
+      put1(Layer::Occlusion, tc.occlusion(m));
+      put3(Layer::Emission, tc.emission(m));
+    }
+  });
+  const LightList lights =
+      resolve_lights(scene, camera, settings.lights_file ? &*settings.lights_file : nullptr, settings.lights_mode);
+  // Unshadowed: a shadow edge that moves by a pixel between the two would swamp what this
+  // compares, the G-buffer values as shading sees them.
+  ShadedImage raster_beauty, traced_beauty;
+  LightingCounters lighting_counters;
+  shade(scene, gb, camera, lights.lights, cull_lights(gb, camera, lights.lights, settings.lighting), nullptr,
+        settings.lighting, raster_beauty, lighting_counters);
+  shade(scene, traced, camera, lights.lights, cull_lights(traced, camera, lights.lights, settings.lighting), nullptr,
+        settings.lighting, traced_beauty, lighting_counters);
+  // Relative to the pixel's radiance, or to 1% of the image's brightest where the pixel is darker.
+  float brightest = 0.0f;
+  for (int c = 0; c < 3; ++c)
+    for (float v : traced_beauty.rgba[size_t(c)])
+      brightest = std::max(brightest, std::isfinite(v) ? v : 0.0f);
+  const double floor = std::max(1e-6, 0.01 * double(brightest));
+
   // Classify each pixel and compare the agreeing ones.
   const auto raster_key = [&](int x, int y) {
     const size_t i = size_t(y) * size_t(W) + size_t(x);
@@ -190,6 +255,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
       }
     return true;
   };
+  uint64_t beauty_compared = 0;
   report.classes.assign(n, PixelClass::Agree);
   report.depth_error.assign(n, 0.0f);
   for (int y = 0; y < H; ++y)
@@ -212,6 +278,16 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
       report.depth_error[i] = float(depth_error);
       report.max_relative_depth_error = std::max(report.max_relative_depth_error, depth_error);
       if (depth_error > rb.depth_tolerance[i]) ++report.depth_over_tolerance;
+      for (int c = 0; c < 3; ++c) {
+        const double a = raster_beauty.rgba[size_t(c)][i], b = traced_beauty.rgba[size_t(c)][i];
+        const double error = std::abs(a - b) / std::max(std::abs(b), floor);
+        const bool textured = material_is_textured(
+            scene.material_of(scene.primitives[size_t(scene.instances[rb.instance[i]].primitive)]));
+        double &worst = textured ? report.max_beauty_relative_error_textured : report.max_beauty_relative_error;
+        worst = std::max(worst, error);
+        report.mean_beauty_relative_error += error;
+      }
+      ++beauty_compared;
       const glm::vec3 ng(gb.plane(Layer::Ng, 0)[i], gb.plane(Layer::Ng, 1)[i], gb.plane(Layer::Ng, 2)[i]);
       const double ng_angle = angle_deg(ng, rb.ng[i]);
       report.max_ng_angle_deg = std::max(report.max_ng_angle_deg, ng_angle);
@@ -225,6 +301,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
       report.max_n_angle_deg = std::max(report.max_n_angle_deg, n_angle);
       if (n_angle > rb.normal_tolerance_deg[i]) ++report.normal_over_tolerance;
     }
+  report.mean_beauty_relative_error /= double(std::max<uint64_t>(1, 3 * beauty_compared));
   return report;
 }
 
@@ -239,6 +316,9 @@ std::string ValidationReport::to_json() const {
   j["depth_over_tolerance"] = depth_over_tolerance;
   j["normal_over_tolerance"] = normal_over_tolerance;
   j["n_not_compared_normal_mapped"] = n_not_compared;
+  j["beauty"] = {{"max_relative_error", max_beauty_relative_error},
+                 {"max_relative_error_textured", max_beauty_relative_error_textured},
+                 {"mean_relative_error", mean_beauty_relative_error}};
   j["raster_cpu_ms"] = raster_cpu_ms;
   j["ray_cpu_ms"] = ray_cpu_ms;
   j["ray_over_raster"] = raster_cpu_ms > 0.0 ? ray_cpu_ms / raster_cpu_ms : 0.0;

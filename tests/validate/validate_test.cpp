@@ -52,6 +52,8 @@ TEST(Validate, CatchesARasterizerThatIsOff) {
   const RayScene same_rays(scene, stats), swapped_rays(swapped, stats), moved_rays(moved, stats);
   const ValidationReport good = validate(scene, s, same_rays);
   EXPECT_TRUE(good.passed());
+  // The same surface, the same material values: the two beauties agree to float rounding.
+  EXPECT_LT(good.max_beauty_relative_error, 1e-4);
   const ValidationReport ids = validate(scene, s, swapped_rays);
   EXPECT_FALSE(ids.passed());
   EXPECT_GT(ids.interior, 100u);
