@@ -52,6 +52,7 @@ add_library(dsr
   src/lighting/shade_kernel.cpp
   src/raytrace/ray_scene.cpp
   src/validate/validate.cpp
+  src/compare/compare.cpp
   src/render/render.cpp
 )
 add_library(dsr::dsr ALIAS dsr)
@@ -66,7 +67,7 @@ target_link_libraries(dsr
           TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp
-  src/app/render_options.cpp src/app/validate_command.cpp)
+  src/app/render_options.cpp src/app/validate_command.cpp src/app/compare_command.cpp)
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)
@@ -78,10 +79,11 @@ target_link_libraries(dsr_scene_gen PUBLIC glm::glm PRIVATE dsr_build_options nl
 add_executable(dsr-gen tools/dsr_gen.cpp)
 target_link_libraries(dsr-gen PRIVATE dsr_scene_gen dsr_build_options CLI11::CLI11)
 
-install(TARGETS dsr EXPORT dsrTargets
+install(TARGETS dsr dsr_cli EXPORT dsrTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS dsr_cli dsr-gen RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS dsr-gen RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/dsr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT dsrTargets NAMESPACE dsr:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dsr)
 include(CMakePackageConfigHelpers)
@@ -90,8 +92,9 @@ configure_package_config_file(cmake/dsrConfig.cmake.in ${CMAKE_CURRENT_BINARY_DI
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/dsrConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dsrConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/dsrConfigVersion.cmake
-  cmake/DsrDependencies.cmake
+  cmake/DsrDependencies.cmake cmake/DsrImageTest.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dsr)
+include(cmake/DsrImageTest.cmake)
 
 if(DSR_BUILD_TESTS)
   enable_testing()

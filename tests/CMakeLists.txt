@@ -34,9 +34,11 @@ dsr_test(shade_kernel_test lighting/shade_kernel_test.cpp)
 target_link_libraries(shade_kernel_test PRIVATE hwy::hwy)
 dsr_test(shadows_test raytrace/shadows_test.cpp)
 dsr_test(validate_test validate/validate_test.cpp)
+dsr_test(compare_test compare/compare_test.cpp)
+target_link_libraries(compare_test PRIVATE PkgConfig::OpenImageIO)
 
 # find_package(dsr) from another project, against an install of this build.
 add_test(NAME InstalledPackage.FindPackageAndLink
-  COMMAND ${CMAKE_COMMAND} -D BUILD_DIR=${PROJECT_BINARY_DIR} -D SOURCE_DIR=${PROJECT_SOURCE_DIR}
+  COMMAND ${CMAKE_COMMAND} -D BUILD_DIR=${PROJECT_BINARY_DIR} -D SOURCE_DIR=${PROJECT_SOURCE_DIR} -D CTEST=${CMAKE_CTEST_COMMAND}
           -D WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
 set_tests_properties(InstalledPackage.FindPackageAndLink PROPERTIES TIMEOUT 600)

@@ -13,5 +13,6 @@ namespace dsr::app {
 std::function<int()> add_render_command(CLI::App &cli);
 std::function<int()> add_info_command(CLI::App &cli);
 std::function<int()> add_validate_command(CLI::App &cli);
+std::function<int()> add_compare_command(CLI::App &cli);
 
 } // namespace dsr::app

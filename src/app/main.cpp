@@ -12,6 +12,7 @@ int main(int argc, char **argv) {
   auto render = dsr::app::add_render_command(cli);
   auto info = dsr::app::add_info_command(cli);
   auto validate = dsr::app::add_validate_command(cli);
+  auto compare = dsr::app::add_compare_command(cli);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp &e) {
@@ -26,6 +27,7 @@ int main(int argc, char **argv) {
     if (cli.got_subcommand("render")) return render();
     if (cli.got_subcommand("info")) return info();
     if (cli.got_subcommand("validate")) return validate();
+    if (cli.got_subcommand("compare")) return compare();
   } catch (const dsr::Error &e) {
     std::cerr << "dsr: " << e.what() << '\n';
     return 2;

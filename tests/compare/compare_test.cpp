@@ -1,0 +1,234 @@
+// dsr compare on files written by OpenImageIO (not dsr) and by dsr: exact metrics for a known
+// perturbation, each tolerance, NaN handling, the id-edge mask, size and channel mismatches.
+#include <cmath>
+#include <limits>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <gtest/gtest.h>
+
+#include "dsr/compare.hpp"
+#include "dsr/error.hpp"
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+constexpr int W = 37, H = 23;
+
+// A float EXR written with OpenImageIO, as another renderer would write it.
+std::filesystem::path write_exr(const std::string &name, const std::vector<std::string> &channels,
+                                const std::vector<float> &interleaved, int w = W, int h = H) {
+  OIIO::ImageSpec spec(w, h, int(channels.size()), OIIO::TypeDesc::FLOAT);
+  spec.channelnames = channels;
+  OIIO::ImageBuf buf(spec);
+  buf.set_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 0, int(channels.size())), OIIO::TypeDesc::FLOAT, interleaved.data());
+  const auto file = test::temp_dir("compare") / (name + ".exr");
+  EXPECT_TRUE(buf.write(file.string())) << buf.geterror();
+  return file;
+}
+
+std::vector<float> ramp(int channels) {
+  std::vector<float> v(size_t(W) * H * size_t(channels));
+  for (size_t i = 0; i < v.size(); ++i)
+    v[i] = 0.01f * float(i % 97) + 0.5f;
+  return v;
+}
+
+const ErrorStats &channel(const CompareReport &r, const std::string &name) {
+  for (const ErrorStats &s : r.channels)
+    if (s.name == name) return s;
+  throw std::runtime_error("no channel " + name);
+}
+
+TEST(Compare, IdenticalFilesPassWithZeroError) {
+  const auto ref = write_exr("same", {"R", "G", "B"}, ramp(3));
+  CompareOptions o;
+  o.max_abs = 0.0;
+  const CompareReport r = compare_images(ref, ref, o);
+  EXPECT_TRUE(r.passed());
+  EXPECT_EQ(r.pixels_compared, uint64_t(W) * H);
+  for (const ErrorStats &s : r.channels) {
+    EXPECT_EQ(s.max_abs, 0.0);
+    EXPECT_EQ(s.rmse, 0.0);
+    EXPECT_TRUE(std::isinf(s.psnr));
+  }
+}
+
+TEST(Compare, AKnownPerturbationGivesTheExpectedMetrics) {
+  std::vector<float> ref = ramp(3), test = ref;
+  // Perturb G at three pixels by known amounts.
+  const int px[3] = {5, 200, 700};
+  const float delta[3] = {0.25f, -0.125f, 0.5f};
+  for (int k = 0; k < 3; ++k)
+    test[size_t(px[k]) * 3 + 1] += delta[k];
+  const auto rf = write_exr("known_ref", {"R", "G", "B"}, ref), tf = write_exr("known_test", {"R", "G", "B"}, test);
+  const CompareReport r = compare_images(tf, rf, {});
+  const ErrorStats &g = channel(r, "G");
+  // Independently: the errors as the float files hold them.
+  double sum = 0.0, squares = 0.0, max_abs = 0.0, max_rel = 0.0;
+  int max_at = -1;
+  for (int k = 0; k < 3; ++k) {
+    const double e = std::abs(double(test[size_t(px[k]) * 3 + 1]) - double(ref[size_t(px[k]) * 3 + 1]));
+    sum += e;
+    squares += e * e;
+    if (e > max_abs) max_abs = e, max_at = px[k];
+    max_rel = std::max(max_rel, e / std::max(std::abs(double(ref[size_t(px[k]) * 3 + 1])), 1e-3));
+  }
+  const double n = double(W) * H;
+  EXPECT_DOUBLE_EQ(g.max_abs, max_abs);
+  EXPECT_EQ(g.max_abs_x, max_at % W);
+  EXPECT_EQ(g.max_abs_y, max_at / W);
+  EXPECT_DOUBLE_EQ(g.max_rel, max_rel);
+  EXPECT_NEAR(g.mean_abs, sum / n, 1e-15);
+  EXPECT_NEAR(g.rmse, std::sqrt(squares / n), 1e-15);
+  EXPECT_NEAR(g.psnr, 20.0 * std::log10(1.0 / std::sqrt(squares / n)), 1e-9);
+  EXPECT_EQ(channel(r, "R").max_abs, 0.0);
+  // The layer (R, G, B together) has G's maximum.
+  ASSERT_EQ(r.layers.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.layers[0].max_abs, max_abs);
+  // OpenImageIO's own compare gives the same maximum, mean and RMSE on G alone (its PSNR is
+  // defined differently and is not compared).
+  OIIO::ImageBuf a(tf.string()), b(rf.string());
+  OIIO::ROI roi = a.roi();
+  roi.chbegin = 1;
+  roi.chend = 2;
+  const OIIO::ImageBufAlgo::CompareResults oiio = OIIO::ImageBufAlgo::compare(a, b, 1.0f, 1.0f, roi);
+  EXPECT_NEAR(oiio.maxerror, g.max_abs, 1e-12);
+  EXPECT_NEAR(oiio.meanerror, g.mean_abs, 1e-12);
+  EXPECT_NEAR(oiio.rms_error, g.rmse, 1e-12);
+}
+
+TEST(Compare, EachToleranceFailsWhenItShould) {
+  std::vector<float> ref = ramp(1), test = ref;
+  test[10] += 0.1f;  // abs 0.1
+  test[20] += 0.02f; // abs 0.02
+  const auto rf = write_exr("tol_ref", {"Y"}, ref), tf = write_exr("tol_test", {"Y"}, test);
+  const auto run = [&](auto set) {
+    CompareOptions o;
+    set(o);
+    return compare_images(tf, rf, o);
+  };
+  EXPECT_FALSE(run([](CompareOptions &o) { o.max_abs = 0.05; }).passed());
+  EXPECT_TRUE(run([](CompareOptions &o) { o.max_abs = 0.11; }).passed());
+  EXPECT_FALSE(run([](CompareOptions &o) { o.max_rel = 0.01; }).passed());
+  EXPECT_TRUE(run([](CompareOptions &o) { o.max_rel = 0.5; }).passed());
+  const double rmse = std::sqrt((0.1 * 0.1 + 0.02 * 0.02) / (double(W) * H));
+  EXPECT_FALSE(run([&](CompareOptions &o) { o.rmse = rmse * 0.9; }).passed());
+  EXPECT_TRUE(run([&](CompareOptions &o) { o.rmse = rmse * 1.1; }).passed());
+  // Two pixels over 0.01: allowed 2 passes, 1 fails; 0.5% of 851 pixels is 4.
+  EXPECT_TRUE(run([](CompareOptions &o) {
+                o.max_abs = 0.01;
+                o.allow_pixels = 2;
+              }).passed());
+  EXPECT_FALSE(run([](CompareOptions &o) {
+                 o.max_abs = 0.01;
+                 o.allow_pixels = 1;
+               }).passed());
+  EXPECT_TRUE(run([](CompareOptions &o) {
+                o.max_abs = 0.01;
+                o.allow_pixels = 0.5;
+                o.allow_pixels_percent = true;
+              }).passed());
+  EXPECT_FALSE(run([](CompareOptions &o) {
+                 o.max_abs = 0.01;
+                 o.allow_pixels = 0.1;
+                 o.allow_pixels_percent = true;
+               }).passed());
+}
+
+TEST(Compare, NonFiniteValuesAreCountedNotAveraged) {
+  std::vector<float> ref = ramp(1), test = ref;
+  test[3] = std::numeric_limits<float>::quiet_NaN();
+  test[4] = std::numeric_limits<float>::infinity();
+  ref[5] = std::numeric_limits<float>::quiet_NaN();
+  const auto rf = write_exr("nan_ref", {"Y"}, ref), tf = write_exr("nan_test", {"Y"}, test);
+  CompareOptions o;
+  o.max_abs = 1e-6;
+  const CompareReport r = compare_images(tf, rf, o);
+  const ErrorStats &y = channel(r, "Y");
+  EXPECT_EQ(y.test_nan, 1u);
+  EXPECT_EQ(y.test_inf, 1u);
+  EXPECT_EQ(y.ref_nan, 1u);
+  EXPECT_EQ(y.compared, uint64_t(W) * H - 3);
+  EXPECT_EQ(y.max_abs, 0.0); // the finite values are equal
+  EXPECT_TRUE(std::isfinite(y.rmse));
+  EXPECT_EQ(r.pixels_over, 2u); // TEST's NaN and inf where REF is finite; REF's own NaN is not TEST's fault
+  EXPECT_FALSE(r.passed());
+}
+
+TEST(Compare, SizeAndChannelMismatchesNameTheProblem) {
+  const auto a = write_exr("size_a", {"R"}, ramp(1)),
+             b = write_exr("size_b", {"R"}, std::vector<float>(10 * 10), 10, 10);
+  try {
+    compare_images(a, b, {});
+    FAIL() << "different sizes accepted";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("37x23"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("10x10"), std::string::npos) << e.what();
+  }
+  const auto rgb = write_exr("chan_rgb", {"R", "G", "B"}, ramp(3)), y = write_exr("chan_y", {"Y"}, ramp(1));
+  try {
+    compare_images(y, rgb, {});
+    FAIL() << "missing channel accepted";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("no channel 'R'"), std::string::npos) << e.what();
+  }
+  CompareOptions mapped;
+  mapped.channels = {"R"};
+  mapped.map = {{"Y", "R"}};
+  EXPECT_NO_THROW(compare_images(y, rgb, mapped)); // --map Y=R
+}
+
+TEST(Compare, IgnoreEdgesLeavesOutPixelsAtIdChanges) {
+  // A dsr render has an id layer; every pixel whose 3x3 neighbourhood holds another id.inst or
+  // id.prim is left out, and counted.
+  const auto dir = test::temp_dir("compare");
+  const std::string out = (dir / "room.exr").string();
+  ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + DSR_SOURCE_DIR +
+                         "/scenes/default/room.gltf --camera view --width 96 --height 64 --aov id -o " + out)
+                            .c_str()),
+            0);
+  CompareOptions o;
+  o.ignore_edges = true;
+  const CompareReport r = compare_images(out, out, o);
+  // Independently from the id channels.
+  OIIO::ImageBuf buf(out);
+  const int inst = buf.spec().channelindex("id.inst"), prim = buf.spec().channelindex("id.prim");
+  ASSERT_GE(inst, 0);
+  std::vector<uint32_t> ids(size_t(96) * 64 * 2);
+  buf.get_pixels(OIIO::ROI(0, 96, 0, 64, 0, 1, inst, inst + 1), OIIO::TypeDesc::UINT32, ids.data());
+  buf.get_pixels(OIIO::ROI(0, 96, 0, 64, 0, 1, prim, prim + 1), OIIO::TypeDesc::UINT32, ids.data() + 96 * 64);
+  uint64_t expected = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 96; ++x) {
+      bool edge = false;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = std::clamp(x + dx, 0, 95), ny = std::clamp(y + dy, 0, 63);
+          for (int k = 0; k < 2; ++k)
+            edge = edge || ids[size_t(k) * 96 * 64 + size_t(ny) * 96 + size_t(nx)] !=
+                               ids[size_t(k) * 96 * 64 + size_t(y) * 96 + size_t(x)];
+        }
+      expected += edge;
+    }
+  EXPECT_GT(expected, 300u);
+  EXPECT_EQ(r.pixels_ignored_edges, expected);
+  EXPECT_EQ(r.pixels_compared, uint64_t(96) * 64 - expected);
+}
+
+TEST(Compare, CliExitsOneWhenAToleranceIsExceeded) {
+  std::vector<float> ref = ramp(1), test = ref;
+  test[7] += 1.0f;
+  const auto rf = write_exr("cli_ref", {"Y"}, ref), tf = write_exr("cli_test", {"Y"}, test);
+  const std::string base = std::string(DSR_CLI) + " compare " + tf.string() + " " + rf.string();
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --max-abs 0.5 > /dev/null").c_str())), 1);
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --max-abs 2 > /dev/null").c_str())), 0);
+  const auto heat = test::temp_dir("compare") / "heat.png";
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --heatmap " + heat.string() + " > /dev/null").c_str())), 0);
+  EXPECT_TRUE(std::filesystem::exists(heat));
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --allow-pixels x > /dev/null 2>&1").c_str())), 2);
+}
+
+} // namespace
+} // namespace dsr
