@@ -43,12 +43,7 @@ int run_compare(CompareArgs args) {
   }
   const CompareReport report = compare_images(args.test, args.ref, o);
   std::cout << report.summary();
-  if (!args.report_file.empty())
-    write_atomically(args.report_file, [&](const std::filesystem::path &tmp) {
-      std::ofstream out(tmp);
-      out << report.to_json() << '\n';
-      if (!out) throw Error(args.report_file, "cannot write the report");
-    });
+  if (!args.report_file.empty()) write_text_atomically(args.report_file, report.to_json());
   if (!args.heatmap_file.empty()) write_heatmap(args.heatmap_file, report);
   return report.passed() ? 0 : 1;
 }

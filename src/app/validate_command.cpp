@@ -46,12 +46,7 @@ int run_validate(const ValidateArgs &args) {
             << " (untextured), " << report.max_beauty_relative_error_textured << " (textured), mean "
             << report.mean_beauty_relative_error << " (reported, not checked)\n"
             << "  CPU: rasterizer " << report.raster_cpu_ms << " ms, ray casting " << report.ray_cpu_ms << " ms\n";
-  if (!args.report_file.empty())
-    write_atomically(args.report_file, [&](const std::filesystem::path &tmp) {
-      std::ofstream out(tmp);
-      out << report.to_json() << '\n';
-      if (!out) throw Error(args.report_file, "cannot write the report");
-    });
+  if (!args.report_file.empty()) write_text_atomically(args.report_file, report.to_json());
   if (!args.mask_file.empty()) {
     const size_t n = report.classes.size();
     std::vector<float> agree(n), edge(n), interior(n);

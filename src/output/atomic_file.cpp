@@ -1,5 +1,6 @@
 #include "output/atomic_file.hpp"
 
+#include <fstream>
 #include <system_error>
 #include <unistd.h>
 
@@ -29,6 +30,14 @@ void write_atomically(const std::filesystem::path &file,
     std::filesystem::remove(tmp, ec);
     throw Error(file.string(), "cannot move the finished file into place: " + ec.message());
   }
+}
+
+void write_text_atomically(const std::filesystem::path &file, const std::string &text) {
+  write_atomically(file, [&](const std::filesystem::path &tmp) {
+    std::ofstream out(tmp);
+    out << text << '\n';
+    if (!out) throw Error(file.string(), "cannot write");
+  });
 }
 
 } // namespace dsr

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <string>
 
 namespace dsr {
 
@@ -11,5 +12,8 @@ namespace dsr {
 // The temporary keeps `file`'s extension, for writers that pick the format from it.
 void write_atomically(const std::filesystem::path &file,
                       const std::function<void(const std::filesystem::path &)> &write);
+
+// `text` and a newline, written atomically (JSON reports and stats).
+void write_text_atomically(const std::filesystem::path &file, const std::string &text);
 
 } // namespace dsr

@@ -46,11 +46,7 @@ std::string RenderStats::to_json() const {
 }
 
 void write_stats_json(const std::filesystem::path &file, const RenderStats &stats) {
-  write_atomically(file, [&](const std::filesystem::path &tmp) {
-    std::ofstream out(tmp);
-    out << stats.to_json() << '\n';
-    if (!out) throw Error(file.string(), "cannot write the stats file");
-  });
+  write_text_atomically(file, stats.to_json());
 }
 
 } // namespace dsr
