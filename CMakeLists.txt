@@ -67,11 +67,12 @@ target_link_libraries(dsr
           TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp
-  src/app/render_options.cpp src/app/validate_command.cpp src/app/compare_command.cpp)
+  src/app/render_options.cpp src/app/validate_command.cpp src/app/compare_command.cpp
+  src/app/batch_command.cpp)
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)
-target_link_libraries(dsr_cli PRIVATE CLI11::CLI11)
+target_link_libraries(dsr_cli PRIVATE CLI11::CLI11 PkgConfig::OpenImageIO)
 
 add_library(dsr_scene_gen STATIC tools/scene_gen/scene_gen.cpp)
 target_include_directories(dsr_scene_gen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)

@@ -16,6 +16,7 @@ struct ExrOptions {
   std::string scene_file;    // recorded in the header
   std::string settings_json; // recorded in the header
   std::string beauty_note;   // what the beauty holds (header dsr:beauty)
+  std::string inputs_hash;   // fingerprint of the scene files and settings (header dsr:inputs)
 };
 
 // Written atomically: a temporary file beside `file`, renamed over it when complete.

@@ -13,6 +13,7 @@ int main(int argc, char **argv) {
   auto info = dsr::app::add_info_command(cli);
   auto validate = dsr::app::add_validate_command(cli);
   auto compare = dsr::app::add_compare_command(cli);
+  auto batch = dsr::app::add_batch_command(cli);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp &e) {
@@ -28,6 +29,7 @@ int main(int argc, char **argv) {
     if (cli.got_subcommand("info")) return info();
     if (cli.got_subcommand("validate")) return validate();
     if (cli.got_subcommand("compare")) return compare();
+    if (cli.got_subcommand("batch")) return batch();
   } catch (const dsr::Error &e) {
     std::cerr << "dsr: " << e.what() << '\n';
     return 2;

@@ -1,3 +1,6 @@
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -14,59 +17,110 @@
 #include "dsr/render.hpp"
 
 namespace dsr::app {
+
 namespace {
 
-void render_to_files(const RenderArgs &args, RenderStats &stats) {
-  StageTimer total(stats, "total");
-  const RenderSettings settings = to_settings(args);
-  Scene scene;
-  {
-    StageTimer timer(stats, "load");
-    LoadOptions load;
-    load.scene = args.scene;
-    scene = load_gltf(args.scene_file, load);
-  }
-  RenderOutput out = render(scene, settings, stats);
-  if (out.camera.source == "auto-framed")
-    std::cerr << "dsr: no camera given: framing the scene's bounds from the default direction\n";
-  if (out.lights.default_added)
-    std::cerr << "dsr: no lights in the scene or on the command line: using the default directional light "
-                 "(pi lux from over the camera's right shoulder)\n";
-  StageTimer timer(stats, "write");
-  ExrOptions exr;
-  exr.half_beauty = settings.half;
-  exr.layers = settings.aovs;
-  exr.scene_file = args.scene_file;
-  exr.settings_json = settings_json(args, settings);
-  exr.beauty_note = std::string("lit: ") + (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") +
-                    " BRDF, " + std::to_string(out.lights.lights.size()) + " light(s), " +
-                    (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
-                    (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "");
-  write_exr(args.output, out, exr);
-  if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
+// FNV-1a, 64 bits: a stable fingerprint of bytes (not a cryptographic one; it detects changed
+// inputs, it does not defend against crafted ones).
+uint64_t fnv1a(const void *data, size_t size, uint64_t h = 14695981039346656037ull) {
+  const auto *p = static_cast<const unsigned char *>(data);
+  for (size_t i = 0; i < size; ++i)
+    h = (h ^ p[i]) * 1099511628211ull;
+  return h;
 }
 
-int run_render(const RenderArgs &args) {
-  RenderStats stats;
-  render_to_files(args, stats);
-  if (!args.stats_file.empty()) write_stats_json(args.stats_file, stats);
-  return 0;
+uint64_t hash_file(const std::filesystem::path &file, uint64_t h) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw Error(file.string(), "cannot read");
+  std::vector<char> buffer(1 << 16);
+  while (in) {
+    in.read(buffer.data(), std::streamsize(buffer.size()));
+    h = fnv1a(buffer.data(), size_t(in.gcount()), h);
+  }
+  return h;
 }
 
 } // namespace
+
+std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings) {
+  // The glTF file, the files it names (buffers, images; data URIs are inside it already), the
+  // settings as recorded in the header, and dsr's version.
+  const std::filesystem::path scene(args.scene_file);
+  uint64_t h = hash_file(scene, 14695981039346656037ull);
+  if (scene.extension() != ".glb") {
+    std::ifstream in(scene);
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    for (const char *array : {"buffers", "images"})
+      if (j.is_object() && j.contains(array) && j[array].is_array())
+        for (const auto &item : j[array])
+          if (item.is_object() && item.contains("uri") && item["uri"].is_string()) {
+            const std::string uri = item["uri"];
+            if (uri.rfind("data:", 0) != 0 && std::filesystem::exists(scene.parent_path() / uri))
+              h = hash_file(scene.parent_path() / uri, h);
+          }
+  }
+  const std::string text = settings_json(args, settings) + dsr_version();
+  h = fnv1a(text.data(), text.size(), h);
+  std::ostringstream hex;
+  hex << std::hex << std::setw(16) << std::setfill('0') << h;
+  return hex.str();
+}
+
+void add_output_options(CLI::App *cmd, RenderArgs *args) {
+  cmd->add_option("-o,--output", args->output, "output EXR file")->required();
+  cmd->add_option("--aov", args->aov, "G-buffer layers to write: all, or a list such as Z,N,albedo,id");
+  cmd->add_flag("--half", args->half, "write the beauty as half floats");
+  cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
+  cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
+}
+
+void render_to_files(const RenderArgs &args, std::ostream &log) {
+  RenderStats stats;
+  {
+    StageTimer total(stats, "total");
+    const RenderSettings settings = to_settings(args);
+    Scene scene;
+    {
+      StageTimer timer(stats, "load");
+      LoadOptions load;
+      load.scene = args.scene;
+      scene = load_gltf(args.scene_file, load);
+    }
+    RenderOutput out = render(scene, settings, stats);
+    if (out.camera.source == "auto-framed")
+      log << "dsr: no camera given: framing the scene's bounds from the default direction\n";
+    if (out.lights.default_added)
+      log << "dsr: no lights in the scene or on the command line: using the default directional light "
+             "(pi lux from over the camera's right shoulder)\n";
+    StageTimer timer(stats, "write");
+    ExrOptions exr;
+    exr.half_beauty = settings.half;
+    exr.layers = settings.aovs;
+    exr.scene_file = args.scene_file;
+    exr.settings_json = settings_json(args, settings);
+    exr.inputs_hash = inputs_hash(args, settings);
+    exr.beauty_note = std::string("lit: ") +
+                      (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") + " BRDF, " +
+                      std::to_string(out.lights.lights.size()) + " light(s), " +
+                      (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
+                      (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "");
+    write_exr(args.output, out, exr);
+    if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
+  }
+  if (!args.stats_file.empty()) write_stats_json(args.stats_file, stats);
+}
 
 std::function<int()> add_render_command(CLI::App &cli) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App *cmd = cli.add_subcommand("render", "Render a glTF scene to a multi-layer EXR: the lit beauty (RGBA, "
                                                "ray-traced shadows) and the G-buffer layers asked for.");
   add_view_options(cmd, args.get());
-  cmd->add_option("-o,--output", args->output, "output EXR file")->required();
-  cmd->add_option("--aov", args->aov, "G-buffer layers to write: all, or a list such as Z,N,albedo,id");
-  cmd->add_flag("--half", args->half, "write the beauty as half floats");
-  cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
-  cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
+  add_output_options(cmd, args.get());
   add_lighting_options(cmd, args.get());
-  return [args] { return run_render(*args); };
+  return [args] {
+    render_to_files(*args, std::cerr);
+    return 0;
+  };
 }
 
 } // namespace dsr::app

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <optional>
+#include <ostream>
 #include <string>
 
 #include "dsr/settings.hpp"
@@ -34,6 +35,16 @@ struct RenderArgs {
 void add_view_options(CLI::App *cmd, RenderArgs *args);
 // The lights, culling, BRDF and shadow options.
 void add_lighting_options(CLI::App *cmd, RenderArgs *args);
+
+// The output file, layers, half, stats and PNG options.
+void add_output_options(CLI::App *cmd, RenderArgs *args);
+
+// Loads, renders and writes the files `args` names (atomically); notes for the user go to `log`.
+void render_to_files(const RenderArgs &args, std::ostream &log);
+
+// A fingerprint of everything a render's output depends on: the scene's files, the settings and
+// dsr's version (recorded in the EXR header as dsr:inputs).
+std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings);
 
 // Throws dsr::Error for malformed values (names the option).
 RenderSettings to_settings(const RenderArgs &args);

@@ -63,6 +63,7 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
   header.insert("dsr:camera", Imf::StringAttribute(render.camera.source));
   header.insert("dsr:settings", Imf::StringAttribute(options.settings_json));
   header.insert("dsr:beauty", Imf::StringAttribute(options.beauty_note));
+  header.insert("dsr:inputs", Imf::StringAttribute(options.inputs_hash));
 
   Imf::FrameBuffer fb;
   const size_t n = size_t(w) * size_t(h);

@@ -1,0 +1,253 @@
+// dsr batch MANIFEST.json: many renders, resumable, shardable across machines (DESIGN.md §7).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
+
+#include "app/commands.hpp"
+#include "app/render_options.hpp"
+#include "dsr/error.hpp"
+
+namespace dsr::app {
+namespace {
+
+struct BatchArgs {
+  std::string manifest, shard;
+  int jobs = 0; // 0: one per hardware thread (measured faster than one job with every thread)
+  bool force = false;
+};
+
+// One render of the expanded manifest: the command line it stands for.
+struct Job {
+  size_t index = 0;              // in the expanded manifest, which fixes the shards
+  std::string label;             // for progress and failure lines
+  std::vector<std::string> argv; // "render" options, as `dsr render` takes them
+};
+
+std::string value_text(const nlohmann::json &v, const std::string &where) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_number()) return v.dump();
+  throw Error(where, "must be a string or a number");
+}
+
+// A manifest job expands over its "cameras" and "sizes" ("WxH") lists; the output gets
+// {camera} and {size} replaced, or a _camera / _WxH suffix when the job expands and the output
+// names neither. Paths are relative to the manifest. Every other key is a render option by its
+// long name: a string or number value, or true for a flag.
+std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
+  std::ifstream in(manifest);
+  if (!in) throw Error(manifest.string(), "cannot read");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception &e) {
+    throw Error(manifest.string(), std::string("not JSON: ") + e.what());
+  }
+  if (!j.is_object() || !j.contains("jobs") || !j["jobs"].is_array())
+    throw Error(manifest.string(), "needs {\"jobs\": [ ... ]}");
+  const std::filesystem::path base = manifest.parent_path();
+  const auto relative = [&](const std::string &p) {
+    const std::filesystem::path path(p);
+    return (path.is_absolute() ? path : base / path).string();
+  };
+  std::vector<Job> jobs;
+  for (size_t k = 0; k < j["jobs"].size(); ++k) {
+    const nlohmann::json &job = j["jobs"][k];
+    const std::string where = manifest.string() + ": jobs[" + std::to_string(k) + "]";
+    if (!job.is_object() || !job.contains("scene") || !job.contains("output"))
+      throw Error(where, "needs \"scene\" and \"output\"");
+    std::vector<std::string> common = {relative(value_text(job["scene"], where + ".scene"))};
+    std::vector<std::optional<std::string>> cameras = {std::nullopt}, sizes = {std::nullopt};
+    for (const auto &[key, value] : job.items()) {
+      const std::string at = where + "." + key;
+      if (key == "scene" || key == "output") continue;
+      if (key == "cameras" || key == "sizes") {
+        if (!value.is_array() || value.empty()) throw Error(at, "must be a non-empty list");
+        auto &list = key == "cameras" ? cameras : sizes;
+        list.clear();
+        for (const auto &v : value)
+          list.emplace_back(value_text(v, at));
+        continue;
+      }
+      if (key == "gltf-scene") { // `dsr render --scene N`; "scene" is the file in a manifest
+        common.insert(common.end(), {"--scene", value_text(value, at)});
+        continue;
+      }
+      if (value.is_boolean()) {
+        if (value.get<bool>()) common.push_back("--" + key);
+        continue;
+      }
+      const bool path = key == "lights" || key == "stats" || key == "png";
+      const std::string text = value_text(value, at);
+      common.insert(common.end(), {"--" + key, path ? relative(text) : text});
+    }
+    const std::string output = value_text(job["output"], where + ".output");
+    const bool expands = cameras.size() * sizes.size() > 1;
+    for (const auto &camera : cameras)
+      for (const auto &size : sizes) {
+        std::string out = output;
+        const auto replace = [&](const std::string &key, const std::string &with) {
+          const size_t at = out.find(key);
+          if (at == std::string::npos) return false;
+          out.replace(at, key.size(), with);
+          return true;
+        };
+        std::filesystem::path suffix;
+        if (camera && !replace("{camera}", *camera) && expands) suffix += "_" + *camera;
+        if (size && !replace("{size}", *size) && expands) suffix += "_" + *size;
+        if (!suffix.empty()) {
+          const std::filesystem::path p(out);
+          out = (p.parent_path() / (p.stem().string() + suffix.string() + p.extension().string())).string();
+        }
+        Job expanded;
+        expanded.index = jobs.size();
+        expanded.argv = common;
+        expanded.argv.insert(expanded.argv.end(), {"-o", relative(out)});
+        if (camera) expanded.argv.insert(expanded.argv.end(), {"--camera", *camera});
+        if (size) {
+          const size_t x = size->find('x');
+          if (x == std::string::npos) throw Error(where + ".sizes", "'" + *size + "' is not WxH");
+          expanded.argv.insert(expanded.argv.end(), {"--width", size->substr(0, x), "--height", size->substr(x + 1)});
+        }
+        expanded.label = relative(out);
+        jobs.push_back(std::move(expanded));
+      }
+  }
+  return jobs;
+}
+
+RenderArgs parse_job(const Job &job) {
+  CLI::App app{"dsr batch job"};
+  RenderArgs args;
+  add_view_options(&app, &args);
+  add_output_options(&app, &args);
+  add_lighting_options(&app, &args);
+  std::vector<std::string> reversed(job.argv.rbegin(), job.argv.rend());
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ParseError &e) {
+    throw Error(job.label, std::string("bad option: ") + e.what());
+  }
+  return args;
+}
+
+// The output exists and its header records the same inputs: nothing to do.
+bool up_to_date(const RenderArgs &args) {
+  if (!std::filesystem::exists(args.output)) return false;
+  auto in = OIIO::ImageInput::open(args.output);
+  if (!in) return false;
+  return in->spec().get_string_attribute("dsr:inputs") == inputs_hash(args, to_settings(args));
+}
+
+std::string seconds(double s) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(s < 10 ? 1 : 0) << s << " s";
+  return out.str();
+}
+
+int run_batch(const BatchArgs &args) {
+  std::vector<Job> jobs = expand_manifest(args.manifest);
+  const size_t expanded = jobs.size();
+  if (!args.shard.empty()) {
+    int shard = 0, count = 0;
+    char slash = 0;
+    std::istringstream in(args.shard);
+    if (!(in >> shard >> slash >> count) || slash != '/' || count < 1 || shard < 1 || shard > count)
+      throw Error("--shard", "'" + args.shard + "' is not I/N with 1 <= I <= N");
+    std::erase_if(jobs, [&](const Job &j) { return j.index % size_t(count) != size_t(shard - 1); });
+  }
+  const int hardware = int(std::max(1u, std::thread::hardware_concurrency()));
+  const int parallel = std::clamp(args.jobs > 0 ? args.jobs : hardware, 1, std::max(1, int(jobs.size())));
+  const bool terminal = isatty(STDERR_FILENO);
+  const auto start = std::chrono::steady_clock::now();
+  std::mutex mutex;
+  std::atomic<size_t> next{0};
+  size_t done = 0, skipped = 0;
+  std::vector<std::string> failures;
+  const auto progress = [&](const std::string &what) { // with the mutex held
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double eta = done ? elapsed / double(done) * double(jobs.size() - done) : 0.0;
+    std::ostringstream line;
+    line << done << "/" << jobs.size() << " done, elapsed " << seconds(elapsed);
+    if (done && done < jobs.size()) line << ", about " << seconds(eta) << " left";
+    if (terminal) {
+      const int width = 24, filled = jobs.empty() ? width : int(double(width) * double(done) / double(jobs.size()));
+      std::cerr << "\r\033[K[" << std::string(size_t(filled), '#') << std::string(size_t(width - filled), '.') << "] "
+                << line.str() << "  " << what << std::flush;
+    } else {
+      std::cerr << "dsr batch: " << line.str() << " (" << what << ")\n";
+    }
+  };
+  const auto worker = [&] {
+    for (size_t k; (k = next++) < jobs.size();) {
+      const Job &job = jobs[k];
+      std::string outcome;
+      try {
+        RenderArgs render_args = parse_job(job);
+        if (render_args.threads == 0) render_args.threads = std::max(1, hardware / parallel);
+        if (!args.force && up_to_date(render_args)) {
+          outcome = "skipped, up to date: " + job.label;
+          std::lock_guard lock(mutex);
+          ++skipped;
+        } else {
+          std::ostringstream log; // the render's notes, kept off the progress line
+          render_to_files(render_args, log);
+          outcome = job.label;
+        }
+      } catch (const std::exception &e) {
+        outcome = "FAILED: " + job.label;
+        std::lock_guard lock(mutex);
+        failures.push_back(e.what());
+      }
+      std::lock_guard lock(mutex);
+      ++done;
+      progress(outcome);
+    }
+  };
+  {
+    std::lock_guard lock(mutex);
+    progress(std::to_string(jobs.size()) + " of " + std::to_string(expanded) + " jobs, " + std::to_string(parallel) +
+             " at a time");
+  }
+  std::vector<std::thread> threads;
+  for (int t = 1; t < parallel; ++t)
+    threads.emplace_back(worker);
+  worker();
+  for (auto &t : threads)
+    t.join();
+  if (terminal) std::cerr << "\n";
+  std::cerr << "dsr batch: " << done - skipped - failures.size() << " rendered, " << skipped << " up to date, "
+            << failures.size() << " failed\n";
+  for (const std::string &f : failures)
+    std::cerr << "dsr batch: failed: " << f << "\n";
+  return failures.empty() ? 0 : 1;
+}
+
+} // namespace
+
+std::function<int()> add_batch_command(CLI::App &cli) {
+  auto args = std::make_shared<BatchArgs>();
+  CLI::App *cmd = cli.add_subcommand("batch", "Render every job of a manifest {\"jobs\": [{\"scene\", \"output\", "
+                                              "<render options>}]}; resumes, skipping up-to-date outputs.");
+  cmd->add_option("manifest", args->manifest, "manifest JSON file (paths in it are relative to it)")->required();
+  cmd->add_option("--shard", args->shard, "run shard I of N: the jobs whose index modulo N is I - 1");
+  cmd->add_option("--jobs", args->jobs,
+                  "jobs rendered at once, each with its share of the threads (default: one per hardware thread)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_flag("--force", args->force, "render even when the output is up to date");
+  return [args] { return run_batch(*args); };
+}
+
+} // namespace dsr::app

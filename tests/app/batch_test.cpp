@@ -1,0 +1,140 @@
+// dsr batch: expansion, a failing job, resuming after a kill, --force, and two concurrent shards
+// run by GNU parallel.
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kRoom = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+
+// A manifest of `count` small renders of the room from slightly different eyes.
+fs::path write_manifest(const fs::path &dir, int count, bool with_failures = false) {
+  nlohmann::json jobs = nlohmann::json::array();
+  for (int i = 0; i < count; ++i)
+    jobs.push_back({{"scene", kRoom},
+                    {"output", "out/r" + std::to_string(i) + ".exr"},
+                    {"width", 48},
+                    {"height", 32},
+                    {"eye", std::to_string(0.05 * i) + ",1.6,5.5"},
+                    {"target", "0,1,-1"}});
+  if (with_failures) {
+    jobs.push_back({{"scene", "no_such_scene.gltf"}, {"output", "out/missing.exr"}});
+    jobs.push_back({{"scene", kRoom}, {"output", "out/bad_option.exr"}, {"brdf", "nope"}});
+  }
+  fs::create_directories(dir);
+  const fs::path file = dir / "manifest.json";
+  std::ofstream(file) << nlohmann::json{{"jobs", jobs}}.dump(2);
+  return file;
+}
+
+struct BatchRun {
+  int status;
+  std::string err;
+};
+
+BatchRun batch(const fs::path &manifest, const std::string &options = "") {
+  const fs::path err = manifest.parent_path() / "stderr.txt";
+  const int rc = std::system(
+      (std::string(DSR_CLI) + " batch " + manifest.string() + " " + options + " 2> " + err.string() + " > /dev/null")
+          .c_str());
+  std::ifstream in(err);
+  std::stringstream text;
+  text << in.rdbuf();
+  return {WEXITSTATUS(rc), text.str()};
+}
+
+TEST(Batch, CamerasAndSizesExpandIntoSeveralOutputs) {
+  const fs::path dir = test::temp_dir("batch_expand");
+  fs::remove_all(dir / "out");
+  nlohmann::json jobs = {
+      {{"scene", kRoom}, {"output", "out/{camera}.exr"}, {"cameras", {"view"}}, {"sizes", {"32x24", "40x30"}}}};
+  std::ofstream(dir / "manifest.json") << nlohmann::json{{"jobs", jobs}}.dump();
+  const BatchRun r = batch(dir / "manifest.json");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "out/view_32x24.exr")) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "out/view_40x30.exr")) << r.err;
+}
+
+TEST(Batch, AFailingJobDoesNotStopTheOthersAndIsReported) {
+  const fs::path dir = test::temp_dir("batch_fail");
+  fs::remove_all(dir / "out");
+  const BatchRun r = batch(write_manifest(dir, 3, true));
+  EXPECT_EQ(r.status, 1);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_TRUE(fs::exists(dir / ("out/r" + std::to_string(i) + ".exr")));
+  EXPECT_NE(r.err.find("3 rendered, 0 up to date, 2 failed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no_such_scene.gltf"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--brdf"), std::string::npos) << r.err;
+}
+
+TEST(Batch, ResumesAfterAKillAndSkipsWhatIsUpToDate) {
+  const fs::path dir = test::temp_dir("batch_resume");
+  fs::remove_all(dir / "out");
+  const fs::path manifest = write_manifest(dir, 12);
+  // Kill the batch as soon as its first output exists.
+  const std::string script = std::string(DSR_CLI) + " batch " + manifest.string() +
+                             " --jobs 1 2>/dev/null & pid=$!; while [ ! -e " + (dir / "out/r0.exr").string() +
+                             " ]; do sleep 0.01; done; kill -9 $pid; wait $pid 2>/dev/null; true";
+  ASSERT_EQ(std::system(("sh -c '" + script + "'").c_str()), 0);
+  int finished = 0;
+  for (const auto &e : fs::directory_iterator(dir / "out")) {
+    const std::string name = e.path().filename().string();
+    // Only complete files carry a final name; a render cut short leaves at most a hidden temporary.
+    if (name[0] != '.') ++finished;
+  }
+  EXPECT_GE(finished, 1);
+  const BatchRun resumed = batch(manifest);
+  EXPECT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find(std::to_string(finished) + " up to date"), std::string::npos) << resumed.err;
+  for (int i = 0; i < 12; ++i)
+    EXPECT_TRUE(fs::exists(dir / ("out/r" + std::to_string(i) + ".exr")));
+  // Everything is up to date now; --force renders it all again.
+  EXPECT_NE(batch(manifest).err.find("0 rendered, 12 up to date"), std::string::npos);
+  EXPECT_NE(batch(manifest, "--force").err.find("12 rendered, 0 up to date"), std::string::npos);
+  // A changed setting makes its job out of date.
+  nlohmann::json j;
+  std::ifstream(manifest) >> j;
+  j["jobs"][3]["width"] = 50;
+  std::ofstream(manifest) << j.dump();
+  EXPECT_NE(batch(manifest).err.find("1 rendered, 11 up to date"), std::string::npos);
+}
+
+TEST(Batch, TwoShardsUnderGnuParallelProduceEveryOutputOnce) {
+  if (std::system("command -v parallel > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "GNU parallel is not installed (Debian package 'parallel'; tools/install-deps.sh installs it)";
+  const fs::path dir = test::temp_dir("batch_shards");
+  fs::remove_all(dir / "out");
+  const fs::path manifest = write_manifest(dir, 9);
+  const std::string cmd = "parallel --will-cite -j 2 '" + std::string(DSR_CLI) + " batch " + manifest.string() +
+                          " --jobs 1 --shard {}/2 2> " + (dir / "shard{}.txt").string() + "' ::: 1 2";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  int rendered = 0;
+  for (int s = 1; s <= 2; ++s) {
+    std::ifstream in(dir / ("shard" + std::to_string(s) + ".txt"));
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string t = text.str();
+    const size_t at = t.find(" rendered,");
+    ASSERT_NE(at, std::string::npos) << t;
+    const size_t start = t.rfind(' ', at - 1) + 1;
+    rendered += std::stoi(t.substr(start, at - start));
+  }
+  EXPECT_EQ(rendered, 9); // 5 + 4: each job once, none twice
+  for (int i = 0; i < 9; ++i)
+    EXPECT_TRUE(fs::exists(dir / ("out/r" + std::to_string(i) + ".exr")));
+}
+
+} // namespace
+} // namespace dsr
