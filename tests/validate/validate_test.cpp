@@ -35,6 +35,22 @@ TEST(Validate, EverySharedSceneHasNoInteriorDisagreement) {
   EXPECT_GE(scenes, 25);
 }
 
+TEST(Validate, OrthographicAndReversedZCamerasAgreeToo) {
+  DSR_REQUIRE_SCENES();
+  const Scene scene = load_gltf(test::scene_file("Cameras"));
+  RaySceneStats stats;
+  const RayScene rays(scene, stats);
+  for (const char *camera : {"0", "1"}) // Cameras.gltf: a perspective and an orthographic camera
+    for (bool reversed : {false, true}) {
+      RenderSettings s = test::settings(160, 120);
+      s.camera.gltf_camera = camera;
+      s.camera.reversed_z = reversed;
+      const ValidationReport r = validate(scene, s, rays);
+      EXPECT_TRUE(r.passed()) << "camera " << camera << (reversed ? " reversed-Z" : "");
+      EXPECT_GT(r.agree - r.both_sky, 1000u) << "camera " << camera;
+    }
+}
+
 TEST(Validate, CatchesARasterizerThatIsOff) {
   // Ray cast copies of the scene with a bug each: its two triangles listed the other way round
   // (every pixel sees another triangle id), and the quad moved 1 cm towards the camera (the same
