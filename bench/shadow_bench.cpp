@@ -55,7 +55,8 @@ void BM_Shadows(benchmark::State &state, const std::string &name) {
   }
   const dsr::bench::Frame *f = sf->frame;
   const std::vector<dsr::Light> lights = dsr::bench::point_lights(f->scene, int(state.range(0)), true);
-  const dsr::LightingSettings settings;
+  dsr::LightingSettings settings;
+  settings.shadow_packets = state.range(1) != 0;
   tbb::task_arena arena(1);
   dsr::ShadedImage image;
   dsr::LightingCounters counters;
@@ -97,16 +98,13 @@ void BM_Shadows(benchmark::State &state, const std::string &name) {
 
 } // namespace
 
+// Second argument: 1 = rtcOccluded16 packets, 0 = rtcOccluded1 per ray.
 BENCHMARK_CAPTURE(BM_Shadows, Igea, std::string("Igea"))
-    ->Arg(1)
-    ->Arg(8)
-    ->Arg(64)
+    ->ArgsProduct({{1, 8, 64}, {1, 0}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Shadows, Atrium, std::string("atrium"))
-    ->Arg(1)
-    ->Arg(8)
-    ->Arg(64)
+    ->ArgsProduct({{1, 8, 64}, {1, 0}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

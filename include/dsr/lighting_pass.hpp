@@ -25,9 +25,10 @@ struct LightingSettings {
   // most f * threshold * NoL <= f * threshold, f the BRDF value there (albedo / pi for a diffuse
   // surface); with every range finite, culling drops nothing.
   float light_threshold = 1e-4f;
-  bool shadows = true;       // ray-traced shadows (Embree); false: every light is unoccluded
-  bool split_layers = false; // also keep the diffuse and specular halves
-  bool lights_layer = false; // also keep the number of lights evaluated per pixel
+  bool shadows = true;        // ray-traced shadows (Embree); false: every light is unoccluded
+  bool shadow_packets = true; // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)
+  bool split_layers = false;  // also keep the diffuse and specular halves
+  bool lights_layer = false;  // also keep the number of lights evaluated per pixel
 };
 
 // A scene light as shading.hpp's evaluate_light() takes it, in float or double.

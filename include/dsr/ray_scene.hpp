@@ -30,7 +30,9 @@ public:
   RayScene &operator=(const RayScene &) = delete;
 
   // Up to 16 occlusion rays (structure of arrays, lanes with valid[i] == 0 are ignored): sets
-  // occluded[i] to 1 when something lies on the segment [tnear, tfar] of ray i, else 0.
+  // occluded[i] to 1 when something lies on the segment [tnear, tfar] of ray i, else 0. Traced as
+  // one rtcOccluded16 packet, or (`packet` false) as one rtcOccluded1 call per valid lane: the
+  // same answers, for measuring which is faster.
   // 64-byte aligned, as Embree requires of 16-wide packets and their valid masks.
   struct alignas(64) OcclusionPacket {
     int32_t valid[16];
@@ -40,7 +42,7 @@ public:
     float tfar[16];
     uint8_t occluded[16];
   };
-  void occluded(OcclusionPacket &packet) const;
+  void occluded(OcclusionPacket &packet, bool as_packet = true) const;
 
   // The nearest hit of up to 16 rays as the rasterizer would see it (alpha test; back faces of
   // single-sided materials ignored); instance = kNoHit (id.inst) where a ray hits nothing.

@@ -85,8 +85,9 @@ struct TileScratch {
 // consecutive samples (neighbouring pixels of the tile) travel together in packets of 16. The
 // origin is offset along the geometric normal (facing the viewer), the segment starts one offset
 // further and stops short of the light by the light's offset (DESIGN.md §5).
-void cast_shadow_rays(const RayScene &rays, TileScratch &scratch, size_t count, const std::vector<Light> &lights,
-                      const uint32_t *list, size_t list_size, float *visibility, TileCounters &tc) {
+void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count,
+                      const std::vector<Light> &lights, const uint32_t *list, size_t list_size, float *visibility,
+                      TileCounters &tc) {
   RayScene::OcclusionPacket packet;
   for (size_t k = 0; k < list_size; ++k) {
     const Light &light = lights[list[k]];
@@ -118,7 +119,7 @@ void cast_shadow_rays(const RayScene &rays, TileScratch &scratch, size_t count, 
       }
       if (active == 0) continue;
       const auto start = std::chrono::steady_clock::now();
-      rays.occluded(packet);
+      rays.occluded(packet, packets);
       tc.shadow_trace_ns += uint64_t(
           std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
       tc.shadow_rays += uint64_t(active);
@@ -251,7 +252,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       if (shadows && list_size > 0) {
         float *v = scratch.visibility_for(list_size);
         kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-        cast_shadow_rays(*shadows, scratch, lit, lights, list, list_size, v, tc);
+        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, lights, list, list_size, v, tc);
         visibility = v;
       }
       tc.nonfinite +=

@@ -196,7 +196,21 @@ RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_u
 
 RayScene::~RayScene() = default;
 
-void RayScene::occluded(OcclusionPacket &p) const {
+void RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
+  if (!as_packet) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    FlushDenormals ftz;
+    for (int i = 0; i < 16; ++i) {
+      p.occluded[i] = 0;
+      if (!p.valid[i]) continue;
+      RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
+                 p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
+      rtcOccluded1(impl_->top, &context, &ray);
+      p.occluded[i] = ray.tfar < 0.0f && std::isinf(ray.tfar) ? 1 : 0;
+    }
+    return;
+  }
   RTCRay16 ray;
   for (int i = 0; i < 16; ++i) {
     ray.org_x[i] = p.origin[0][i];
