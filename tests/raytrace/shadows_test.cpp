@@ -94,8 +94,9 @@ Light directional_light(glm::vec3 direction) {
 
 RenderOutput render_lit(const Scene &scene, std::vector<Light> lights, glm::vec3 eye, glm::vec3 target, bool shadows,
                         int size = 160, RenderStats *stats_out = nullptr, int threads = 2,
-                        std::optional<glm::vec2> near_far = std::nullopt) {
+                        std::optional<glm::vec2> near_far = std::nullopt, bool packets = true) {
   RenderSettings s = test::settings(size, size);
+  s.lighting.shadow_packets = packets;
   if (near_far) {
     s.camera.znear = near_far->x;
     s.camera.zfar = near_far->y;
@@ -258,7 +259,7 @@ TEST(Shadows, AnAlphaMaskLeafCastsItsCutOutShadow) {
   EXPECT_GT(lit, 200);
 }
 
-TEST(Shadows, IdenticalForOneAndTwoThreads) {
+TEST(Shadows, IdenticalForOneAndTwoThreadsAndWithoutPackets) {
   SceneBuilder b;
   b.grid({0, 0, 0}, 8.0f, 8);
   b.sphere({0, 1.5f, 0}, 0.5f, 48, 24);
@@ -267,8 +268,13 @@ TEST(Shadows, IdenticalForOneAndTwoThreads) {
                                      directional_light({1, -1, -0.5f})};
   const RenderOutput one = render_lit(b.scene, lights, {3, 5, 6}, {0, 0, 0}, true, 160, nullptr, 1);
   const RenderOutput two = render_lit(b.scene, lights, {3, 5, 6}, {0, 0, 0}, true, 160, nullptr, 2);
-  for (int c = 0; c < 4; ++c)
+  // rtcOccluded1 per ray instead of rtcOccluded16 packets: the same answers.
+  const RenderOutput single =
+      render_lit(b.scene, lights, {3, 5, 6}, {0, 0, 0}, true, 160, nullptr, 2, std::nullopt, false);
+  for (int c = 0; c < 4; ++c) {
     EXPECT_EQ(one.beauty.rgba[size_t(c)], two.beauty.rgba[size_t(c)]) << "channel " << c;
+    EXPECT_EQ(single.beauty.rgba[size_t(c)], two.beauty.rgba[size_t(c)]) << "channel " << c;
+  }
 }
 
 } // namespace
