@@ -217,6 +217,23 @@ TEST(Compare, IgnoreEdgesLeavesOutPixelsAtIdChanges) {
   EXPECT_EQ(r.pixels_compared, uint64_t(96) * 64 - expected);
 }
 
+TEST(Compare, FilesWrittenByOiiotool) {
+  // oiiotool (Debian's openimageio-tools) pulls in Qt, so it is not among the build's packages; the
+  // test runs where it is installed.
+  if (std::system("command -v oiiotool > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "oiiotool not installed (Debian package openimageio-tools)";
+  const auto dir = test::temp_dir("compare");
+  const std::string a = (dir / "oiio_a.exr").string(), b = (dir / "oiio_b.exr").string();
+  ASSERT_EQ(std::system(("oiiotool --pattern constant:color=0.5,0.25,0.125 32x16 3 -d float -o " + a).c_str()), 0);
+  ASSERT_EQ(std::system(("oiiotool --pattern constant:color=0.5,0.375,0.125 32x16 3 -d float -o " + b).c_str()), 0);
+  const CompareReport r = compare_images(b, a, {});
+  EXPECT_EQ(channel(r, "R").max_abs, 0.0);
+  EXPECT_EQ(channel(r, "G").max_abs, 0.125);
+  EXPECT_EQ(channel(r, "G").rmse, 0.125);
+  EXPECT_EQ(channel(r, "G").max_rel, 0.5);
+  EXPECT_EQ(r.pixels_compared, 32u * 16u);
+}
+
 TEST(Compare, CliExitsOneWhenAToleranceIsExceeded) {
   std::vector<float> ref = ramp(1), test = ref;
   test[7] += 1.0f;
