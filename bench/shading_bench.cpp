@@ -168,7 +168,8 @@ void BM_Frame(benchmark::State &state) {
   dsr::RenderSettings s;
   s.width = 1920;
   s.height = 1080;
-  const dsr::LightingSettings lighting;
+  dsr::LightingSettings lighting;
+  lighting.shadows = false; // the unshadowed frame: no Ng plane
   const dsr::LayerSet layers = dsr::gbuffer_layers_needed(f->scene, dsr::lighting_inputs(lighting));
   tbb::task_arena arena(int(state.range(0)));
   dsr::GBuffer gbuffer;
@@ -178,7 +179,7 @@ void BM_Frame(benchmark::State &state) {
     arena.execute([&] {
       dsr::GeometryCounters gc;
       dsr::LightingCounters lc;
-      dsr::render_gbuffer(f->scene, f->camera, s, layers, gbuffer, gc, &workspace);
+      dsr::render_gbuffer(f->scene, f->camera, s, layers, gbuffer, gc, &workspace, {}); // as render() without AOVs
       const dsr::LightGrid grid = dsr::cull_lights(gbuffer, f->camera, lights, lighting);
       dsr::shade(f->scene, gbuffer, f->camera, lights, grid, nullptr, lighting, image, lc);
       benchmark::DoNotOptimize(image.rgba[0].data());

@@ -67,6 +67,9 @@ constexpr uint32_t kDefaultMaterialId = 0xFFFFFFFEu;
 struct GBuffer {
   int width = 0, height = 0;
   LayerSet layers;
+  // The layers whose planes hold their clear value at sky pixels; the others hold unspecified
+  // values there (render_gbuffer's sky_layers). Z and the ids always mark the sky.
+  LayerSet sky_cleared;
   bool reversed_z = false;
   // The depth buffer (window z, DESIGN.md §3). Always present: it is what the depth test uses.
   std::vector<float> depth;

@@ -59,8 +59,11 @@ private:
 // Rasterizes every opaque and alpha-MASK instance of `scene` into `gbuffer` (reallocated to
 // the settings' size and `layers`; its storage is reused when it already has them). Uses the
 // calling thread's TBB arena; the output is identical for any thread count. Without a
-// workspace, one is made for this call.
+// workspace, one is made for this call. Sky pixels get the clear value in the planes of
+// `sky_layers` (and always in Z and the ids, which say where the sky is); the other planes are
+// left unwritten there, which saves clearing memory nothing reads (gbuffer.sky_cleared says which).
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-                    GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr);
+                    GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr,
+                    LayerSet sky_layers = LayerSet::all());
 
 } // namespace dsr

@@ -171,11 +171,11 @@ struct InstanceView {
 class GeometryPass {
 public:
   GeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-               GeometryWorkspace::Buffers &work)
-      : scene_(scene), camera_(camera),
-        layers_(layers), view_{settings.width, settings.height, settings.raster_tile,
-                               (settings.width + settings.raster_tile - 1) / settings.raster_tile,
-                               (settings.height + settings.raster_tile - 1) / settings.raster_tile},
+               LayerSet sky_layers, GeometryWorkspace::Buffers &work)
+      : scene_(scene), camera_(camera), layers_(layers), sky_layers_((sky_layers | LayerSet{Layer::Z}) & layers),
+        view_{settings.width, settings.height, settings.raster_tile,
+              (settings.width + settings.raster_tile - 1) / settings.raster_tile,
+              (settings.height + settings.raster_tile - 1) / settings.raster_tile},
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
         triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)),
         clip_(work.clip), codes_(work.codes), work_(work) {
@@ -184,9 +184,9 @@ public:
     if (settings.raster_tile < 4 || settings.raster_tile > 256)
       throw Error("render settings", "raster tile size must be within 4..256 pixels");
     for (size_t l = 0; l < kLayerCount; ++l)
-      if (layers_.contains(Layer(l)) && !layer_info(Layer(l)).is_uint)
+      if (sky_layers_.contains(Layer(l)) && !layer_info(Layer(l)).is_uint)
         for (int c = 0; c < layer_info(Layer(l)).channel_count; ++c)
-          float_channels_.emplace_back(Layer(l), c);
+          sky_channels_.emplace_back(Layer(l), c);
   }
 
   void run(GBuffer &gb, GeometryCounters &counters) {
@@ -203,6 +203,7 @@ public:
         tbb::simple_partitioner());
     counters_.setup_ns = elapsed_ns(start);
     gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
+    gb.sky_cleared = sky_layers_ | (layers_ & LayerSet{Layer::Id, Layer::Coverage});
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     tbb::parallel_for(
         tbb::blocked_range<int>(0, view_.tile_count(), 1),
@@ -536,7 +537,7 @@ private:
   };
 
   void clear_run(GBuffer &gb, size_t first, size_t count) const {
-    for (const auto &[layer, channel] : float_channels_)
+    for (const auto &[layer, channel] : sky_channels_)
       std::fill_n(gb.plane(layer, channel) + first, count, clear_value(layer));
     for (auto &plane : gb.id)
       std::fill_n(plane.data() + first, count, kNoHit);
@@ -622,6 +623,7 @@ private:
   const Scene &scene_;
   const Camera &camera_;
   LayerSet layers_;
+  LayerSet sky_layers_; // the layers whose sky pixels get the clear value
   Viewport view_;
   GuardBand guard_;
   glm::mat4 world_to_clip_;
@@ -633,16 +635,17 @@ private:
   std::vector<glm::vec4> &clip_;
   std::vector<uint16_t> &codes_;
   GeometryWorkspace::Buffers &work_;
-  std::span<Chunk> chunks_;                           // the workspace's chunks in use
-  std::vector<std::pair<Layer, int>> float_channels_; // the float planes this pass writes
+  std::span<Chunk> chunks_;                         // the workspace's chunks in use
+  std::vector<std::pair<Layer, int>> sky_channels_; // float planes of sky_layers_
 };
 
 } // namespace
 
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-                    GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace) {
+                    GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace, LayerSet sky_layers) {
   GeometryWorkspace local;
-  GeometryPass(scene, camera, settings, layers, (workspace ? *workspace : local).buffers()).run(gbuffer, counters);
+  GeometryPass(scene, camera, settings, layers, sky_layers, (workspace ? *workspace : local).buffers())
+      .run(gbuffer, counters);
 }
 
 } // namespace dsr

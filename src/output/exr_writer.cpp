@@ -1,5 +1,6 @@
 #include <cstring>
 #include <memory>
+#include <stdexcept>
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -49,6 +50,11 @@ void write_header_and_pixels(const std::filesystem::path &file, const Imf::Heade
 } // namespace
 
 void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options) {
+  for (size_t l = 0; l < kLayerCount; ++l)
+    if (options.layers.contains(Layer(l)) && render.gbuffer.layers.contains(Layer(l)) &&
+        !render.gbuffer.sky_cleared.contains(Layer(l)))
+      throw std::logic_error(std::string("write_exr: layer ") + std::string(layer_info(Layer(l)).name) +
+                             " was rendered without clearing its sky pixels (render_gbuffer's sky_layers)");
   const GBuffer &gb = render.gbuffer;
   const ShadedImage &beauty = render.beauty;
   const int w = beauty.width, h = beauty.height;

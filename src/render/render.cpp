@@ -65,7 +65,8 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     {
       StageTimer timer(stats, "geometry");
       const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
-      render_gbuffer(scene, out.camera, settings, layers, out.gbuffer, counters);
+      // Sky pixels are cleared only in the layers that are written out: shading reads none there.
+      render_gbuffer(scene, out.camera, settings, layers, out.gbuffer, counters, nullptr, settings.aovs);
     }
     out.lights = resolve_lights(scene, out.camera, settings.lights_file ? &*settings.lights_file : nullptr,
                                 settings.lights_mode);

@@ -62,9 +62,10 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
     const LayerSet layers = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers);
     GeometryWorkspace workspace;
     GeometryCounters counters;
-    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace);
+    // Only covered pixels are compared and shaded: the sky needs no clearing beyond Z and the ids.
+    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace, {});
     const double cpu0 = process_cpu_ms();
-    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace);
+    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace, {});
     report.raster_cpu_ms = process_cpu_ms() - cpu0;
   }
 

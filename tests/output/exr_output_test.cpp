@@ -92,6 +92,8 @@ TEST(ExrOutput, ChannelsTypesAndValues) {
   EXPECT_FLOAT_EQ(red[centre], 0.25f); // KHR_materials_unlit: the base color
   EXPECT_FLOAT_EQ(alpha[centre], 1.0f);
   EXPECT_EQ(z[corner], std::numeric_limits<float>::infinity());
+  EXPECT_EQ(nz[corner], 0.0f); // a written layer holds its clear value at the sky
+  EXPECT_EQ(rough[corner], 0.0f);
   EXPECT_EQ(inst[corner], 0xFFFFFFFFu);
   EXPECT_EQ(prim[corner], 0xFFFFFFFFu);
   EXPECT_FLOAT_EQ(alpha[corner], 0.0f);
