@@ -55,19 +55,20 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   const size_t n = size_t(W) * size_t(H);
   const Camera camera = make_camera(scene, settings.camera, W, H);
 
+  // Timed: the layers the rays below also make (ids, depth, P, Ng, N), on a second frame with the
+  // memory in place, as the ray pass has its buffers before it is timed. Only covered pixels are
+  // compared and shaded, so the sky needs no clearing beyond Z and the ids.
   GBuffer gb;
-  {
-    // Timed on a second frame, with the G-buffer and working memory already there, as the ray
-    // pass below has its buffers before it is timed.
-    const LayerSet layers = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers);
-    GeometryWorkspace workspace;
-    GeometryCounters counters;
-    // Only covered pixels are compared and shaded: the sky needs no clearing beyond Z and the ids.
-    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace, {});
-    const double cpu0 = process_cpu_ms();
-    render_gbuffer(scene, camera, settings, layers, gb, counters, &workspace, {});
-    report.raster_cpu_ms = process_cpu_ms() - cpu0;
-  }
+  GeometryWorkspace workspace;
+  GeometryCounters counters;
+  render_gbuffer(scene, camera, settings, kComparedLayers, gb, counters, &workspace, {});
+  const double raster_cpu0 = process_cpu_ms();
+  render_gbuffer(scene, camera, settings, kComparedLayers, gb, counters, &workspace, {});
+  report.raster_cpu_ms = process_cpu_ms() - raster_cpu0;
+  // Then with the material layers shading reads as well.
+  render_gbuffer(scene, camera, settings,
+                 gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers), gb, counters,
+                 &workspace, {});
 
   // Rays through pixel centres, from the near plane to the far plane, unprojected in double.
   const glm::dmat4 clip_to_world = glm::inverse(glm::dmat4(camera.world_to_clip()));
