@@ -45,11 +45,17 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
   stats.add("pixels_shaded", c.pixels_shaded);
   stats.add("pixel_light_evaluations", c.pixel_light_evaluations);
   stats.add("nonfinite_replaced", c.nonfinite_replaced);
-  stats.add("shadow_rays", c.shadow_rays);
+  stats.add("shadow_rays_cast", c.shadow_rays);
+  stats.add("shadow_rays_skipped", c.shadow_pairs_unreached + c.shadow_pairs_culled);
   stats.add("shadow_rays_occluded", c.shadow_rays_occluded);
-  stats.add("shadow_pairs_skipped_unreached", c.shadow_pairs_unreached);
-  stats.add("shadow_pairs_skipped_culled", c.shadow_pairs_culled);
-  stats.measures["shadow_trace_thread_ms"] = double(c.shadow_trace_ns) * 1e-6;
+  stats.add("shadow_rays_skipped_unreached", c.shadow_pairs_unreached);
+  stats.add("shadow_rays_skipped_culled", c.shadow_pairs_culled);
+  if (c.shadow_rays > 0) {
+    // Shadow rays are traced inside the shading stage, tile by tile: the "shadows" stage is the time
+    // inside Embree's occlusion calls, summed over threads, and overlaps "shading".
+    const double trace_ms = double(c.shadow_trace_ns) * 1e-6;
+    stats.stages["shadows"] = {trace_ms, trace_ms};
+  }
   stats.run["shading_simd_target"] = shading_simd_target();
 }
 

@@ -165,7 +165,7 @@ void expect_no_acne(const Scene &scene, const std::vector<Light> &lights, glm::v
   }
   EXPECT_EQ(wrong, 0) << "of " << covered << " pixels";
   EXPECT_GT(covered, 10000);
-  EXPECT_GT(stats.counters.at("shadow_rays"), 10000u);
+  EXPECT_GT(stats.counters.at("shadow_rays_cast"), 10000u);
   EXPECT_EQ(stats.counters.at("shadow_rays_occluded"), 0u);
 }
 
@@ -210,7 +210,7 @@ TEST(Shadows, ALightOnASurfaceIsNotShadowedByIt) {
   }
   EXPECT_GT(wall_pixels, 2000);
   // The floor's pixels have the light in their plane: NoL = 0, no ray is cast for them.
-  EXPECT_GT(stats.counters.at("shadow_pairs_skipped_unreached"), 2000u);
+  EXPECT_GT(stats.counters.at("shadow_rays_skipped_unreached"), 2000u);
 }
 
 TEST(Shadows, ALightInsideAClosedMeshLightsNothingOutside) {
@@ -227,7 +227,7 @@ TEST(Shadows, ALightInsideAClosedMeshLightsNothingOutside) {
     EXPECT_EQ(out.beauty.rgba[0][i], 0.0f) << "floor pixel " << i;
   }
   EXPECT_GT(floor_pixels, 5000);
-  EXPECT_EQ(stats.counters.at("shadow_rays_occluded"), stats.counters.at("shadow_rays"));
+  EXPECT_EQ(stats.counters.at("shadow_rays_occluded"), stats.counters.at("shadow_rays_cast"));
 }
 
 TEST(Shadows, AnAlphaMaskLeafCastsItsCutOutShadow) {
