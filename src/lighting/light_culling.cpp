@@ -122,24 +122,32 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   const float *view_depth = gb.plane(Layer::Z, 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(grid.tiles_y), 1), [&](const tbb::blocked_range<size_t> &r) {
     std::vector<float> zmin(size_t(grid.tiles_x)), zmax(size_t(grid.tiles_x));
+    std::vector<float> column_min(size_t(gb.width)), column_max(size_t(gb.width));
     for (size_t ty = r.begin(); ty != r.end(); ++ty) {
       const int y0 = int(ty) * grid.tile, y1 = std::min(y0 + grid.tile, gb.height);
-      // Whole image rows, in memory order. Sky pixels hold depth +infinity (the clear value): they
-      // lower no bound and raise none.
-      std::fill(zmin.begin(), zmin.end(), std::numeric_limits<float>::infinity());
-      std::fill(zmax.begin(), zmax.end(), -std::numeric_limits<float>::infinity());
+      // Whole image rows, in memory order, into per-column bounds (element-wise, so it
+      // vectorizes), then each tile's columns. Sky pixels hold depth +infinity (the clear value):
+      // they lower no bound and raise none.
+      constexpr float kInf = std::numeric_limits<float>::infinity();
+      std::fill(column_min.begin(), column_min.end(), kInf);
+      std::fill(column_max.begin(), column_max.end(), -kInf);
       for (int y = y0; y < y1; ++y) {
-        const float *row = view_depth + size_t(y) * size_t(gb.width);
-        for (int tx = 0; tx < grid.tiles_x; ++tx) {
-          float lo = zmin[size_t(tx)], hi = zmax[size_t(tx)];
-          for (int x = tx * grid.tile; x < std::min((tx + 1) * grid.tile, gb.width); ++x) {
-            const float z = row[x];
-            lo = std::min(lo, z);
-            hi = std::max(hi, z < std::numeric_limits<float>::infinity() ? z : -std::numeric_limits<float>::infinity());
-          }
-          zmin[size_t(tx)] = lo;
-          zmax[size_t(tx)] = hi;
+        const float *__restrict row = view_depth + size_t(y) * size_t(gb.width);
+        float *__restrict lo = column_min.data(), *__restrict hi = column_max.data();
+        for (int x = 0; x < gb.width; ++x) {
+          const float z = row[x];
+          lo[x] = z < lo[x] ? z : lo[x];
+          hi[x] = z > hi[x] && z < kInf ? z : hi[x];
         }
+      }
+      for (int tx = 0; tx < grid.tiles_x; ++tx) {
+        float lo = kInf, hi = -kInf;
+        for (int x = tx * grid.tile; x < std::min((tx + 1) * grid.tile, gb.width); ++x) {
+          lo = std::min(lo, column_min[size_t(x)]);
+          hi = std::max(hi, column_max[size_t(x)]);
+        }
+        zmin[size_t(tx)] = lo;
+        zmax[size_t(tx)] = hi;
       }
       for (int tx = 0; tx < grid.tiles_x; ++tx) {
         if (!(zmin[size_t(tx)] <= zmax[size_t(tx)])) continue; // nothing visible: nothing to shade
