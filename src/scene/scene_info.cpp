@@ -30,6 +30,8 @@ SceneInfo describe_scene(const Scene &scene) {
   if (mask) info.stages.push_back("alpha-mask");
   info.stages.push_back(scene.lights.empty() ? "lighting (default light: the scene has none)"
                                              : "lighting (" + std::to_string(scene.lights.size()) + " lights)");
+  // With the default --shadows raytraced a light always exists (the scene's or the default one).
+  if (scene.triangle_count() > 0) info.stages.push_back("bvh and shadow rays (Embree; --shadows none skips them)");
   if (blend) info.stages.push_back("transparency (forward pass; not implemented yet: BLEND surfaces are not drawn)");
   info.stages.push_back("write");
   info.planes = gbuffer_layers_needed(scene, LayerSet::all());
