@@ -90,10 +90,10 @@ TEST(Cli, DefaultSceneRendersToExrPngAndStats) {
   const auto stats = nlohmann::json::parse(slurp(dir / "stats.json"));
   for (const char *key : {"load", "bvh", "geometry", "culling", "shading", "shadows", "write", "total"})
     EXPECT_TRUE(stats["timings_ms"].contains(key) && stats["cpu_ms"].contains(key)) << key;
-  for (const char *key : {"triangles_submitted", "triangles_culled", "triangles_clipped", "triangles_degenerate",
-                          "pixels_covered", "lights_total", "lights_per_tile_avg", "lights_per_tile_max",
-                          "pixel_light_evaluations", "shadow_rays_cast", "shadow_rays_skipped", "nonfinite_replaced",
-                          "threads"})
+  for (const char *key :
+       {"triangles_submitted", "triangles_culled", "triangles_clipped", "triangles_degenerate", "pixels_covered",
+        "lights_total", "lights_per_tile_avg", "lights_per_tile_max", "pixel_light_evaluations", "shadow_rays_cast",
+        "shadow_rays_skipped", "nonfinite_replaced", "threads"})
     EXPECT_TRUE(stats["counters"].contains(key)) << key;
   EXPECT_EQ(stats["counters"]["triangles_submitted"], 2846);
   const std::string target = stats["run"]["shading_simd_target"];
