@@ -1,6 +1,8 @@
 // A whole render: scene -> geometry pass -> light culling -> shading, with the stats of every stage.
 #pragma once
 
+#include <memory>
+
 #include <filesystem>
 #include <vector>
 
@@ -8,6 +10,7 @@
 #include "dsr/gbuffer.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/lights.hpp"
+#include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
 #include "dsr/stats.hpp"
@@ -22,6 +25,9 @@ struct RenderOutput {
 };
 
 // Runs the pipeline with settings.threads worker threads; adds timings and counters to stats.
-RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats);
+// With `bvh`, the shadow stage uses *bvh when it holds one (built for this same scene) and leaves
+// the one it builds there, so that renders of one scene from several cameras build it once.
+RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
+                    std::unique_ptr<RayScene> *bvh = nullptr);
 
 } // namespace dsr

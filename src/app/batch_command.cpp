@@ -191,6 +191,7 @@ int run_batch(const BatchArgs &args) {
     }
   };
   const auto worker = [&] {
+    SceneCache cache; // consecutive jobs of one scene reuse it and its BVH
     for (size_t k; (k = next++) < jobs.size();) {
       const Job &job = jobs[k];
       std::string outcome;
@@ -203,7 +204,7 @@ int run_batch(const BatchArgs &args) {
           ++skipped;
         } else {
           std::ostringstream log; // the render's notes, kept off the progress line
-          render_to_files(render_args, log);
+          render_to_files(render_args, log, &cache);
           outcome = job.label;
         }
       } catch (const std::exception &e) {

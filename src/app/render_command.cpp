@@ -74,19 +74,27 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
 }
 
-void render_to_files(const RenderArgs &args, std::ostream &log) {
+void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cache) {
   RenderStats stats;
   {
     StageTimer total(stats, "total");
     const RenderSettings settings = to_settings(args);
-    Scene scene;
-    {
+    SceneCache local;
+    SceneCache &c = cache ? *cache : local;
+    if (!c.loaded || c.file != args.scene_file || c.scene != args.scene) {
       StageTimer timer(stats, "load");
       LoadOptions load;
       load.scene = args.scene;
-      scene = load_gltf(args.scene_file, load);
+      c.bvh.reset(); // it refers to the scene it was built for
+      c.loaded.reset();
+      c.loaded = std::make_unique<Scene>(load_gltf(args.scene_file, load));
+      c.file = args.scene_file;
+      c.scene = args.scene;
+    } else {
+      stats.add("scene_reused", 1);
     }
-    RenderOutput out = render(scene, settings, stats);
+    const Scene &scene = *c.loaded;
+    RenderOutput out = render(scene, settings, stats, &c.bvh);
     if (out.camera.source == "auto-framed")
       log << "dsr: no camera given: framing the scene's bounds from the default direction\n";
     if (out.lights.default_added)

@@ -1,10 +1,13 @@
 // The options `dsr render` and `dsr validate` share: scene, image size, camera, lighting.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <string>
 
+#include "dsr/ray_scene.hpp"
+#include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
 
 namespace CLI {
@@ -39,8 +42,18 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args);
 // The output file, layers, half, stats and PNG options.
 void add_output_options(CLI::App *cmd, RenderArgs *args);
 
-// Loads, renders and writes the files `args` names (atomically); notes for the user go to `log`.
-void render_to_files(const RenderArgs &args, std::ostream &log);
+// A loaded scene and its BVH, kept between renders of the same file and glTF scene (dsr batch
+// renders one scene from several cameras or sizes without loading it or building its BVH again).
+struct SceneCache {
+  std::string file;
+  std::optional<int> scene;
+  std::unique_ptr<Scene> loaded;
+  std::unique_ptr<RayScene> bvh;
+};
+
+// Loads (or takes from `cache`), renders and writes the files `args` names (atomically); notes
+// for the user go to `log`.
+void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cache = nullptr);
 
 // A fingerprint of everything a render's output depends on: the scene's files, the settings and
 // dsr's version (recorded in the EXR header as dsr:inputs).

@@ -61,7 +61,8 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
 
 } // namespace
 
-RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats) {
+RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
+                    std::unique_ptr<RayScene> *bvh) {
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
   tbb::task_arena arena(std::max(threads, 1));
   RenderOutput out;
@@ -81,21 +82,27 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       StageTimer timer(stats, "culling");
       grid = cull_lights(out.gbuffer, out.camera, out.lights.lights, settings.lighting);
     }
-    // The BVH only when a light can cast a shadow on something.
-    std::unique_ptr<RayScene> rays;
+    // The BVH only when a light can cast a shadow on something; kept in *bvh for the next render
+    // of the same scene when the caller passes one.
+    std::unique_ptr<RayScene> local;
+    std::unique_ptr<RayScene> &rays = bvh ? *bvh : local;
     if (settings.lighting.shadows && !out.lights.lights.empty() && scene.triangle_count() > 0) {
-      StageTimer timer(stats, "bvh");
-      RaySceneStats ray_stats;
-      rays = std::make_unique<RayScene>(scene, ray_stats);
-      stats.add("bvh_triangles", ray_stats.triangles);
-      stats.add("bvh_shared_vertex_buffers", ray_stats.shared_vertex_buffers);
-      stats.add("bvh_copied_vertex_buffers", ray_stats.copied_vertex_buffers);
+      if (rays) {
+        stats.add("bvh_reused", 1);
+      } else {
+        StageTimer timer(stats, "bvh");
+        RaySceneStats ray_stats;
+        rays = std::make_unique<RayScene>(scene, ray_stats);
+        stats.add("bvh_triangles", ray_stats.triangles);
+        stats.add("bvh_shared_vertex_buffers", ray_stats.shared_vertex_buffers);
+        stats.add("bvh_copied_vertex_buffers", ray_stats.copied_vertex_buffers);
+      }
     }
+    const RayScene *shadows = settings.lighting.shadows ? rays.get() : nullptr;
     {
       StageTimer timer(stats, "shading");
       LightingCounters lighting;
-      shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, rays.get(), settings.lighting, out.beauty,
-            lighting);
+      shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, shadows, settings.lighting, out.beauty, lighting);
       add_lighting_counters(stats, lighting);
     }
     add_geometry_counters(stats, counters);

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <thread>
 
@@ -65,6 +66,38 @@ TEST(Batch, CamerasAndSizesExpandIntoSeveralOutputs) {
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "out/view_32x24.exr")) << r.err;
   EXPECT_TRUE(fs::exists(dir / "out/view_40x30.exr")) << r.err;
+}
+
+TEST(Batch, JobsOfOneSceneLoadItAndBuildItsBvhOnce) {
+  const fs::path dir = test::temp_dir("batch_reuse");
+  fs::remove_all(dir / "out");
+  nlohmann::json jobs = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i)
+    jobs.push_back({{"scene", kRoom},
+                    {"output", "out/v" + std::to_string(i) + ".exr"},
+                    {"stats", "out/v" + std::to_string(i) + ".json"},
+                    {"width", 40 + 8 * i},
+                    {"height", 30}});
+  std::ofstream(dir / "manifest.json") << nlohmann::json{{"jobs", jobs}}.dump();
+  const BatchRun r = batch(dir / "manifest.json", "--jobs 1");
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (int i = 0; i < 3; ++i) {
+    nlohmann::json stats;
+    std::ifstream(dir / ("out/v" + std::to_string(i) + ".json")) >> stats;
+    EXPECT_EQ(stats["timings_ms"].contains("bvh"), i == 0) << i;
+    EXPECT_EQ(stats["timings_ms"].contains("load"), i == 0) << i;
+    EXPECT_EQ(stats["counters"].value("bvh_reused", 0), i == 0 ? 0 : 1) << i;
+    EXPECT_GT(stats["counters"]["shadow_rays_cast"].get<uint64_t>(), 0u) << i;
+  }
+  // A render with the reused scene and BVH is byte for byte the render of a fresh process.
+  const fs::path solo = dir / "solo.exr";
+  ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + kRoom + " --width 48 --height 30 -o " + solo.string() +
+                         " 2> /dev/null")
+                            .c_str()),
+            0);
+  std::ifstream a(solo, std::ios::binary), b(dir / "out/v1.exr", std::ios::binary);
+  const std::string bytes_a((std::istreambuf_iterator<char>(a)), {}), bytes_b((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_EQ(bytes_a, bytes_b);
 }
 
 TEST(Batch, AFailingJobDoesNotStopTheOthersAndIsReported) {
