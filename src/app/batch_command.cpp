@@ -144,11 +144,11 @@ RenderArgs parse_job(const Job &job) {
 }
 
 // The output exists and its header records the same inputs: nothing to do.
-bool up_to_date(const RenderArgs &args) {
+bool up_to_date(const RenderArgs &args, SceneCache &cache) {
   if (!std::filesystem::exists(args.output)) return false;
   auto in = OIIO::ImageInput::open(args.output);
   if (!in) return false;
-  return in->spec().get_string_attribute("dsr:inputs") == inputs_hash(args, to_settings(args));
+  return in->spec().get_string_attribute("dsr:inputs") == inputs_hash(args, to_settings(args), &cache);
 }
 
 std::string seconds(double s) {
@@ -198,7 +198,7 @@ int run_batch(const BatchArgs &args) {
       try {
         RenderArgs render_args = parse_job(job);
         if (render_args.threads == 0) render_args.threads = std::max(1, hardware / parallel);
-        if (!args.force && up_to_date(render_args)) {
+        if (!args.force && up_to_date(render_args, cache)) {
           outcome = "skipped, up to date: " + job.label;
           std::lock_guard lock(mutex);
           ++skipped;

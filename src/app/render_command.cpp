@@ -42,10 +42,10 @@ uint64_t hash_file(const std::filesystem::path &file, uint64_t h) {
 
 } // namespace
 
-std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings) {
-  // The glTF file, the files it names (buffers, images; data URIs are inside it already), the
-  // settings as recorded in the header, and dsr's version.
-  const std::filesystem::path scene(args.scene_file);
+namespace {
+
+// The glTF file and the files it names (buffers, images; data URIs are inside it already).
+uint64_t scene_files_hash(const std::filesystem::path &scene) {
   uint64_t h = hash_file(scene, 14695981039346656037ull);
   if (scene.extension() != ".glb") {
     std::ifstream in(scene);
@@ -58,6 +58,24 @@ std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings) 
             if (uri.rfind("data:", 0) != 0 && std::filesystem::exists(scene.parent_path() / uri))
               h = hash_file(scene.parent_path() / uri, h);
           }
+  }
+  return h;
+}
+
+} // namespace
+
+std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, SceneCache *cache) {
+  // The scene's files (hashed once per scene file when a cache is given), the settings as
+  // recorded in the header, and dsr's version.
+  uint64_t h;
+  if (cache && cache->files_hash && cache->hashed_file == args.scene_file) {
+    h = *cache->files_hash;
+  } else {
+    h = scene_files_hash(args.scene_file);
+    if (cache) {
+      cache->hashed_file = args.scene_file;
+      cache->files_hash = h;
+    }
   }
   const std::string text = settings_json(args, settings) + dsr_version();
   h = fnv1a(text.data(), text.size(), h);
@@ -106,7 +124,7 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     exr.layers = settings.aovs;
     exr.scene_file = args.scene_file;
     exr.settings_json = settings_json(args, settings);
-    exr.inputs_hash = inputs_hash(args, settings);
+    exr.inputs_hash = inputs_hash(args, settings, &c);
     exr.beauty_note = std::string("lit: ") +
                       (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") + " BRDF, " +
                       std::to_string(out.lights.lights.size()) + " light(s), " +

@@ -49,6 +49,8 @@ struct SceneCache {
   std::optional<int> scene;
   std::unique_ptr<Scene> loaded;
   std::unique_ptr<RayScene> bvh;
+  std::string hashed_file; // the scene file whose files_hash this is (inputs_hash)
+  std::optional<uint64_t> files_hash;
 };
 
 // Loads (or takes from `cache`), renders and writes the files `args` names (atomically); notes
@@ -57,7 +59,7 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
 
 // A fingerprint of everything a render's output depends on: the scene's files, the settings and
 // dsr's version (recorded in the EXR header as dsr:inputs).
-std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings);
+std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, SceneCache *cache = nullptr);
 
 // Throws dsr::Error for malformed values (names the option).
 RenderSettings to_settings(const RenderArgs &args);

@@ -209,7 +209,6 @@ CompareReport compare_images(const std::filesystem::path &test_file, const std::
     report.pixels_allowed = o.allow_pixels_percent
                                 ? uint64_t(std::floor(*o.allow_pixels / 100.0 * double(report.pixels_compared)))
                                 : uint64_t(*o.allow_pixels);
-  std::ostringstream why;
   if ((o.max_abs || o.max_rel) && report.pixels_over > report.pixels_allowed)
     report.failures.push_back(std::to_string(report.pixels_over) + " pixels over --max-abs/--max-rel (" +
                               std::to_string(report.pixels_allowed) + " allowed)");

@@ -269,8 +269,8 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
         if (emission) diffuse += read3(gb, Layer::Emission, i);
         if (ambient) {
           const float metallic = scratch.plane(12)[k];
-          diffuse +=
-              settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (read3(gb, Layer::Albedo, i) * (1.0f - metallic));
+          const glm::vec3 base(scratch.plane(9)[k], scratch.plane(10)[k], scratch.plane(11)[k]);
+          diffuse += settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (base * (1.0f - metallic));
         }
         write(i, diffuse, specular, 1.0f, list_size);
       }
