@@ -241,6 +241,27 @@ TEST(Lighting, RadianceRecomputedFromTheWrittenLayers) {
   EXPECT_GT(checked, 50);
 }
 
+TEST(Lighting, AmbientIsRadianceTimesOcclusionTimesDiffuseAlbedo) {
+  // No lights, no emission: the beauty is ambient x occlusion x baseColor x (1 - metallic).
+  Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {0, 1, -5}}, {0, 1, 2});
+  scene.materials[0].base_color_factor = glm::vec4(0.5f, 0.25f, 1.0f, 1.0f);
+  scene.materials[0].metallic_factor = 0.5f;
+  scene.materials[0].occlusion_strength = 1.0f; // no occlusion texture: occlusion 1
+  RenderSettings s = test::settings(32, 32);
+  s.camera.eye = glm::vec3(0, 0, 0);
+  s.camera.target = glm::vec3(0, 0, -1);
+  s.lights_file = std::vector<Light>{};
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.ambient = glm::vec3(2.0f, 4.0f, 1.0f);
+  RenderStats stats;
+  const RenderOutput out = render(scene, s, stats);
+  const size_t centre = 16 * 32 + 16;
+  EXPECT_FLOAT_EQ(out.beauty.rgba[0][centre], 2.0f * 0.5f * 0.5f);
+  EXPECT_FLOAT_EQ(out.beauty.rgba[1][centre], 4.0f * 0.25f * 0.5f);
+  EXPECT_FLOAT_EQ(out.beauty.rgba[2][centre], 1.0f * 1.0f * 0.5f);
+  EXPECT_EQ(out.beauty.rgba[0][0], 0.0f); // sky
+}
+
 TEST(Lighting, DefaultLightAndLightsFiles) {
   Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {0, 1, -5}}, {0, 1, 2});
   scene.materials[0].emissive_factor = glm::vec3(0.25f, 0.0f, 0.0f);
