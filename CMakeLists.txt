@@ -22,7 +22,7 @@ find_package(CLI11 REQUIRED)
 add_library(dsr_build_options INTERFACE)
 # -fno-math-errno and -fno-trapping-math change no result (dsr reads neither errno nor the
 # floating-point exception flags); they let the compiler vectorize loops with sqrt and selects.
-target_compile_options(dsr_build_options INTERFACE -Wall -Wextra -fno-math-errno -fno-trapping-math ${DSR_ARCH_FLAGS})
+target_compile_options(dsr_build_options INTERFACE -Wall -Wextra -ffp-contract=off -fno-math-errno -fno-trapping-math ${DSR_ARCH_FLAGS})
 # Highway targets below the x86-64-v3 baseline could never run, and would differ in their last bits
 # (no FMA); the lighting kernel is compiled for AVX2 and AVX-512 only.
 target_compile_definitions(dsr_build_options INTERFACE "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
@@ -54,6 +54,8 @@ add_library(dsr
   src/validate/validate.cpp
   src/compare/compare.cpp
   src/render/render.cpp
+  src/render/sampling.cpp
+  src/transparency/forward_pass.cpp
 )
 add_library(dsr::dsr ALIAS dsr)
 target_include_directories(dsr PUBLIC

@@ -37,6 +37,9 @@ dsr_test(shadows_test raytrace/shadows_test.cpp)
 dsr_test(validate_test validate/validate_test.cpp)
 dsr_test(compare_test compare/compare_test.cpp)
 target_link_libraries(compare_test PRIVATE PkgConfig::OpenImageIO)
+dsr_test(sampling_test render/sampling_test.cpp)
+dsr_test(transparency_test transparency/transparency_test.cpp)
+target_link_libraries(transparency_test PRIVATE PkgConfig::OpenImageIO)
 
 # find_package(dsr) from another project, against an install of this build.
 add_test(NAME InstalledPackage.FindPackageAndLink

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "dsr/camera.hpp"
 #include "dsr/gbuffer.hpp"
@@ -28,6 +29,8 @@ struct GeometryCounters {
   uint64_t samples_alpha_discarded = 0;   // alpha MASK
   uint64_t blend_primitives_deferred = 0; // alpha BLEND instances, left for the forward pass
   uint64_t nonfinite_replaced = 0;
+  uint64_t transparent_fragments = 0;         // BLEND samples in front of the opaque depth, kept
+  uint64_t transparent_fragments_dropped = 0; // beyond the k nearest (TransparencyMode::KLayers)
   // Where the time goes: wall time of vertex transform + triangle setup + binning, and the sums
   // over tiles of rasterization (coverage and depth) and resolve (attributes into the G-buffer).
   uint64_t setup_ns = 0;
@@ -65,5 +68,32 @@ private:
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
                     GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr,
                     LayerSet sky_layers = LayerSet::all());
+
+// The forward pass's fragments (DESIGN.md §1, §4): every sample of every alpha-BLEND triangle
+// that lies in front of the opaque depth, rasterized with the geometry pass's rules, kept per
+// pixel in compositing order (settings.transparency.mode). Memory is bounded by
+// settings.transparency.max_fragment_bytes (an Error beyond it). Keeps references to scene and
+// camera, which must outlive it. The result is identical for any thread count.
+class TransparentFragments {
+public:
+  TransparentFragments(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
+                       const GBuffer &opaque, GeometryCounters &counters);
+  ~TransparentFragments();
+  TransparentFragments(const TransparentFragments &) = delete;
+  TransparentFragments &operator=(const TransparentFragments &) = delete;
+
+  // Fragments per pixel, row-major; and the most at one pixel.
+  const std::vector<uint32_t> &counts() const;
+  uint32_t max_count() const;
+
+  // The G-buffer (planes of `layers`) of the k-th fragment of every pixel's list, first
+  // composited first; pixels with k or fewer fragments are sky. alpha[pixel] gets the
+  // fragment's base-colour alpha there.
+  void resolve_layer(uint32_t k, GBuffer &gbuffer, std::vector<float> &alpha, GeometryCounters &counters) const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 } // namespace dsr

@@ -21,16 +21,22 @@ struct RaySceneStats {
 
 class RayScene {
 public:
-  // Builds the BVH over every opaque and alpha-MASK instance of `scene` (BLEND ones are left
-  // out, as in the G-buffer). Keeps a reference to `scene`, which must outlive it. Embree errors
-  // become dsr::Error.
-  RayScene(const Scene &scene, RaySceneStats &stats);
+  // Builds the BVH over every opaque and alpha-MASK instance of `scene`. BLEND instances are
+  // left out (as in the G-buffer) unless `transmissive_blend`: then shadow rays cross them and
+  // are attenuated by (1 - alpha) at each, and primary rays ignore them. Keeps a reference to
+  // `scene`, which must outlive it. Embree errors become dsr::Error.
+  RayScene(const Scene &scene, RaySceneStats &stats, bool transmissive_blend = false);
   ~RayScene();
   RayScene(const RayScene &) = delete;
   RayScene &operator=(const RayScene &) = delete;
 
+  bool transmissive_blend() const;
+
   // Up to 16 occlusion rays (structure of arrays, lanes with valid[i] == 0 are ignored): sets
-  // occluded[i] to 1 when something lies on the segment [tnear, tfar] of ray i, else 0. Traced as
+  // occluded[i] to 1 when something opaque lies on the segment [tnear, tfar] of ray i, else 0,
+  // and transmittance[i] to the product of (1 - alpha) over the BLEND surfaces it crosses (1
+  // without transmissive BLEND; multiplied in increasing order of alpha, so that it does not
+  // depend on Embree's traversal order). Traced as
   // one rtcOccluded16 packet, or (`packet` false) as one rtcOccluded1 call per valid lane: the
   // same answers, for measuring which is faster.
   // 64-byte aligned, as Embree requires of 16-wide packets and their valid masks.
@@ -41,6 +47,7 @@ public:
     float tnear[16];
     float tfar[16];
     uint8_t occluded[16];
+    float transmittance[16];
   };
   void occluded(OcclusionPacket &packet, bool as_packet = true) const;
 

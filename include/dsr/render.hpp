@@ -4,6 +4,7 @@
 #include <memory>
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "dsr/camera.hpp"
@@ -22,9 +23,16 @@ struct RenderOutput {
   GBuffer gbuffer;
   LightList lights; // what shaded the image (default_added: the scene and command line had none)
   ShadedImage beauty;
+  std::vector<uint32_t> transparent_layers; // fragments composited per pixel, when settings.transparency.layers_layer
+  std::string sampling;                     // how pixels were sampled and filtered (sampling_description)
+  int sample_count = 1;
+  std::string first_sample; // the first sample's position in the pixel, "(x, y)" in pixels
 };
 
 // Runs the pipeline with settings.threads worker threads; adds timings and counters to stats.
+// With settings.spp > 1 the whole pipeline runs once per sample position (sample_pattern) and the
+// beauty is the filtered resolve; the G-buffer and the lights/layers counts are those of the first
+// sample, and the counters are summed over the samples.
 // With `bvh`, the shadow stage uses *bvh when it holds one (built for this same scene) and leaves
 // the one it builds there, so that renders of one scene from several cameras build it once.
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,

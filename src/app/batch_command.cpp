@@ -134,6 +134,7 @@ RenderArgs parse_job(const Job &job) {
   add_view_options(&app, &args);
   add_output_options(&app, &args);
   add_lighting_options(&app, &args);
+  add_sampling_options(&app, &args);
   std::vector<std::string> reversed(job.argv.rbegin(), job.argv.rend());
   try {
     app.parse(reversed);

@@ -11,6 +11,7 @@
 #include "app/commands.hpp"
 #include "app/render_options.hpp"
 #include "dsr/error.hpp"
+#include "dsr/forward_pass.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/output.hpp"
@@ -125,11 +126,12 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     exr.scene_file = args.scene_file;
     exr.settings_json = settings_json(args, settings);
     exr.inputs_hash = inputs_hash(args, settings, &c);
-    exr.beauty_note = std::string("lit: ") +
-                      (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") + " BRDF, " +
-                      std::to_string(out.lights.lights.size()) + " light(s), " +
-                      (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
-                      (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "");
+    exr.beauty_note =
+        std::string("lit: ") + (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") + " BRDF, " +
+        std::to_string(out.lights.lights.size()) + " light(s), " +
+        (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
+        (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "") +
+        (has_transparency(scene) ? std::string(", alpha BLEND composited (") + args.transparency + ")" : std::string());
     write_exr(args.output, out, exr);
     if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
   }
@@ -143,6 +145,7 @@ std::function<int()> add_render_command(CLI::App &cli) {
   add_view_options(cmd, args.get());
   add_output_options(cmd, args.get());
   add_lighting_options(cmd, args.get());
+  add_sampling_options(cmd, args.get());
   return [args] {
     render_to_files(*args, std::cerr);
     return 0;

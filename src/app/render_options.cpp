@@ -7,6 +7,7 @@
 
 #include "dsr/error.hpp"
 #include "dsr/lights.hpp"
+#include "dsr/sampling.hpp"
 
 namespace dsr::app {
 namespace {
@@ -28,6 +29,7 @@ void parse_aovs(const std::string &text, RenderSettings &s) {
   if (text == "all") {
     s.aovs = LayerSet::all();
     s.lighting.split_layers = true;
+    s.transparency.layers_layer = true;
     return;
   }
   std::istringstream in(text);
@@ -37,13 +39,36 @@ void parse_aovs(const std::string &text, RenderSettings &s) {
       s.lighting.split_layers = true;
     } else if (name == "lights") {
       s.lighting.lights_layer = true;
+    } else if (name == "layers") {
+      s.transparency.layers_layer = true;
     } else if (auto layer = layer_from_name(name)) {
       s.aovs.insert(*layer);
     } else {
       throw Error("--aov", "'" + name +
                                "' is not a layer (Z, P, N, Ng, albedo, roughness, metallic, occlusion, "
-                               "emission, uv, id, diffuse, specular, lights, coverage, or all)");
+                               "emission, uv, id, diffuse, specular, lights, layers, coverage, or all)");
     }
+  }
+}
+
+void parse_transparency(const std::string &text, TransparencySettings &t) {
+  if (text == "exact") {
+    t.mode = TransparencyMode::Exact;
+  } else if (text == "sorted-by-object") {
+    t.mode = TransparencyMode::SortedByObject;
+  } else if (text.rfind("k-layers=", 0) == 0) {
+    t.mode = TransparencyMode::KLayers;
+    size_t used = 0;
+    const std::string count = text.substr(9);
+    try {
+      t.k_layers = std::stoi(count, &used);
+    } catch (const std::exception &) {
+      used = 0;
+    }
+    if (used == 0 || used != count.size() || t.k_layers < 1)
+      throw Error("--transparency", "'" + text + "': k-layers=N needs a whole number N >= 1");
+  } else {
+    throw Error("--transparency", "'" + text + "' is not exact, sorted-by-object or k-layers=N");
   }
 }
 
@@ -75,6 +100,15 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.camera.znear = a.znear;
   s.camera.zfar = a.zfar;
   s.camera.reversed_z = a.reversed_z;
+  s.spp = a.spp;
+  sample_pattern(s.spp); // rejects an unsupported count here, naming the option
+  s.filter = a.filter == "gaussian"          ? PixelFilter::Gaussian
+             : a.filter == "blackman-harris" ? PixelFilter::BlackmanHarris
+                                             : PixelFilter::Box;
+  parse_transparency(a.transparency, s.transparency);
+  s.transparency.shadows =
+      a.transparent_shadows == "transmittance" ? TransparentShadows::Transmittance : TransparentShadows::Opaque;
+  s.transparency.max_fragment_bytes = a.fragment_memory_mib << 20;
   return s;
 }
 
@@ -102,6 +136,10 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["shadows"] = a.shadows;
   j["light_threshold"] = a.light_threshold;
   j["ambient"] = a.ambient;
+  j["spp"] = s.spp;
+  j["filter"] = a.filter;
+  j["transparency"] = a.transparency;
+  j["transparent_shadows"] = a.transparent_shadows;
   if (!a.lights_file.empty()) {
     j["lights"] = a.lights_file;
     j["lights_mode"] = a.lights_mode;
@@ -125,6 +163,22 @@ void add_view_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--threads", args->threads, "worker threads (default: all)")->check(CLI::Range(0, 1024));
   cmd->add_option("--raster-tile", args->raster_tile, "rasterizer bin tile in pixels (default 32)")
       ->check(CLI::Range(4, 256));
+}
+
+void add_sampling_options(CLI::App *cmd, RenderArgs *args) {
+  cmd->add_option("--spp", args->spp,
+                  "samples per pixel: 1 (pixel centre), 2, 4, 8, 16 (Direct3D patterns), 64, 256, 1024 (stratified)");
+  cmd->add_option("--filter", args->filter, "pixel filter for spp > 1: box, gaussian, blackman-harris (default box)")
+      ->check(CLI::IsMember({"box", "gaussian", "blackman-harris"}));
+  cmd->add_option("--transparency", args->transparency,
+                  "alpha BLEND compositing: exact (every fragment, depth order), sorted-by-object, or k-layers=N "
+                  "(the N nearest fragments) (default exact)");
+  cmd->add_option("--transparent-shadows", args->transparent_shadows,
+                  "what BLEND surfaces do to shadow rays: opaque (cast none) or transmittance (default opaque)")
+      ->check(CLI::IsMember({"opaque", "transmittance"}));
+  cmd->add_option("--fragment-memory", args->fragment_memory_mib,
+                  "MiB for the transparent fragment lists of one sample pass (default 4096)")
+      ->check(CLI::Range(uint64_t(1), uint64_t(1) << 24));
 }
 
 void add_lighting_options(CLI::App *cmd, RenderArgs *args) {

@@ -30,6 +30,9 @@ struct RenderArgs {
   std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled",
                            shadows = "raytraced";
   float light_threshold = 1e-4f;
+  int spp = 1;
+  std::string filter = "box", transparency = "exact", transparent_shadows = "opaque";
+  uint64_t fragment_memory_mib = 4096;
   bool half = false;
   std::string stats_file, png_file;
 };
@@ -38,6 +41,9 @@ struct RenderArgs {
 void add_view_options(CLI::App *cmd, RenderArgs *args);
 // The lights, culling, BRDF and shadow options.
 void add_lighting_options(CLI::App *cmd, RenderArgs *args);
+
+// Samples per pixel, the pixel filter, and how transparent surfaces are composited.
+void add_sampling_options(CLI::App *cmd, RenderArgs *args);
 
 // The output file, layers, half, stats and PNG options.
 void add_output_options(CLI::App *cmd, RenderArgs *args);

@@ -1,9 +1,11 @@
 #include "dsr/geometry_pass.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <span>
 
 #include <tbb/blocked_range.h>
@@ -34,7 +36,6 @@ namespace {
 
 constexpr int kSubpixelBits = 8;
 constexpr int64_t kSubpixel = 1 << kSubpixelBits;
-constexpr int64_t kHalfSubpixel = kSubpixel / 2;
 constexpr uint32_t kMaxTrianglesPerChunk = 1u << 20;
 constexpr uint32_t kNoRecord = 0xFFFFFFFFu;
 
@@ -100,7 +101,8 @@ Edge make_edge(int32_t xi, int32_t yi, int32_t xj, int32_t yj) {
   return {-dy, dx, dy * xi - dx * yi, dy < 0 || (dy == 0 && dx > 0)};
 }
 
-int64_t sample_coordinate(int pixel) { return int64_t(pixel) * kSubpixel + kHalfSubpixel; }
+// Where pixel `pixel` is sampled, in 1/256 pixel: `offset` from its top-left corner.
+int64_t sample_coordinate(int pixel, int offset) { return int64_t(pixel) * kSubpixel + offset; }
 
 struct Viewport {
   int width, height, tile, tiles_x, tiles_y;
@@ -116,10 +118,13 @@ struct InterpolationSetup {
   double sdx, sdy;
   glm::mat3 to_original; // record barycentrics -> original triangle's (clipping, swapped order)
   bool identity;
+  int sample_x, sample_y; // the sample's offset in the pixel, 1/256 pixel
 };
 
-InterpolationSetup setup_interpolation(const TriangleRecord &r, const Chunk &chunk) {
+InterpolationSetup setup_interpolation(const TriangleRecord &r, const Chunk &chunk, int sample_x, int sample_y) {
   InterpolationSetup s;
+  s.sample_x = sample_x;
+  s.sample_y = sample_y;
   s.e[0] = make_edge(r.x[1], r.y[1], r.x[2], r.y[2]);
   s.e[1] = make_edge(r.x[2], r.y[2], r.x[0], r.y[0]);
   s.e[2] = make_edge(r.x[0], r.y[0], r.x[1], r.y[1]);
@@ -144,7 +149,7 @@ InterpolationSetup setup_interpolation(const TriangleRecord &r, const Chunk &chu
 // derivatives only when `derivatives` (texture LOD needs them):
 //   beta_i = l_i q_i / S, S = sum l_j q_j, d(beta_i) = (q_i dl_i - beta_i dS) / S.
 Interpolant interpolate(const InterpolationSetup &s, int px, int py, bool derivatives) {
-  const int64_t sx = sample_coordinate(px), sy = sample_coordinate(py);
+  const int64_t sx = sample_coordinate(px, s.sample_x), sy = sample_coordinate(py, s.sample_y);
   const glm::dvec3 l(double(s.e[0].a * sx + s.e[0].b * sy + s.e[0].c) * s.inv_area,
                      double(s.e[1].a * sx + s.e[1].b * sy + s.e[1].c) * s.inv_area,
                      double(s.e[2].a * sx + s.e[2].b * sy + s.e[2].c) * s.inv_area);
@@ -168,14 +173,36 @@ struct InstanceView {
   bool textured; // the material samples a texture: interpolation needs screen derivatives
 };
 
+// Fragments of alpha-BLEND triangles: the tile-local pixel, window depth, and the triangle (an
+// index into the tile's visited records).
+struct Fragment {
+  uint32_t local;
+  float z;
+  uint32_t ref;
+};
+
+using VisitedRecords = std::vector<std::pair<const TriangleRecord *, const Chunk *>>;
+
+// One tile's transparent fragments: CSR by tile-local pixel, each pixel's list in compositing order.
+struct TileFragments {
+  VisitedRecords visited;
+  std::vector<Fragment> fragments;
+  std::vector<uint32_t> offsets;
+};
+
+// Which instances a pass rasterizes: the G-buffer's (opaque and alpha MASK) or the forward pass's
+// (alpha BLEND).
+enum class PassKind { Opaque, Blend };
+
 class GeometryPass {
 public:
   GeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-               LayerSet sky_layers, GeometryWorkspace::Buffers &work)
-      : scene_(scene), camera_(camera), layers_(layers), sky_layers_((sky_layers | LayerSet{Layer::Z}) & layers),
-        view_{settings.width, settings.height, settings.raster_tile,
-              (settings.width + settings.raster_tile - 1) / settings.raster_tile,
-              (settings.height + settings.raster_tile - 1) / settings.raster_tile},
+               LayerSet sky_layers, GeometryWorkspace::Buffers &work, PassKind kind = PassKind::Opaque)
+      : kind_(kind), scene_(scene), camera_(camera), layers_(layers),
+        sky_layers_((sky_layers | LayerSet{Layer::Z}) & layers), sample_x_(settings.sample_x),
+        sample_y_(settings.sample_y), view_{settings.width, settings.height, settings.raster_tile,
+                                            (settings.width + settings.raster_tile - 1) / settings.raster_tile,
+                                            (settings.height + settings.raster_tile - 1) / settings.raster_tile},
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
         triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)),
         clip_(work.clip), codes_(work.codes), work_(work) {
@@ -183,6 +210,8 @@ public:
       throw Error("render settings", "image size must be within 1..16384 pixels per side");
     if (settings.raster_tile < 4 || settings.raster_tile > 256)
       throw Error("render settings", "raster tile size must be within 4..256 pixels");
+    if (sample_x_ < 0 || sample_x_ >= kSubpixel || sample_y_ < 0 || sample_y_ >= kSubpixel)
+      throw Error("render settings", "the sample position must lie inside the pixel (0..255 in 1/256 pixel)");
     for (size_t l = 0; l < kLayerCount; ++l)
       if (sky_layers_.contains(Layer(l)) && !layer_info(Layer(l)).is_uint)
         for (int c = 0; c < layer_info(Layer(l)).channel_count; ++c)
@@ -190,6 +219,86 @@ public:
   }
 
   void run(GBuffer &gb, GeometryCounters &counters) {
+    prepare();
+    gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
+    gb.sky_cleared = sky_layers_ | (layers_ & LayerSet{Layer::Id, Layer::Coverage});
+    std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
+    for_each_tile_parallel([&](int t) { render_tile(t, gb, tile_counters[size_t(t)]); });
+    collect_counters(tile_counters, counters);
+  }
+
+  // The forward pass's first half: every sample of a BLEND triangle in front of `opaque_depth`
+  // (window depth, row-major), per tile in the compositing order of `mode`.
+  void collect_fragments(const std::vector<float> &opaque_depth, const TransparencySettings &settings,
+                         std::vector<TileFragments> &tiles, GeometryCounters &counters) {
+    prepare();
+    tiles.resize(size_t(view_.tile_count()));
+    std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
+    const uint64_t limit = settings.max_fragment_bytes / sizeof(Fragment);
+    std::atomic<uint64_t> total{0};
+    for_each_tile_parallel([&](int t) {
+      TileFragments &tile = tiles[size_t(t)];
+      collect_tile_fragments(t, opaque_depth, settings, tile, tile_counters[size_t(t)]);
+      if (total.fetch_add(tile.fragments.size()) + tile.fragments.size() > limit)
+        throw Error("transparency", "the transparent fragments of this render need more than the " +
+                                        std::to_string(settings.max_fragment_bytes >> 20) +
+                                        " MiB allowed (--fragment-memory); raise it, or lower the image size");
+    });
+    collect_counters(tile_counters, counters);
+  }
+
+  // The G-buffer of the k-th fragment of each pixel's list; pixels with fewer are sky. `alpha`
+  // gets the fragments' base-colour alpha.
+  void resolve_fragment_layer(const std::vector<TileFragments> &tiles, uint32_t k, GBuffer &gb,
+                              std::vector<float> &alpha, GeometryCounters &counters) const {
+    gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
+    gb.sky_cleared = sky_layers_ | LayerSet{Layer::Id};
+    alpha.resize(gb.pixel_count());
+    std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
+    for_each_tile_parallel([&](int t) {
+      const TileFragments &tile = tiles[size_t(t)];
+      const TileRect rect = tile_rect(t);
+      std::vector<float> depth(rect.count(), clear_depth());
+      std::vector<uint32_t> winner(rect.count(), kNoRecord);
+      for (size_t p = 0; p < rect.count(); ++p)
+        if (tile.offsets[p + 1] - tile.offsets[p] > k) {
+          const Fragment &f = tile.fragments[tile.offsets[p] + k];
+          depth[p] = f.z;
+          winner[p] = f.ref;
+        }
+      resolve_tile(rect, depth.data(), winner.data(), tile.visited, gb, alpha.data(), tile_counters[size_t(t)]);
+    });
+    collect_counters(tile_counters, counters);
+  }
+
+  int tiles_x() const { return view_.tiles_x; }
+  int tile_size() const { return view_.tile; }
+
+private:
+  template <typename F> static void for_each_tile_parallel_impl(int count, F f) {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, count, 1),
+        [&](const tbb::blocked_range<int> &r) {
+          for (int t = r.begin(); t != r.end(); ++t)
+            f(t);
+        },
+        tbb::simple_partitioner());
+  }
+  template <typename F> void for_each_tile_parallel(F f) const { for_each_tile_parallel_impl(view_.tile_count(), f); }
+
+  void collect_counters(const std::vector<GeometryCounters> &tile_counters, GeometryCounters &counters) const {
+    counters = counters_;
+    for (const Chunk &c : chunks_)
+      accumulate(counters, c.counters);
+    for (const GeometryCounters &c : tile_counters)
+      accumulate(counters, c);
+    counters.triangles_culled = counters.triangles_culled + counters.triangles_backface + counters.triangles_outside;
+  }
+
+  float clear_depth() const { return camera_.reversed_z ? 0.0f : 1.0f; }
+
+  // Selects, transforms, clips, snaps and bins the pass's triangles (once per pass).
+  void prepare() {
     const auto start = std::chrono::steady_clock::now();
     select_instances();
     transform_vertices();
@@ -202,25 +311,8 @@ public:
         },
         tbb::simple_partitioner());
     counters_.setup_ns = elapsed_ns(start);
-    gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
-    gb.sky_cleared = sky_layers_ | (layers_ & LayerSet{Layer::Id, Layer::Coverage});
-    std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
-    tbb::parallel_for(
-        tbb::blocked_range<int>(0, view_.tile_count(), 1),
-        [&](const tbb::blocked_range<int> &r) {
-          for (int t = r.begin(); t != r.end(); ++t)
-            render_tile(t, gb, tile_counters[size_t(t)]);
-        },
-        tbb::simple_partitioner());
-    counters = counters_;
-    for (const Chunk &c : chunks_)
-      accumulate(counters, c.counters);
-    for (const GeometryCounters &c : tile_counters)
-      accumulate(counters, c);
-    counters.triangles_culled = counters.triangles_culled + counters.triangles_backface + counters.triangles_outside;
   }
 
-private:
   static void accumulate(GeometryCounters &a, const GeometryCounters &b) {
     a.triangles_backface += b.triangles_backface;
     a.triangles_outside += b.triangles_outside;
@@ -232,6 +324,8 @@ private:
     a.pixels_covered += b.pixels_covered;
     a.samples_alpha_discarded += b.samples_alpha_discarded;
     a.nonfinite_replaced += b.nonfinite_replaced;
+    a.transparent_fragments += b.transparent_fragments;
+    a.transparent_fragments_dropped += b.transparent_fragments_dropped;
     a.raster_ns += b.raster_ns;
     a.resolve_ns += b.resolve_ns;
   }
@@ -248,11 +342,12 @@ private:
       const Instance &inst = scene_.instances[i];
       const Primitive &prim = scene_.primitives[size_t(inst.primitive)];
       const Material &m = scene_.material_of(prim);
-      counters_.triangles_submitted += prim.triangle_count();
-      if (m.alpha_mode == AlphaMode::Blend) {
-        ++counters_.blend_primitives_deferred;
+      const bool blend = m.alpha_mode == AlphaMode::Blend;
+      if (blend != (kind_ == PassKind::Blend)) {
+        if (blend) ++counters_.blend_primitives_deferred;
         continue;
       }
+      counters_.triangles_submitted += prim.triangle_count();
       if (outside_frustum(inst.world_bounds)) {
         ++counters_.instances_culled;
         counters_.triangles_culled += prim.triangle_count();
@@ -262,6 +357,19 @@ private:
                           world_to_clip_ * inst.world, m.textured()});
       visible_index_.push_back(uint32_t(i));
     }
+    // Back to front by the view depth of the bounds' centre (camera looks down -Z), ties in
+    // submission order: the draw order of a renderer that sorts its transparent objects.
+    if (kind_ != PassKind::Blend) return;
+    std::vector<uint32_t> order(visible_.size());
+    std::iota(order.begin(), order.end(), 0u);
+    auto view_z = [&](uint32_t v) {
+      const Bounds &b = visible_[v].inst->world_bounds;
+      return (camera_.world_to_camera * glm::vec4(0.5f * (b.min + b.max), 1.0f)).z;
+    };
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return view_z(a) < view_z(b); });
+    object_rank_.resize(visible_.size());
+    for (uint32_t r = 0; r < order.size(); ++r)
+      object_rank_[order[r]] = r;
   }
 
   bool outside_frustum(const Bounds &b) const {
@@ -403,10 +511,10 @@ private:
     r.area = area;
     const int64_t min_x = std::min({r.x[0], r.x[1], r.x[2]}), max_x = std::max({r.x[0], r.x[1], r.x[2]});
     const int64_t min_y = std::min({r.y[0], r.y[1], r.y[2]}), max_y = std::max({r.y[0], r.y[1], r.y[2]});
-    const int64_t px0 = std::max<int64_t>(0, ceil_div(min_x - kHalfSubpixel, kSubpixel));
-    const int64_t px1 = std::min<int64_t>(view_.width - 1, floor_div(max_x - kHalfSubpixel, kSubpixel));
-    const int64_t py0 = std::max<int64_t>(0, ceil_div(min_y - kHalfSubpixel, kSubpixel));
-    const int64_t py1 = std::min<int64_t>(view_.height - 1, floor_div(max_y - kHalfSubpixel, kSubpixel));
+    const int64_t px0 = std::max<int64_t>(0, ceil_div(min_x - sample_x_, kSubpixel));
+    const int64_t px1 = std::min<int64_t>(view_.width - 1, floor_div(max_x - sample_x_, kSubpixel));
+    const int64_t py0 = std::max<int64_t>(0, ceil_div(min_y - sample_y_, kSubpixel));
+    const int64_t py1 = std::min<int64_t>(view_.height - 1, floor_div(max_y - sample_y_, kSubpixel));
     if (px0 > px1 || py0 > py1) {
       ++chunk.counters.triangles_no_sample;
       return;
@@ -429,38 +537,38 @@ private:
 
   bool alpha_passes(const TriangleRecord &r, const Chunk &chunk, int px, int py) const {
     const InstanceView &iv = visible_[r.instance];
-    const Interpolant ip = interpolate(setup_interpolation(r, chunk), px, py, true);
+    const Interpolant ip = interpolate(setup_interpolation(r, chunk, sample_x_, sample_y_), px, py, true);
     const TextureContext tc{scene_, *iv.prim, iv.prim->indices.data() + 3 * size_t(r.triangle), ip};
     return tc.base_color(*iv.material).a >= iv.material->alpha_cutoff;
   }
 
-  void render_tile(int tile, GBuffer &gb, GeometryCounters &counters) const {
-    const auto start = std::chrono::steady_clock::now();
-    const int tx = tile % view_.tiles_x, ty = tile / view_.tiles_x;
-    const int x0 = tx * view_.tile, y0 = ty * view_.tile;
-    const int x1 = std::min(x0 + view_.tile, view_.width) - 1, y1 = std::min(y0 + view_.tile, view_.height) - 1;
-    const int tw = x1 - x0 + 1;
-    const size_t n = size_t(tw) * size_t(y1 - y0 + 1);
-    const bool reversed = camera_.reversed_z;
-    std::vector<float> depth(n, reversed ? 0.0f : 1.0f);
-    std::vector<uint32_t> winner(n, kNoRecord); // index into `visited`
-    std::vector<std::pair<const TriangleRecord *, const Chunk *>> visited;
-    uint32_t *coverage = layers_.contains(Layer::Coverage) ? gb.coverage.data() : nullptr;
-    if (coverage)
-      for (int py = y0; py <= y1; ++py)
-        std::fill_n(coverage + size_t(py) * size_t(view_.width) + size_t(x0), tw, 0u);
+  struct TileRect {
+    int x0, y0, x1, y1; // inclusive pixel bounds
+    int width() const { return x1 - x0 + 1; }
+    size_t count() const { return size_t(width()) * size_t(y1 - y0 + 1); }
+  };
 
+  TileRect tile_rect(int tile) const {
+    const int x0 = (tile % view_.tiles_x) * view_.tile, y0 = (tile / view_.tiles_x) * view_.tile;
+    return {x0, y0, std::min(x0 + view_.tile, view_.width) - 1, std::min(y0 + view_.tile, view_.height) - 1};
+  }
+
+  // Calls covered(local, px, py, z, record, chunk, ref) for each sample of the tile inside a
+  // triangle, triangles in submission order; `visited[ref]` is the triangle.
+  template <typename Covered>
+  void rasterize_tile(int tile, const TileRect &rect, VisitedRecords &visited, Covered &&covered) const {
+    const int tw = rect.width();
     for (size_t c = 0; c < chunks_.size(); ++c) {
       const Chunk &chunk = chunks_[c];
       for (uint32_t k = chunk.tile_offsets[size_t(tile)]; k < chunk.tile_offsets[size_t(tile) + 1]; ++k) {
         const TriangleRecord &r = chunk.binned[k];
-        const int bx0 = std::max<int>(r.px0, x0), bx1 = std::min<int>(r.px1, x1);
-        const int by0 = std::max<int>(r.py0, y0), by1 = std::min<int>(r.py1, y1);
+        const int bx0 = std::max<int>(r.px0, rect.x0), bx1 = std::min<int>(r.px1, rect.x1);
+        const int by0 = std::max<int>(r.py0, rect.y0), by1 = std::min<int>(r.py1, rect.y1);
         const Edge e[3] = {make_edge(r.x[1], r.y[1], r.x[2], r.y[2]), make_edge(r.x[2], r.y[2], r.x[0], r.y[0]),
                            make_edge(r.x[0], r.y[0], r.x[1], r.y[1])};
         // Top-left rule: a sample on a non-top-left edge is outside (E >= 1 instead of E >= 0).
         const int64_t bias[3] = {e[0].top_left ? 0 : 1, e[1].top_left ? 0 : 1, e[2].top_left ? 0 : 1};
-        const int64_t sx = sample_coordinate(bx0), sy = sample_coordinate(by0);
+        const int64_t sx = sample_coordinate(bx0, sample_x_), sy = sample_coordinate(by0, sample_y_);
         int64_t row[3];
         for (int i = 0; i < 3; ++i)
           row[i] = e[i].a * sx + e[i].b * sy + e[i].c - bias[i];
@@ -472,19 +580,9 @@ private:
           int64_t w0 = row[0], w1 = row[1], w2 = row[2];
           for (int px = bx0; px <= bx1; ++px) {
             if ((w0 | w1 | w2) >= 0) {
-              const size_t local = size_t(py - y0) * size_t(tw) + size_t(px - x0);
-              if (coverage) ++coverage[size_t(py) * size_t(view_.width) + size_t(px)];
+              const size_t local = size_t(py - rect.y0) * size_t(tw) + size_t(px - rect.x0);
               const float l1 = float(w1 + bias[1]) * inv_area, l2 = float(w2 + bias[2]) * inv_area;
-              const float z = r.z[0] + l1 * dz1 + l2 * dz2;
-              const bool nearer = reversed ? z > depth[local] : z < depth[local];
-              if (nearer) {
-                if ((r.flags & kAlphaMask) && !alpha_passes(r, chunk, px, py)) {
-                  ++counters.samples_alpha_discarded;
-                } else {
-                  depth[local] = z;
-                  winner[local] = ref;
-                }
-              }
+              covered(local, px, py, r.z[0] + l1 * dz1 + l2 * dz2, r, chunk, ref);
             }
             w0 += e[0].a * kSubpixel;
             w1 += e[1].a * kSubpixel;
@@ -495,34 +593,112 @@ private:
         }
       }
     }
+  }
 
-    const auto rasterized = std::chrono::steady_clock::now();
+  void render_tile(int tile, GBuffer &gb, GeometryCounters &counters) const {
+    const auto start = std::chrono::steady_clock::now();
+    const TileRect rect = tile_rect(tile);
+    const bool reversed = camera_.reversed_z;
+    std::vector<float> depth(rect.count(), clear_depth());
+    std::vector<uint32_t> winner(rect.count(), kNoRecord); // index into `visited`
+    VisitedRecords visited;
+    uint32_t *coverage = layers_.contains(Layer::Coverage) ? gb.coverage.data() : nullptr;
+    if (coverage)
+      for (int py = rect.y0; py <= rect.y1; ++py)
+        std::fill_n(coverage + size_t(py) * size_t(view_.width) + size_t(rect.x0), rect.width(), 0u);
+    rasterize_tile(
+        tile, rect, visited,
+        [&](size_t local, int px, int py, float z, const TriangleRecord &r, const Chunk &chunk, uint32_t ref) {
+          if (coverage) ++coverage[size_t(py) * size_t(view_.width) + size_t(px)];
+          if (!(reversed ? z > depth[local] : z < depth[local])) return;
+          if ((r.flags & kAlphaMask) && !alpha_passes(r, chunk, px, py)) {
+            ++counters.samples_alpha_discarded;
+            return;
+          }
+          depth[local] = z;
+          winner[local] = ref;
+        });
     counters.raster_ns += elapsed_ns(start);
-    // Each pixel is written once: runs of sky pixels get the clear values, others the surface.
+    resolve_tile(rect, depth.data(), winner.data(), visited, gb, nullptr, counters);
+  }
+
+  void collect_tile_fragments(int tile, const std::vector<float> &opaque_depth, const TransparencySettings &settings,
+                              TileFragments &out, GeometryCounters &counters) const {
+    const auto start = std::chrono::steady_clock::now();
+    const TileRect rect = tile_rect(tile);
+    const bool reversed = camera_.reversed_z;
+    out.visited.clear();
+    out.fragments.clear();
+    rasterize_tile(tile, rect, out.visited,
+                   [&](size_t local, int px, int py, float z, const TriangleRecord &, const Chunk &, uint32_t ref) {
+                     const float opaque = opaque_depth[size_t(py) * size_t(view_.width) + size_t(px)];
+                     if (reversed ? z > opaque : z < opaque) out.fragments.push_back({uint32_t(local), z, ref});
+                   });
+    // Compositing order, first composited first: the farthest fragment (or the object drawn
+    // first); the stable sort keeps submission order among equals.
+    auto farther = [reversed](float a, float b) { return reversed ? a < b : a > b; };
+    if (settings.mode == TransparencyMode::SortedByObject)
+      std::stable_sort(out.fragments.begin(), out.fragments.end(), [&](const Fragment &a, const Fragment &b) {
+        if (a.local != b.local) return a.local < b.local;
+        return object_rank_[out.visited[a.ref].first->instance] < object_rank_[out.visited[b.ref].first->instance];
+      });
+    else
+      std::stable_sort(out.fragments.begin(), out.fragments.end(), [&](const Fragment &a, const Fragment &b) {
+        return a.local != b.local ? a.local < b.local : farther(a.z, b.z);
+      });
+    out.offsets.assign(rect.count() + 1, 0);
+    for (const Fragment &f : out.fragments)
+      ++out.offsets[f.local + 1];
+    if (settings.mode == TransparencyMode::KLayers) { // keep the k nearest: the end of each list
+      const auto k = uint32_t(std::max(settings.k_layers, 0));
+      size_t kept = 0, read = 0;
+      for (size_t p = 0; p < rect.count(); ++p) {
+        const uint32_t n = out.offsets[p + 1];
+        const uint32_t skip = n > k ? n - k : 0;
+        counters.transparent_fragments_dropped += skip;
+        for (uint32_t i = skip; i < n; ++i)
+          out.fragments[kept++] = out.fragments[read + i];
+        read += n;
+        out.offsets[p + 1] = n - skip;
+      }
+      out.fragments.resize(kept);
+    }
+    std::partial_sum(out.offsets.begin(), out.offsets.end(), out.offsets.begin());
+    counters.transparent_fragments += out.fragments.size();
+    counters.raster_ns += elapsed_ns(start);
+  }
+
+  // Writes the G-buffer pixels of one tile from the surface each pixel sees (winner, an index
+  // into `visited`, or kNoRecord for sky) at window depth `depth`; `alpha` (optional) gets the
+  // base-colour alpha. Each pixel is written once: runs of sky pixels get the clear values.
+  void resolve_tile(const TileRect &rect, const float *depth, const uint32_t *winner, const VisitedRecords &visited,
+                    GBuffer &gb, float *alpha, GeometryCounters &counters) const {
+    const auto start = std::chrono::steady_clock::now();
+    const int tw = rect.width();
     SurfaceSetup surface;
-    for (int py = y0; py <= y1; ++py) {
+    for (int py = rect.y0; py <= rect.y1; ++py) {
       const size_t row = size_t(py) * size_t(view_.width);
-      const uint32_t *refs = winner.data() + size_t(py - y0) * size_t(tw);
-      std::copy_n(depth.data() + size_t(py - y0) * size_t(tw), tw, gb.depth.data() + row + size_t(x0));
-      for (int px = x0; px <= x1;) {
-        if (refs[px - x0] == kNoRecord) {
+      const uint32_t *refs = winner + size_t(py - rect.y0) * size_t(tw);
+      std::copy_n(depth + size_t(py - rect.y0) * size_t(tw), tw, gb.depth.data() + row + size_t(rect.x0));
+      for (int px = rect.x0; px <= rect.x1;) {
+        if (refs[px - rect.x0] == kNoRecord) {
           int end = px;
-          while (end <= x1 && refs[end - x0] == kNoRecord)
+          while (end <= rect.x1 && refs[end - rect.x0] == kNoRecord)
             ++end;
           clear_run(gb, row + size_t(px), size_t(end - px));
           px = end;
           continue;
         }
         ++counters.pixels_covered;
-        if (refs[px - x0] != surface.ref) {
-          surface.ref = refs[px - x0];
+        if (refs[px - rect.x0] != surface.ref) {
+          surface.ref = refs[px - rect.x0];
           setup_surface(*visited[surface.ref].first, *visited[surface.ref].second, surface);
         }
-        resolve(surface, px, py, row + size_t(px), gb, counters);
+        resolve(surface, px, py, row + size_t(px), gb, alpha, counters);
         ++px;
       }
     }
-    counters.resolve_ns += elapsed_ns(rasterized);
+    counters.resolve_ns += elapsed_ns(start);
   }
 
   // What resolve() needs of the triangle a pixel sees; neighbouring pixels mostly see the same one.
@@ -548,7 +724,7 @@ private:
     s.view = &visible_[s.record->instance];
     const Primitive &prim = *s.view->prim;
     s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
-    s.interpolation = setup_interpolation(*s.record, chunk);
+    s.interpolation = setup_interpolation(*s.record, chunk, sample_x_, sample_y_);
     s.textured = s.view->textured;
     if (layers_.contains(Layer::Ng) || (layers_.contains(Layer::N) && prim.normals.empty())) {
       const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
@@ -559,7 +735,7 @@ private:
 
   // Writes the material and geometry values of the visible surface at one pixel; a layer the
   // surface has no data for (uv without TEXCOORD_0) gets the clear value.
-  void resolve(const SurfaceSetup &surface, int px, int py, size_t pixel, GBuffer &gb,
+  void resolve(const SurfaceSetup &surface, int px, int py, size_t pixel, GBuffer &gb, float *alpha,
                GeometryCounters &counters) const {
     const TriangleRecord &r = *surface.record;
     const InstanceView &iv = *surface.view;
@@ -593,7 +769,11 @@ private:
       write3(gb, Layer::N, pixel, n, counters);
     }
     if (layers_.contains(Layer::Ng)) write3(gb, Layer::Ng, pixel, surface.ng, counters);
-    if (layers_.contains(Layer::Albedo)) write3(gb, Layer::Albedo, pixel, glm::vec3(tc.base_color(m)), counters);
+    if (layers_.contains(Layer::Albedo) || alpha) {
+      const glm::vec4 base = tc.base_color(m);
+      if (layers_.contains(Layer::Albedo)) write3(gb, Layer::Albedo, pixel, glm::vec3(base), counters);
+      if (alpha) alpha[pixel] = finite_or_zero(base.a, counters);
+    }
     if (layers_.contains(Layer::Roughness) || layers_.contains(Layer::Metallic)) {
       const glm::vec2 rm = tc.roughness_metallic(m);
       if (layers_.contains(Layer::Roughness)) gb.plane(Layer::Roughness, 0)[pixel] = finite_or_zero(rm.x, counters);
@@ -620,10 +800,12 @@ private:
       gb.plane(layer, c)[pixel] = finite_or_zero(v[c], counters);
   }
 
+  PassKind kind_;
   const Scene &scene_;
   const Camera &camera_;
   LayerSet layers_;
-  LayerSet sky_layers_; // the layers whose sky pixels get the clear value
+  LayerSet sky_layers_;     // the layers whose sky pixels get the clear value
+  int sample_x_, sample_y_; // the sample's offset in each pixel, 1/256 pixel
   Viewport view_;
   GuardBand guard_;
   glm::mat4 world_to_clip_;
@@ -631,6 +813,7 @@ private:
   GeometryCounters counters_;
   std::vector<InstanceView> visible_;
   std::vector<uint32_t> visible_index_; // position of each visible instance in scene.instances
+  std::vector<uint32_t> object_rank_;   // BLEND pass: each visible instance's place back to front
   std::vector<size_t> vertex_base_;
   std::vector<glm::vec4> &clip_;
   std::vector<uint16_t> &codes_;
@@ -640,6 +823,44 @@ private:
 };
 
 } // namespace
+
+struct TransparentFragments::Impl {
+  GeometryWorkspace workspace;
+  std::optional<GeometryPass> pass;
+  std::vector<TileFragments> tiles;
+  std::vector<uint32_t> counts;
+  uint32_t max_count = 0;
+};
+
+TransparentFragments::TransparentFragments(const Scene &scene, const Camera &camera, const RenderSettings &settings,
+                                           LayerSet layers, const GBuffer &opaque, GeometryCounters &counters)
+    : impl_(std::make_unique<Impl>()) {
+  Impl &im = *impl_;
+  im.pass.emplace(scene, camera, settings, layers, LayerSet{}, im.workspace.buffers(), PassKind::Blend);
+  im.pass->collect_fragments(opaque.depth, settings.transparency, im.tiles, counters);
+  im.counts.assign(size_t(settings.width) * size_t(settings.height), 0);
+  const int tile = im.pass->tile_size(), tiles_x = im.pass->tiles_x();
+  for (size_t t = 0; t < im.tiles.size(); ++t) {
+    const int x0 = int(t % size_t(tiles_x)) * tile, y0 = int(t / size_t(tiles_x)) * tile;
+    const int tw = std::min(x0 + tile, settings.width) - x0;
+    const std::vector<uint32_t> &offsets = im.tiles[t].offsets;
+    for (size_t p = 0; p + 1 < offsets.size(); ++p) {
+      const uint32_t n = offsets[p + 1] - offsets[p];
+      im.counts[size_t(y0 + int(p) / tw) * size_t(settings.width) + size_t(x0 + int(p) % tw)] = n;
+      im.max_count = std::max(im.max_count, n);
+    }
+  }
+}
+
+TransparentFragments::~TransparentFragments() = default;
+
+const std::vector<uint32_t> &TransparentFragments::counts() const { return impl_->counts; }
+uint32_t TransparentFragments::max_count() const { return impl_->max_count; }
+
+void TransparentFragments::resolve_layer(uint32_t k, GBuffer &gbuffer, std::vector<float> &alpha,
+                                         GeometryCounters &counters) const {
+  impl_->pass->resolve_fragment_layer(impl_->tiles, k, gbuffer, alpha, counters);
+}
 
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
                     GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace, LayerSet sky_layers) {

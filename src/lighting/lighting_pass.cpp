@@ -123,11 +123,11 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
       tc.shadow_trace_ns += uint64_t(
           std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
       tc.shadow_rays += uint64_t(active);
-      for (size_t j = 0; j < 16; ++j)
-        if (packet.valid[j] && packet.occluded[j]) {
-          v[first + j] = 0.0f;
-          ++tc.shadow_rays_occluded;
-        }
+      for (size_t j = 0; j < 16; ++j) {
+        if (!packet.valid[j]) continue;
+        if (packet.occluded[j]) ++tc.shadow_rays_occluded;
+        v[first + j] = packet.occluded[j] ? 0.0f : packet.transmittance[j];
+      }
     }
   }
 }

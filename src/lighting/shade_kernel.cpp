@@ -151,7 +151,11 @@ uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, cons
       const V(&l)[3] = g.l;
       const V attenuation = g.attenuation, NoL = g.NoL;
       auto reached = g.reached;
-      if (visibility) reached = hn::And(reached, hn::Gt(hn::Load(d, visibility + k * stride + i), zero));
+      V shadow = one; // the light's visibility: 0 occluded, 1 unoccluded, between through BLEND surfaces
+      if (visibility) {
+        shadow = hn::Load(d, visibility + k * stride + i);
+        reached = hn::And(reached, hn::Gt(shadow, zero));
+      }
       if (hn::AllFalse(d, reached)) continue;
       // brdf_angles()
       V h[3];
@@ -170,7 +174,7 @@ uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, cons
 
       const V specular_lobe = hn::Mul(d_ggx(NoH, dot3(nxh, nxh), s.alpha), v_smith_ggx_correlated(s, NoL));
       const V w = schlick_weight(VoH);
-      const V scale = hn::IfThenElseZero(reached, hn::Mul(attenuation, NoL));
+      const V scale = hn::IfThenElseZero(reached, hn::Mul(hn::Mul(attenuation, NoL), shadow));
       V f_diffuse[3], f_specular[3];
       if constexpr (kMix == MaterialMix::Specification) { // brdf_specification()
         const V dielectric = hn::Sub(one, s.metallic);

@@ -44,9 +44,10 @@ struct SampleBlock {
 // The widest vector the kernel uses, in floats: block planes are padded to a multiple of it.
 constexpr size_t kMaxLanes = 16;
 
-// Sums evaluate_light() over `list` for each sample of the block, times the light's visibility:
-// visibility[k * stride + i] > 0 where light list[k] is unoccluded at sample i (nullptr: all
-// visible). Returns the number of sample-light pairs whose non-finite result was replaced by 0.
+// Sums evaluate_light() over `list` for each sample of the block, times the light's visibility
+// visibility[k * stride + i] in [0, 1] of light list[k] at sample i (0 occluded, 1 unoccluded,
+// between: the transmittance of BLEND surfaces on the way; nullptr: all visible). Returns the number of sample-light
+// pairs whose non-finite result was replaced by 0.
 uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
                      MaterialMix mix, const float *visibility, size_t stride);
 

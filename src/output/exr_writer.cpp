@@ -70,6 +70,11 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
   header.insert("dsr:settings", Imf::StringAttribute(options.settings_json));
   header.insert("dsr:beauty", Imf::StringAttribute(options.beauty_note));
   header.insert("dsr:inputs", Imf::StringAttribute(options.inputs_hash));
+  header.insert("dsr:sampling", Imf::StringAttribute(render.sampling));
+  if (render.sample_count > 1)
+    header.insert("dsr:gbuffer", Imf::StringAttribute("G-buffer layers, lights and layers are those of the first "
+                                                      "sample (at " +
+                                                      render.first_sample + " in the pixel), not a resolve"));
 
   Imf::FrameBuffer fb;
   const size_t n = size_t(w) * size_t(h);
@@ -122,11 +127,14 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
                            4 * size_t(w)));
     }
   }
-  if (!beauty.lights.empty()) {
-    header.channels().insert("lights", Imf::Channel(Imf::UINT));
-    fb.insert("lights", Imf::Slice(Imf::UINT, const_cast<char *>(reinterpret_cast<const char *>(beauty.lights.data())),
-                                   4, 4 * size_t(w)));
-  }
+  auto insert_counts = [&](const char *name, const std::vector<uint32_t> &counts) {
+    if (counts.empty()) return;
+    header.channels().insert(name, Imf::Channel(Imf::UINT));
+    fb.insert(name, Imf::Slice(Imf::UINT, const_cast<char *>(reinterpret_cast<const char *>(counts.data())), 4,
+                               4 * size_t(w)));
+  };
+  insert_counts("lights", beauty.lights);
+  insert_counts("layers", render.transparent_layers);
   write_header_and_pixels(file, header, fb, h);
 }
 

@@ -1,5 +1,7 @@
 #include "dsr/ray_scene.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <mutex>
 #include <string>
@@ -40,6 +42,58 @@ void occlusion_filter(const RTCFilterFunctionNArguments *args) {
   const auto &m = *static_cast<const PrimitiveInfo *>(args->geometryUserPtr);
   for (unsigned i = 0; i < args->N; ++i)
     if (args->valid[i] == -1 && !alpha_passes(m, args, i)) args->valid[i] = 0;
+}
+
+// Shadow rays through transmissive BLEND surfaces collect each crossed surface's alpha per ray
+// (deduplicated by instance and triangle) and go on; an alpha of 1 occludes.
+struct OcclusionContext {
+  RTCIntersectContext base; // first: Embree passes &base to the filter
+  static constexpr int kMaxCrossings = 64;
+  struct Crossing {
+    unsigned instance, triangle;
+    float alpha;
+  };
+  std::array<std::array<Crossing, kMaxCrossings>, 16> crossings;
+  std::array<int, 16> count{};
+};
+
+void transmittance_filter(const RTCFilterFunctionNArguments *args) {
+  const auto &m = *static_cast<const PrimitiveInfo *>(args->geometryUserPtr);
+  auto &context = *reinterpret_cast<OcclusionContext *>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const uint32_t tri = RTCHitN_primID(args->hit, args->N, i);
+    const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+    const Interpolant ip{glm::vec3(1.0f - u - v, u, v), glm::vec3(0.0f), glm::vec3(0.0f)};
+    const TextureContext tc{*m.scene, *m.prim, m.prim->indices.data() + 3 * size_t(tri), ip};
+    const float alpha = std::clamp(tc.base_color(*m.material).a, 0.0f, 1.0f);
+    const unsigned lane = RTCRayN_id(args->ray, args->N, i);
+    const unsigned instance = RTCHitN_instID(args->hit, args->N, i, 0);
+    int &count = context.count[lane];
+    // More crossings than the list holds: treated as opaque (never silently lit).
+    if (alpha >= 1.0f || count == OcclusionContext::kMaxCrossings) continue;
+    args->valid[i] = 0;
+    auto &list = context.crossings[lane];
+    if (std::none_of(list.begin(), list.begin() + count,
+                     [&](const auto &c) { return c.instance == instance && c.triangle == tri; }))
+      list[size_t(count++)] = {instance, tri, alpha};
+  }
+}
+
+// Rejects every hit: BLEND surfaces are invisible to primary rays (they are not in the G-buffer).
+void reject_filter(const RTCFilterFunctionNArguments *args) {
+  for (unsigned i = 0; i < args->N; ++i)
+    args->valid[i] = 0;
+}
+
+float transmittance_of(OcclusionContext &context, int lane) {
+  auto &list = context.crossings[size_t(lane)];
+  const int n = context.count[size_t(lane)];
+  std::sort(list.begin(), list.begin() + n, [](const auto &a, const auto &b) { return a.alpha < b.alpha; });
+  float t = 1.0f;
+  for (int k = 0; k < n; ++k)
+    t *= 1.0f - list[size_t(k)].alpha;
+  return t;
 }
 
 // Primary rays carry their world-space directions, so that the filter can tell front from back
@@ -97,6 +151,7 @@ struct RayScene::Impl {
   std::vector<PrimitiveInfo> info;                     // per primitive, the filters' user data
   std::vector<std::vector<glm::vec3>> padded_vertices; // copies for buffers without Embree's padding
   std::vector<uint32_t> instance_of_geometry;          // top-level geomID -> id.inst
+  bool transmissive_blend = false;
 
   std::mutex error_mutex;
   std::string error; // the first Embree error, thrown after the call that raised it
@@ -116,10 +171,12 @@ struct RayScene::Impl {
   }
 };
 
-RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_unique<Impl>(scene)) {
+RayScene::RayScene(const Scene &scene, RaySceneStats &stats, bool transmissive_blend)
+    : impl_(std::make_unique<Impl>(scene)) {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = process_cpu_ms();
   Impl &im = *impl_;
+  im.transmissive_blend = transmissive_blend;
   im.device = rtcNewDevice(nullptr);
   if (!im.device)
     throw Error("Embree", "cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
@@ -132,10 +189,11 @@ RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_u
       },
       &im);
 
-  // One Embree mesh per primitive that an opaque or alpha-MASK instance uses.
+  // One Embree mesh per primitive that an opaque or alpha-MASK instance uses (or BLEND, transmissive).
   std::vector<bool> used(scene.primitives.size(), false);
   for (const Instance &inst : scene.instances)
-    if (scene.material_of(scene.primitives[size_t(inst.primitive)]).alpha_mode != AlphaMode::Blend)
+    if (transmissive_blend ||
+        scene.material_of(scene.primitives[size_t(inst.primitive)]).alpha_mode != AlphaMode::Blend)
       used[size_t(inst.primitive)] = true;
   im.meshes.assign(scene.primitives.size(), nullptr);
   im.info.resize(scene.primitives.size());
@@ -162,8 +220,13 @@ RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_u
     const Material &m = scene.material_of(prim);
     im.info[p] = {&scene, &prim, &m, &im.instance_of_geometry};
     rtcSetGeometryUserData(g, &im.info[p]);
-    if (m.alpha_mode == AlphaMode::Mask) rtcSetGeometryOccludedFilterFunction(g, occlusion_filter);
-    if (m.alpha_mode == AlphaMode::Mask || !m.double_sided) rtcSetGeometryIntersectFilterFunction(g, primary_filter);
+    if (m.alpha_mode == AlphaMode::Blend) {
+      rtcSetGeometryOccludedFilterFunction(g, transmittance_filter);
+      rtcSetGeometryIntersectFilterFunction(g, reject_filter);
+    } else {
+      if (m.alpha_mode == AlphaMode::Mask) rtcSetGeometryOccludedFilterFunction(g, occlusion_filter);
+      if (m.alpha_mode == AlphaMode::Mask || !m.double_sided) rtcSetGeometryIntersectFilterFunction(g, primary_filter);
+    }
     rtcCommitGeometry(g);
     im.meshes[p] = rtcNewScene(im.device);
     rtcSetSceneFlags(im.meshes[p], RTC_SCENE_FLAG_ROBUST);
@@ -196,18 +259,22 @@ RayScene::RayScene(const Scene &scene, RaySceneStats &stats) : impl_(std::make_u
 
 RayScene::~RayScene() = default;
 
+bool RayScene::transmissive_blend() const { return impl_->transmissive_blend; }
+
 void RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
+  OcclusionContext context;
+  rtcInitIntersectContext(&context.base);
   if (!as_packet) {
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
     FlushDenormals ftz;
     for (int i = 0; i < 16; ++i) {
       p.occluded[i] = 0;
+      p.transmittance[i] = 1.0f;
       if (!p.valid[i]) continue;
       RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
                  p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
-      rtcOccluded1(impl_->top, &context, &ray);
+      rtcOccluded1(impl_->top, &context.base, &ray);
       p.occluded[i] = ray.tfar < 0.0f && std::isinf(ray.tfar) ? 1 : 0;
+      if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
     }
     return;
   }
@@ -226,15 +293,15 @@ void RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
     ray.id[i] = unsigned(i);
     ray.flags[i] = 0;
   }
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
   {
     FlushDenormals ftz;
-    rtcOccluded16(p.valid, impl_->top, &context, &ray);
+    rtcOccluded16(p.valid, impl_->top, &context.base, &ray);
   }
   // Embree sets tfar to -inf for an occluded ray.
-  for (int i = 0; i < 16; ++i)
+  for (int i = 0; i < 16; ++i) {
     p.occluded[i] = p.valid[i] && ray.tfar[i] < 0.0f && std::isinf(ray.tfar[i]) ? 1 : 0;
+    p.transmittance[i] = !p.occluded[i] && context.count[size_t(i)] > 0 ? transmittance_of(context, i) : 1.0f;
+  }
 }
 
 void RayScene::intersect(HitPacket &p) const {

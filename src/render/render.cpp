@@ -1,12 +1,14 @@
 #include "dsr/render.hpp"
 
+#include <algorithm>
 #include <memory>
-
 #include <thread>
 
 #include <tbb/task_arena.h>
 
+#include "dsr/forward_pass.hpp"
 #include "dsr/geometry_pass.hpp"
+#include "dsr/sampling.hpp"
 
 namespace dsr {
 
@@ -38,10 +40,9 @@ void add_load_counters(RenderStats &stats, const LoadCounters &c) {
   stats.add("tangents_generated", c.tangents_generated);
 }
 
+// Shading counters, of the opaque surfaces or of the forward pass's fragments.
 void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
-  stats.add("lights_total", c.lights_total);
-  stats.measures["lights_per_tile_avg"] = c.lights_per_tile_avg;
-  stats.add("lights_per_tile_max", c.lights_per_tile_max);
+  stats.counters["lights_total"] = c.lights_total; // per render, not summed over samples
   stats.add("pixels_shaded", c.pixels_shaded);
   stats.add("pixel_light_evaluations", c.pixel_light_evaluations);
   stats.add("nonfinite_replaced", c.nonfinite_replaced);
@@ -54,9 +55,89 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
     // Shadow rays are traced inside the shading stage, tile by tile: the "shadows" stage is the time
     // inside Embree's occlusion calls, summed over threads, and overlaps "shading".
     const double trace_ms = double(c.shadow_trace_ns) * 1e-6;
-    stats.stages["shadows"] = {trace_ms, trace_ms};
+    stats.stages["shadows"].wall_ms += trace_ms;
+    stats.stages["shadows"].cpu_ms += trace_ms;
   }
   stats.run["shading_simd_target"] = shading_simd_target();
+}
+
+void add_transparency_counters(RenderStats &stats, const TransparencyCounters &c) {
+  stats.add("transparent_fragments", c.fragments);
+  stats.add("transparent_fragments_dropped", c.fragments_dropped);
+  stats.add("transparent_pixels", c.pixels);
+  stats.counters["transparent_layers_max"] = std::max(stats.counters["transparent_layers_max"], c.layers_max);
+  stats.add("transparent_triangles_submitted", c.geometry.triangles_submitted);
+  stats.add("transparent_triangles_binned", c.geometry.triangles_binned);
+  stats.add("triangles_submitted", c.geometry.triangles_submitted);
+  stats.add("nonfinite_replaced", c.geometry.nonfinite_replaced);
+  add_lighting_counters(stats, c.lighting);
+}
+
+// The lights, the BVH and the sample-independent state of one render, shared by its samples.
+struct RenderContext {
+  const Scene &scene;
+  const RenderSettings &settings;
+  RenderStats &stats;
+  std::unique_ptr<RayScene> &rays;
+  const Camera &camera;
+  const std::vector<Light> &lights;
+  bool transparency;
+};
+
+// The whole pipeline at one sample position: G-buffer, culling, shading, the forward pass.
+// `aovs` are the layers kept for writing (sky pixels cleared in them).
+void render_sample(const RenderContext &ctx, const RenderSettings &settings, LayerSet aovs, GBuffer &gbuffer,
+                   ShadedImage &beauty, std::vector<uint32_t> *transparent_layers) {
+  RenderStats &stats = ctx.stats;
+  GeometryCounters counters;
+  {
+    StageTimer timer(stats, "geometry");
+    const LayerSet layers = gbuffer_layers_needed(ctx.scene, aovs | lighting_inputs(settings.lighting));
+    // Sky pixels are cleared only in the layers that are written out: shading reads none there.
+    render_gbuffer(ctx.scene, ctx.camera, settings, layers, gbuffer, counters, nullptr, aovs);
+  }
+  LightGrid grid;
+  {
+    StageTimer timer(stats, "culling");
+    grid = cull_lights(gbuffer, ctx.camera, ctx.lights, settings.lighting);
+  }
+  // The BVH only when a light can cast a shadow on something; kept for the next sample and, in
+  // the caller's slot, for the next render of the same scene.
+  if (settings.lighting.shadows && !ctx.lights.empty() && ctx.scene.triangle_count() > 0) {
+    const bool transmissive = ctx.transparency && settings.transparency.shadows == TransparentShadows::Transmittance;
+    if (ctx.rays && ctx.rays->transmissive_blend() != transmissive) ctx.rays.reset(); // built for other settings
+    if (ctx.rays) {
+      stats.add("bvh_reused", 1);
+    } else {
+      StageTimer timer(stats, "bvh");
+      RaySceneStats ray_stats;
+      ctx.rays = std::make_unique<RayScene>(ctx.scene, ray_stats, transmissive);
+      stats.add("bvh_triangles", ray_stats.triangles);
+      stats.add("bvh_shared_vertex_buffers", ray_stats.shared_vertex_buffers);
+      stats.add("bvh_copied_vertex_buffers", ray_stats.copied_vertex_buffers);
+    }
+  }
+  const RayScene *shadows = settings.lighting.shadows ? ctx.rays.get() : nullptr;
+  {
+    StageTimer timer(stats, "shading");
+    LightingCounters lighting;
+    shade(ctx.scene, gbuffer, ctx.camera, ctx.lights, grid, shadows, settings.lighting, beauty, lighting);
+    add_lighting_counters(stats, lighting);
+    stats.measures["lights_per_tile_avg"] = lighting.lights_per_tile_avg; // the last sample's tiles
+    stats.counters["lights_per_tile_max"] =
+        std::max(stats.counters["lights_per_tile_max"], lighting.lights_per_tile_max);
+  }
+  if (ctx.transparency) {
+    StageTimer timer(stats, "transparency");
+    TransparencyCounters transparency;
+    composite_transparency(ctx.scene, ctx.camera, settings, gbuffer, ctx.lights, shadows, beauty, transparent_layers,
+                           transparency);
+    add_transparency_counters(stats, transparency);
+  }
+  add_geometry_counters(stats, counters);
+  stats.measures["geometry_setup_ms"] += double(counters.setup_ns) * 1e-6;
+  stats.measures["geometry_raster_thread_ms"] += double(counters.raster_ns) * 1e-6;
+  stats.measures["geometry_resolve_thread_ms"] += double(counters.resolve_ns) * 1e-6;
 }
 
 } // namespace
@@ -64,54 +145,44 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
                     std::unique_ptr<RayScene> *bvh) {
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
+  const std::vector<SamplePosition> samples = sample_pattern(settings.spp);
   tbb::task_arena arena(std::max(threads, 1));
   RenderOutput out;
+  out.sampling = sampling_description(settings.spp, settings.filter);
+  out.sample_count = int(samples.size());
+  out.first_sample = "(" + std::to_string(samples[0].x / 256.0) + ", " + std::to_string(samples[0].y / 256.0) + ")";
   arena.execute([&] {
     out.camera = make_camera(scene, settings.camera, settings.width, settings.height);
-    GeometryCounters counters;
-    {
-      StageTimer timer(stats, "geometry");
-      const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
-      // Sky pixels are cleared only in the layers that are written out: shading reads none there.
-      render_gbuffer(scene, out.camera, settings, layers, out.gbuffer, counters, nullptr, settings.aovs);
-    }
     out.lights = resolve_lights(scene, out.camera, settings.lights_file ? &*settings.lights_file : nullptr,
                                 settings.lights_mode);
-    LightGrid grid;
-    {
-      StageTimer timer(stats, "culling");
-      grid = cull_lights(out.gbuffer, out.camera, out.lights.lights, settings.lighting);
-    }
-    // The BVH only when a light can cast a shadow on something; kept in *bvh for the next render
-    // of the same scene when the caller passes one.
     std::unique_ptr<RayScene> local;
-    std::unique_ptr<RayScene> &rays = bvh ? *bvh : local;
-    if (settings.lighting.shadows && !out.lights.lights.empty() && scene.triangle_count() > 0) {
-      if (rays) {
-        stats.add("bvh_reused", 1);
-      } else {
-        StageTimer timer(stats, "bvh");
-        RaySceneStats ray_stats;
-        rays = std::make_unique<RayScene>(scene, ray_stats);
-        stats.add("bvh_triangles", ray_stats.triangles);
-        stats.add("bvh_shared_vertex_buffers", ray_stats.shared_vertex_buffers);
-        stats.add("bvh_copied_vertex_buffers", ray_stats.copied_vertex_buffers);
-      }
+    const RenderContext ctx{
+        scene, settings, stats, bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene)};
+    std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
+    if (samples.size() == 1) {
+      render_sample(ctx, settings, settings.aovs, out.gbuffer, out.beauty, layers);
+      return;
     }
-    const RayScene *shadows = settings.lighting.shadows ? rays.get() : nullptr;
-    {
-      StageTimer timer(stats, "shading");
-      LightingCounters lighting;
-      shade(scene, out.gbuffer, out.camera, out.lights.lights, grid, shadows, settings.lighting, out.beauty, lighting);
-      add_lighting_counters(stats, lighting);
+    // The first sample's G-buffer is the one written; the others need only what shading reads.
+    SampleAccumulator accumulator(settings.width, settings.height, settings.filter, settings.lighting.split_layers);
+    GBuffer gbuffer;
+    ShadedImage beauty;
+    for (size_t s = 0; s < samples.size(); ++s) {
+      RenderSettings at = settings;
+      at.sample_x = samples[s].x;
+      at.sample_y = samples[s].y;
+      const bool first = s == 0;
+      render_sample(ctx, at, first ? settings.aovs : LayerSet{}, first ? out.gbuffer : gbuffer,
+                    first ? out.beauty : beauty, first ? layers : nullptr);
+      StageTimer timer(stats, "resolve");
+      accumulator.add(first ? out.beauty : beauty, samples[s]);
     }
-    add_geometry_counters(stats, counters);
-    stats.measures["geometry_setup_ms"] = double(counters.setup_ns) * 1e-6;
-    stats.measures["geometry_raster_thread_ms"] = double(counters.raster_ns) * 1e-6;
-    stats.measures["geometry_resolve_thread_ms"] = double(counters.resolve_ns) * 1e-6;
+    StageTimer timer(stats, "resolve");
+    accumulator.resolve(out.beauty);
   });
   add_load_counters(stats, scene.counters);
   stats.add("threads", uint64_t(threads));
+  stats.add("spp", uint64_t(settings.spp));
   return out;
 }
 

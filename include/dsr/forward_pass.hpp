@@ -1,0 +1,40 @@
+// The forward pass (DESIGN.md §1, §4): alpha-BLEND surfaces are kept out of the G-buffer,
+// rasterized with the same rules against the opaque depth, shaded with the same lights, shadows
+// and BRDF as opaque surfaces (the lighting stage's own functions), and composited over the
+// shaded opaque image with the glTF blend, out = color * alpha + behind * (1 - alpha).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "dsr/camera.hpp"
+#include "dsr/gbuffer.hpp"
+#include "dsr/geometry_pass.hpp"
+#include "dsr/lighting_pass.hpp"
+#include "dsr/ray_scene.hpp"
+#include "dsr/scene.hpp"
+#include "dsr/settings.hpp"
+
+namespace dsr {
+
+struct TransparencyCounters {
+  uint64_t fragments = 0;         // composited
+  uint64_t fragments_dropped = 0; // beyond the k nearest (k-layers mode)
+  uint64_t pixels = 0;            // pixels with at least one fragment
+  uint64_t layers_max = 0;        // the most fragments composited at one pixel
+  double layers_avg = 0.0;        // fragments per pixel, over the pixels that have any
+  GeometryCounters geometry;      // the forward pass's rasterizer
+  LightingCounters lighting;      // shading the fragments (summed over layers)
+};
+
+// True when some instance of `scene` is alpha BLEND (the forward pass has work).
+bool has_transparency(const Scene &scene);
+
+// Composites every transparent fragment in front of `opaque` over `image` (the shaded opaque
+// surfaces; A becomes the composited coverage), in the order settings.transparency.mode gives;
+// `layers` (optional) gets the number of fragments composited per pixel.
+void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
+                            const GBuffer &opaque, const std::vector<Light> &lights, const RayScene *shadows,
+                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters);
+
+} // namespace dsr

@@ -1,0 +1,53 @@
+// Multi-sample rendering: where the samples of a pixel lie, and how they are weighted back into
+// pixels (the reconstruction filter). Each sample is rendered through the whole pipeline with the
+// geometry pass's fixed-point rules; only the sample position in the pixel changes.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "dsr/lighting_pass.hpp"
+#include "dsr/settings.hpp"
+
+namespace dsr {
+
+// A sample position in 1/256 pixel from the pixel's top-left corner (window space, y down).
+struct SamplePosition {
+  int x = 128, y = 128;
+};
+
+// The sample pattern of `spp` samples per pixel, the same in every pixel:
+// 1: the pixel centre; 2, 4, 8, 16: the Direct3D 11 standard multisample patterns
+// (D3D11_STANDARD_MULTISAMPLE_PATTERN, given in 1/16 pixel, hence exact in 1/256);
+// 64, 256, 1024: a stratified grid of sqrt(spp)^2 cells, each sample at a fixed pseudo-random
+// (hashed, so reproducible) place in its cell. Throws dsr::Error for any other count.
+std::vector<SamplePosition> sample_pattern(int spp);
+
+// A description for the EXR header ("16 samples, Direct3D 11 standard pattern, box filter").
+std::string sampling_description(int spp, PixelFilter filter);
+
+// The filter's radius in pixels (box 0.5) and its 1-D weight at offset d from the pixel centre;
+// the 2-D weight is the product over x and y. Box is 1 on [-0.5, 0.5): a sample on the boundary
+// between two pixels belongs to the right or lower one.
+float filter_radius(PixelFilter filter);
+float filter_weight(PixelFilter filter, float d);
+
+// Sums the samples of a multi-sample render into pixels, weighted by the filter.
+class SampleAccumulator {
+public:
+  SampleAccumulator(int width, int height, PixelFilter filter, bool split_layers);
+  // One whole image rendered at `position` in every pixel.
+  void add(const ShadedImage &sample, SamplePosition position);
+  // The weighted mean (beauty, and the diffuse and specular halves when kept) into `out`.
+  void resolve(ShadedImage &out) const;
+
+private:
+  int width_, height_;
+  PixelFilter filter_;
+  bool split_;
+  std::vector<std::vector<float>> sums_; // R G B A, then diffuse RGB and specular RGB when split
+  std::vector<float> weights_;
+};
+
+} // namespace dsr

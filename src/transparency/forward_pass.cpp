@@ -1,0 +1,78 @@
+#include "dsr/forward_pass.hpp"
+
+#include <algorithm>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace dsr {
+
+namespace {
+
+void accumulate(LightingCounters &sum, const LightingCounters &layer) {
+  sum.lights_total = layer.lights_total;
+  sum.lights_per_tile_max = std::max(sum.lights_per_tile_max, layer.lights_per_tile_max);
+  sum.pixels_shaded += layer.pixels_shaded;
+  sum.pixel_light_evaluations += layer.pixel_light_evaluations;
+  sum.nonfinite_replaced += layer.nonfinite_replaced;
+  sum.shadow_rays += layer.shadow_rays;
+  sum.shadow_rays_occluded += layer.shadow_rays_occluded;
+  sum.shadow_pairs_unreached += layer.shadow_pairs_unreached;
+  sum.shadow_pairs_culled += layer.shadow_pairs_culled;
+  sum.shadow_trace_ns += layer.shadow_trace_ns;
+}
+
+// out = color * alpha + out * (1 - alpha), the glTF BLEND operator, where the layer has a fragment.
+void blend_over(std::vector<float> &out, const std::vector<float> &color, const std::vector<float> &alpha,
+                const std::vector<uint32_t> &counts, uint32_t k) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 4096), [&](const tbb::blocked_range<size_t> &r) {
+    for (size_t i = r.begin(); i != r.end(); ++i)
+      if (counts[i] > k) out[i] = color[i] * alpha[i] + out[i] * (1.0f - alpha[i]);
+  });
+}
+
+} // namespace
+
+bool has_transparency(const Scene &scene) {
+  return std::any_of(scene.instances.begin(), scene.instances.end(), [&](const Instance &inst) {
+    return scene.material_of(scene.primitives[size_t(inst.primitive)]).alpha_mode == AlphaMode::Blend;
+  });
+}
+
+void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
+                            const GBuffer &opaque, const std::vector<Light> &lights, const RayScene *shadows,
+                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters) {
+  const LayerSet inputs = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting));
+  const TransparentFragments fragments(scene, camera, settings, inputs, opaque, counters.geometry);
+  const std::vector<uint32_t> &counts = fragments.counts();
+  counters.fragments = counters.geometry.transparent_fragments;
+  counters.fragments_dropped = counters.geometry.transparent_fragments_dropped;
+  counters.layers_max = fragments.max_count();
+  counters.pixels = uint64_t(std::count_if(counts.begin(), counts.end(), [](uint32_t n) { return n > 0; }));
+  counters.layers_avg = counters.pixels ? double(counters.fragments) / double(counters.pixels) : 0.0;
+  if (layers) *layers = counts;
+
+  // One layer at a time, first composited first: the k-th fragment of every pixel becomes a
+  // G-buffer that the lighting stage culls and shades as it does the opaque one.
+  GBuffer layer;
+  std::vector<float> alpha;
+  ShadedImage shaded;
+  for (uint32_t k = 0; k < fragments.max_count(); ++k) {
+    fragments.resolve_layer(k, layer, alpha, counters.geometry);
+    const LightGrid grid = cull_lights(layer, camera, lights, settings.lighting);
+    LightingCounters lighting;
+    shade(scene, layer, camera, lights, grid, shadows, settings.lighting, shaded, lighting);
+    accumulate(counters.lighting, lighting);
+    for (int c = 0; c < 3; ++c) {
+      blend_over(image.rgba[size_t(c)], shaded.rgba[size_t(c)], alpha, counts, k);
+      if (settings.lighting.split_layers) {
+        blend_over(image.diffuse[size_t(c)], shaded.diffuse[size_t(c)], alpha, counts, k);
+        blend_over(image.specular[size_t(c)], shaded.specular[size_t(c)], alpha, counts, k);
+      }
+    }
+    // Coverage, A = alpha + A_behind * (1 - alpha): the shaded layer's A is 1 at its fragments.
+    blend_over(image.rgba[3], shaded.rgba[3], alpha, counts, k);
+  }
+}
+
+} // namespace dsr
