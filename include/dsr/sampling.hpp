@@ -47,7 +47,9 @@ private:
   PixelFilter filter_;
   bool split_;
   std::vector<std::vector<float>> sums_; // R G B A, then diffuse RGB and specular RGB when split
-  std::vector<float> weights_;
+  std::vector<float> weights_;           // the filter's weight sum per pixel (not for the box filter)
+  int box_samples_ = 0;                  // box filter: every pixel's weight sum
+  std::vector<float> across_;            // the row pass of the separable filter
 };
 
 } // namespace dsr

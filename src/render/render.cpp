@@ -82,6 +82,7 @@ struct RenderContext {
   const Camera &camera;
   const std::vector<Light> &lights;
   bool transparency;
+  GeometryWorkspace &workspace; // reused by the samples of a multi-sample render
 };
 
 // The whole pipeline at one sample position: G-buffer, culling, shading, the forward pass.
@@ -94,7 +95,7 @@ void render_sample(const RenderContext &ctx, const RenderSettings &settings, Lay
     StageTimer timer(stats, "geometry");
     const LayerSet layers = gbuffer_layers_needed(ctx.scene, aovs | lighting_inputs(settings.lighting));
     // Sky pixels are cleared only in the layers that are written out: shading reads none there.
-    render_gbuffer(ctx.scene, ctx.camera, settings, layers, gbuffer, counters, nullptr, aovs);
+    render_gbuffer(ctx.scene, ctx.camera, settings, layers, gbuffer, counters, &ctx.workspace, aovs);
   }
   LightGrid grid;
   {
@@ -156,8 +157,9 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     out.lights = resolve_lights(scene, out.camera, settings.lights_file ? &*settings.lights_file : nullptr,
                                 settings.lights_mode);
     std::unique_ptr<RayScene> local;
+    GeometryWorkspace workspace;
     const RenderContext ctx{
-        scene, settings, stats, bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene)};
+        scene, settings, stats, bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene), workspace};
     std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
       render_sample(ctx, settings, settings.aovs, out.gbuffer, out.beauty, layers);

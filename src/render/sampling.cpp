@@ -115,7 +115,7 @@ float filter_weight(PixelFilter filter, float d) {
 SampleAccumulator::SampleAccumulator(int width, int height, PixelFilter filter, bool split_layers)
     : width_(width), height_(height), filter_(filter), split_(split_layers),
       sums_(split_layers ? 10 : 4, std::vector<float>(size_t(width) * size_t(height), 0.0f)),
-      weights_(size_t(width) * size_t(height), 0.0f) {}
+      weights_(filter == PixelFilter::Box ? 0 : size_t(width) * size_t(height), 0.0f) {}
 
 void SampleAccumulator::add(const ShadedImage &sample, SamplePosition position) {
   // A sample of pixel p lies at p + o (o its offset in the pixel); pixel q = p - j weighs it by
@@ -136,8 +136,18 @@ void SampleAccumulator::add(const ShadedImage &sample, SamplePosition position) 
     for (const auto &plane : sample.specular)
       inputs.push_back(plane.data());
   }
+  if (filter_ == PixelFilter::Box) { // each sample weighs 1 in its own pixel only
+    for (size_t c = 0; c < inputs.size(); ++c)
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t> &r) {
+        for (size_t i = r.begin(); i != r.end(); ++i)
+          sums_[c][i] += inputs[c][i];
+      });
+    ++box_samples_;
+    return;
+  }
   // Separable: rows into `across`, then columns into the sums; the weights likewise.
-  std::vector<float> across(n);
+  std::vector<float> &across = across_;
+  across.resize(n);
   auto convolve_rows = [&](const float *in) {
     tbb::parallel_for(tbb::blocked_range<int>(0, height_, 16), [&](const tbb::blocked_range<int> &r) {
       for (int y = r.begin(); y != r.end(); ++y)
@@ -180,8 +190,10 @@ void SampleAccumulator::resolve(ShadedImage &out) const {
   for (size_t c = 0; c < sums_.size(); ++c) {
     std::vector<float> &plane = c < 4 ? out.rgba[c] : c < 7 ? out.diffuse[c - 4] : out.specular[c - 7];
     plane.resize(n);
-    for (size_t i = 0; i < n; ++i)
-      plane[i] = weights_[i] > 0.0f ? sums_[c][i] / weights_[i] : 0.0f;
+    for (size_t i = 0; i < n; ++i) {
+      const float weight = filter_ == PixelFilter::Box ? float(box_samples_) : weights_[i];
+      plane[i] = weight > 0.0f ? sums_[c][i] / weight : 0.0f;
+    }
   }
 }
 

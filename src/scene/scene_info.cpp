@@ -32,7 +32,7 @@ SceneInfo describe_scene(const Scene &scene) {
                                              : "lighting (" + std::to_string(scene.lights.size()) + " lights)");
   // With the default --shadows raytraced a light always exists (the scene's or the default one).
   if (scene.triangle_count() > 0) info.stages.push_back("bvh and shadow rays (Embree; --shadows none skips them)");
-  if (blend) info.stages.push_back("transparency (forward pass; not implemented yet: BLEND surfaces are not drawn)");
+  if (blend) info.stages.push_back("transparency (forward pass: alpha BLEND surfaces composited in depth order)");
   info.stages.push_back("write");
   info.planes = gbuffer_layers_needed(scene, LayerSet::all());
   return info;
