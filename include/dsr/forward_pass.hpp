@@ -27,6 +27,15 @@ struct TransparencyCounters {
   LightingCounters lighting;      // shading the fragments (summed over layers)
 };
 
+// The forward pass's memory, kept between the samples of a render (or between renders): the
+// rasterizer's workspace and fragment lists, the G-buffer of one layer and its shaded image.
+struct ForwardPassWorkspace {
+  GeometryWorkspace geometry;
+  GBuffer layer;
+  std::vector<float> alpha;
+  ShadedImage shaded;
+};
+
 // True when some instance of `scene` is alpha BLEND (the forward pass has work).
 bool has_transparency(const Scene &scene);
 
@@ -35,6 +44,7 @@ bool has_transparency(const Scene &scene);
 // `layers` (optional) gets the number of fragments composited per pixel.
 void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
                             const GBuffer &opaque, const std::vector<Light> &lights, const RayScene *shadows,
-                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters);
+                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters,
+                            ForwardPassWorkspace *workspace = nullptr);
 
 } // namespace dsr

@@ -76,8 +76,9 @@ void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettin
 // camera, which must outlive it. The result is identical for any thread count.
 class TransparentFragments {
 public:
+  // `workspace` (optional) holds the fragment lists, so that they keep their memory between renders.
   TransparentFragments(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-                       const GBuffer &opaque, GeometryCounters &counters);
+                       const GBuffer &opaque, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr);
   ~TransparentFragments();
   TransparentFragments(const TransparentFragments &) = delete;
   TransparentFragments &operator=(const TransparentFragments &) = delete;

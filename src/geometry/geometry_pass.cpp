@@ -72,13 +72,32 @@ struct Chunk {
   GeometryCounters counters;
 };
 
+// Fragments of alpha-BLEND triangles: the tile-local pixel, window depth, and the triangle (an
+// index into the tile's visited records).
+struct Fragment {
+  uint32_t local;
+  float z;
+  uint32_t ref;
+};
+
+using VisitedRecords = std::vector<std::pair<const TriangleRecord *, const Chunk *>>;
+
+// One tile's transparent fragments: CSR by tile-local pixel, each pixel's list in compositing order.
+struct TileFragments {
+  VisitedRecords visited;
+  std::vector<Fragment> fragments;
+  std::vector<uint32_t> offsets;
+};
+
 } // namespace
 
 struct GeometryWorkspace::Buffers {
-  std::vector<glm::vec4> clip; // clip-space position of every visible instance's vertices
-  std::vector<uint16_t> codes; // their outcodes
-  std::vector<Chunk> chunks;   // triangle records and tile bins, in submission order; a render
-                               // uses a prefix, the rest keep their memory for later renders
+  std::vector<glm::vec4> clip;               // clip-space position of every visible instance's vertices
+  std::vector<uint16_t> codes;               // their outcodes
+  std::vector<Chunk> chunks;                 // triangle records and tile bins, in submission order; a render
+                                             // uses a prefix, the rest keep their memory for later renders
+  std::vector<TileFragments> fragment_tiles; // the forward pass's fragment lists
+  std::vector<uint32_t> fragment_counts;     // and their lengths per pixel
 };
 
 GeometryWorkspace::GeometryWorkspace() : buffers_(std::make_unique<Buffers>()) {}
@@ -171,23 +190,6 @@ struct InstanceView {
   uint32_t material_id;
   glm::mat4 object_to_clip;
   bool textured; // the material samples a texture: interpolation needs screen derivatives
-};
-
-// Fragments of alpha-BLEND triangles: the tile-local pixel, window depth, and the triangle (an
-// index into the tile's visited records).
-struct Fragment {
-  uint32_t local;
-  float z;
-  uint32_t ref;
-};
-
-using VisitedRecords = std::vector<std::pair<const TriangleRecord *, const Chunk *>>;
-
-// One tile's transparent fragments: CSR by tile-local pixel, each pixel's list in compositing order.
-struct TileFragments {
-  VisitedRecords visited;
-  std::vector<Fragment> fragments;
-  std::vector<uint32_t> offsets;
 };
 
 // Which instances a pass rasterizes: the G-buffer's (opaque and alpha MASK) or the forward pass's
@@ -825,28 +827,32 @@ private:
 } // namespace
 
 struct TransparentFragments::Impl {
-  GeometryWorkspace workspace;
+  std::optional<GeometryWorkspace> local; // when the caller gives no workspace
   std::optional<GeometryPass> pass;
-  std::vector<TileFragments> tiles;
-  std::vector<uint32_t> counts;
+  std::vector<TileFragments> *tiles = nullptr;
+  std::vector<uint32_t> *counts = nullptr;
   uint32_t max_count = 0;
 };
 
 TransparentFragments::TransparentFragments(const Scene &scene, const Camera &camera, const RenderSettings &settings,
-                                           LayerSet layers, const GBuffer &opaque, GeometryCounters &counters)
+                                           LayerSet layers, const GBuffer &opaque, GeometryCounters &counters,
+                                           GeometryWorkspace *workspace)
     : impl_(std::make_unique<Impl>()) {
   Impl &im = *impl_;
-  im.pass.emplace(scene, camera, settings, layers, LayerSet{}, im.workspace.buffers(), PassKind::Blend);
-  im.pass->collect_fragments(opaque.depth, settings.transparency, im.tiles, counters);
-  im.counts.assign(size_t(settings.width) * size_t(settings.height), 0);
+  GeometryWorkspace::Buffers &work = (workspace ? *workspace : im.local.emplace()).buffers();
+  im.tiles = &work.fragment_tiles;
+  im.counts = &work.fragment_counts;
+  im.pass.emplace(scene, camera, settings, layers, LayerSet{}, work, PassKind::Blend);
+  im.pass->collect_fragments(opaque.depth, settings.transparency, *im.tiles, counters);
+  im.counts->assign(size_t(settings.width) * size_t(settings.height), 0);
   const int tile = im.pass->tile_size(), tiles_x = im.pass->tiles_x();
-  for (size_t t = 0; t < im.tiles.size(); ++t) {
+  for (size_t t = 0; t < im.tiles->size(); ++t) {
     const int x0 = int(t % size_t(tiles_x)) * tile, y0 = int(t / size_t(tiles_x)) * tile;
     const int tw = std::min(x0 + tile, settings.width) - x0;
-    const std::vector<uint32_t> &offsets = im.tiles[t].offsets;
+    const std::vector<uint32_t> &offsets = (*im.tiles)[t].offsets;
     for (size_t p = 0; p + 1 < offsets.size(); ++p) {
       const uint32_t n = offsets[p + 1] - offsets[p];
-      im.counts[size_t(y0 + int(p) / tw) * size_t(settings.width) + size_t(x0 + int(p) % tw)] = n;
+      (*im.counts)[size_t(y0 + int(p) / tw) * size_t(settings.width) + size_t(x0 + int(p) % tw)] = n;
       im.max_count = std::max(im.max_count, n);
     }
   }
@@ -854,12 +860,12 @@ TransparentFragments::TransparentFragments(const Scene &scene, const Camera &cam
 
 TransparentFragments::~TransparentFragments() = default;
 
-const std::vector<uint32_t> &TransparentFragments::counts() const { return impl_->counts; }
+const std::vector<uint32_t> &TransparentFragments::counts() const { return *impl_->counts; }
 uint32_t TransparentFragments::max_count() const { return impl_->max_count; }
 
 void TransparentFragments::resolve_layer(uint32_t k, GBuffer &gbuffer, std::vector<float> &alpha,
                                          GeometryCounters &counters) const {
-  impl_->pass->resolve_fragment_layer(impl_->tiles, k, gbuffer, alpha, counters);
+  impl_->pass->resolve_fragment_layer(*impl_->tiles, k, gbuffer, alpha, counters);
 }
 
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,

@@ -83,6 +83,7 @@ struct RenderContext {
   const std::vector<Light> &lights;
   bool transparency;
   GeometryWorkspace &workspace; // reused by the samples of a multi-sample render
+  ForwardPassWorkspace &forward;
 };
 
 // The whole pipeline at one sample position: G-buffer, culling, shading, the forward pass.
@@ -132,7 +133,7 @@ void render_sample(const RenderContext &ctx, const RenderSettings &settings, Lay
     StageTimer timer(stats, "transparency");
     TransparencyCounters transparency;
     composite_transparency(ctx.scene, ctx.camera, settings, gbuffer, ctx.lights, shadows, beauty, transparent_layers,
-                           transparency);
+                           transparency, &ctx.forward);
     add_transparency_counters(stats, transparency);
   }
   add_geometry_counters(stats, counters);
@@ -158,26 +159,27 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
                                 settings.lights_mode);
     std::unique_ptr<RayScene> local;
     GeometryWorkspace workspace;
+    ForwardPassWorkspace forward;
     const RenderContext ctx{
-        scene, settings, stats, bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene), workspace};
+        scene,     settings, stats, bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene),
+        workspace, forward};
     std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
       render_sample(ctx, settings, settings.aovs, out.gbuffer, out.beauty, layers);
       return;
     }
-    // The first sample's G-buffer is the one written; the others need only what shading reads.
+    // Every sample renders into the output's G-buffer and image, the first sample last: its
+    // G-buffer is the one written, and one set of planes serves all (fresh pages cost more than
+    // filling the AOV planes of the other samples).
     SampleAccumulator accumulator(settings.width, settings.height, settings.filter, settings.lighting.split_layers);
-    GBuffer gbuffer;
-    ShadedImage beauty;
-    for (size_t s = 0; s < samples.size(); ++s) {
+    for (size_t k = 1; k <= samples.size(); ++k) {
+      const size_t s = k % samples.size();
       RenderSettings at = settings;
       at.sample_x = samples[s].x;
       at.sample_y = samples[s].y;
-      const bool first = s == 0;
-      render_sample(ctx, at, first ? settings.aovs : LayerSet{}, first ? out.gbuffer : gbuffer,
-                    first ? out.beauty : beauty, first ? layers : nullptr);
+      render_sample(ctx, at, settings.aovs, out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
       StageTimer timer(stats, "resolve");
-      accumulator.add(first ? out.beauty : beauty, samples[s]);
+      accumulator.add(out.beauty, samples[s]);
     }
     StageTimer timer(stats, "resolve");
     accumulator.resolve(out.beauty);

@@ -41,9 +41,12 @@ bool has_transparency(const Scene &scene) {
 
 void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
                             const GBuffer &opaque, const std::vector<Light> &lights, const RayScene *shadows,
-                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters) {
+                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters,
+                            ForwardPassWorkspace *workspace) {
+  ForwardPassWorkspace local;
+  ForwardPassWorkspace &work = workspace ? *workspace : local;
   const LayerSet inputs = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting));
-  const TransparentFragments fragments(scene, camera, settings, inputs, opaque, counters.geometry);
+  const TransparentFragments fragments(scene, camera, settings, inputs, opaque, counters.geometry, &work.geometry);
   const std::vector<uint32_t> &counts = fragments.counts();
   counters.fragments = counters.geometry.transparent_fragments;
   counters.fragments_dropped = counters.geometry.transparent_fragments_dropped;
@@ -54,9 +57,9 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
 
   // One layer at a time, first composited first: the k-th fragment of every pixel becomes a
   // G-buffer that the lighting stage culls and shades as it does the opaque one.
-  GBuffer layer;
-  std::vector<float> alpha;
-  ShadedImage shaded;
+  GBuffer &layer = work.layer;
+  std::vector<float> &alpha = work.alpha;
+  ShadedImage &shaded = work.shaded;
   for (uint32_t k = 0; k < fragments.max_count(); ++k) {
     fragments.resolve_layer(k, layer, alpha, counters.geometry);
     const LightGrid grid = cull_lights(layer, camera, lights, settings.lighting);
