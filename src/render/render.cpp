@@ -66,6 +66,7 @@ void add_transparency_counters(RenderStats &stats, const TransparencyCounters &c
   stats.add("transparent_fragments_dropped", c.fragments_dropped);
   stats.add("transparent_pixels", c.pixels);
   stats.counters["transparent_layers_max"] = std::max(stats.counters["transparent_layers_max"], c.layers_max);
+  stats.measures["transparent_layers_avg"] = c.layers_avg; // over pixels with a fragment (the first sample's)
   stats.add("transparent_triangles_submitted", c.geometry.triangles_submitted);
   stats.add("transparent_triangles_binned", c.geometry.triangles_binned);
   stats.add("triangles_submitted", c.geometry.triangles_submitted);
@@ -125,7 +126,7 @@ void render_sample(const RenderContext &ctx, const RenderSettings &settings, Lay
     LightingCounters lighting;
     shade(ctx.scene, gbuffer, ctx.camera, ctx.lights, grid, shadows, settings.lighting, beauty, lighting);
     add_lighting_counters(stats, lighting);
-    stats.measures["lights_per_tile_avg"] = lighting.lights_per_tile_avg; // the last sample's tiles
+    stats.measures["lights_per_tile_avg"] = lighting.lights_per_tile_avg; // the first sample's: it renders last
     stats.counters["lights_per_tile_max"] =
         std::max(stats.counters["lights_per_tile_max"], lighting.lights_per_tile_max);
   }

@@ -1,9 +1,15 @@
 // Whole renders of real scenes: determinism across thread counts, every shared scene renders,
 // and the command line (exit codes, outputs) as a user runs it.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
 
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <nlohmann/json.hpp>
 
 #include "dsr/load_gltf.hpp"
@@ -118,8 +124,38 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --aov nonsense 2>/dev/null"), 2);
   EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --camera 9 2>/dev/null"), 2);
   EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --eye 1,2 --target 0,0,0 2>/dev/null"), 2);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --spp 3 2>/dev/null"), 2);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --transparency k-layers=0 2>/dev/null"), 2);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --transparency sorted 2>/dev/null"), 2);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --filter tent 2>/dev/null"), 2);
   EXPECT_EQ(run("frobnicate 2>/dev/null"), 2);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+}
+
+TEST(Cli, MultiSampleTransparentRenderRecordsHowItSampled) {
+  DSR_REQUIRE_SCENES();
+  const auto dir = test::temp_dir("cli_spp");
+  const auto file = dir / "blend.exr";
+  ASSERT_EQ(run("render " + test::scene_file("AlphaBlendModeTest").string() + " -o " + file.string() +
+                " --width 160 --height 90 --spp 4 --filter gaussian --aov layers,id 2>/dev/null"),
+            0);
+  Imf::InputFile in(file.c_str());
+  const auto *sampling = in.header().findTypedAttribute<Imf::StringAttribute>("dsr:sampling");
+  ASSERT_NE(sampling, nullptr);
+  EXPECT_NE(sampling->value().find("4 samples, Direct3D 11 standard pattern, Gaussian"), std::string::npos)
+      << sampling->value();
+  const auto *gbuffer = in.header().findTypedAttribute<Imf::StringAttribute>("dsr:gbuffer");
+  ASSERT_NE(gbuffer, nullptr);
+  EXPECT_NE(gbuffer->value().find("first sample (at (0.375000, 0.125000)"), std::string::npos) << gbuffer->value();
+  ASSERT_NE(in.header().channels().findChannel("layers"), nullptr);
+  const Imath::Box2i window = in.header().dataWindow();
+  const int w = window.max.x - window.min.x + 1, h = window.max.y - window.min.y + 1;
+  std::vector<uint32_t> layers(size_t(w) * size_t(h));
+  Imf::FrameBuffer fb;
+  fb.insert("layers", Imf::Slice(Imf::UINT, reinterpret_cast<char *>(layers.data()), 4, 4 * size_t(w)));
+  in.setFrameBuffer(fb);
+  in.readPixels(window.min.y, window.max.y);
+  EXPECT_GT(*std::max_element(layers.begin(), layers.end()), 0u);
 }
 
 TEST(Cli, InfoJsonHasTheCounts) {
