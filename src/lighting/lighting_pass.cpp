@@ -40,6 +40,8 @@ struct TileScratch {
   size_t capacity = 0;
   hwy::AlignedFreeUniquePtr<float[]> storage; // kRayNear + 1 planes of `capacity` floats, vector-aligned
   std::vector<uint32_t> pixel;
+  std::vector<uint32_t> order; // the samples in 4x4-block order, for shadow packets
+  std::vector<std::pair<uint32_t, uint32_t>> keyed;
   hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
   size_t visibility_lights = 0;
 
@@ -80,12 +82,30 @@ struct TileScratch {
   }
 };
 
+// The tile's `count` lit samples ordered by 4x4 pixel block (blocks row by row, pixels row by row
+// inside a block), so that 16 consecutive samples of a full block are one block.
+void block_order(TileScratch &scratch, size_t count, size_t width, int x0, int y0, int tile) {
+  const uint32_t blocks_x = uint32_t(tile + 3) / 4;
+  scratch.keyed.resize(count);
+  for (size_t k = 0; k < count; ++k) {
+    const uint32_t x = uint32_t(scratch.pixel[k] % width) - uint32_t(x0),
+                   y = uint32_t(scratch.pixel[k] / width) - uint32_t(y0);
+    scratch.keyed[k] = {((y / 4) * blocks_x + x / 4) * 16 + (y % 4) * 4 + x % 4, uint32_t(k)};
+  }
+  std::sort(scratch.keyed.begin(), scratch.keyed.end());
+  scratch.order.resize(count);
+  for (size_t k = 0; k < count; ++k)
+    scratch.order[k] = scratch.keyed[k].second;
+}
+
 // Casts one occlusion ray for each sample-light pair marked in `visibility` (1: the light reaches
-// the sample before shadowing) and clears the pairs that are occluded. Rays of one light over
-// consecutive samples (neighbouring pixels of the tile) travel together in packets of 16. The
+// the sample before shadowing) and sets the pair's visibility (0 occluded, else the transmittance).
+// Rays of one light over the samples of a 4x4 pixel block (`order` lists the samples block by
+// block) travel together in packets of 16: their origins are close, so Embree traverses the same
+// nodes for the whole packet. The
 // origin is offset along the geometric normal (facing the viewer), the segment starts one offset
 // further and stops short of the light by the light's offset (DESIGN.md §5).
-void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count,
+void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count, const uint32_t *order,
                       const std::vector<Light> &lights, const uint32_t *list, size_t list_size, float *visibility,
                       TileCounters &tc) {
   RayScene::OcclusionPacket packet;
@@ -95,8 +115,8 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
     for (size_t first = 0; first < count; first += 16) {
       int active = 0;
       for (size_t j = 0; j < 16; ++j) {
-        const size_t i = first + j;
-        packet.valid[j] = i < count && v[i] > 0.0f ? -1 : 0;
+        const size_t i = first + j < count ? order[first + j] : 0;
+        packet.valid[j] = first + j < count && v[i] > 0.0f ? -1 : 0;
         if (!packet.valid[j]) continue;
         ++active;
         const glm::vec3 origin(scratch.plane(TileScratch::kRayOrigin)[i], scratch.plane(TileScratch::kRayOrigin + 1)[i],
@@ -126,7 +146,7 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
       for (size_t j = 0; j < 16; ++j) {
         if (!packet.valid[j]) continue;
         if (packet.occluded[j]) ++tc.shadow_rays_occluded;
-        v[first + j] = packet.occluded[j] ? 0.0f : packet.transmittance[j];
+        v[order[first + j]] = packet.occluded[j] ? 0.0f : packet.transmittance[j];
       }
     }
   }
@@ -252,7 +272,9 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       if (shadows && list_size > 0) {
         float *v = scratch.visibility_for(list_size);
         kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, lights, list, list_size, v, tc);
+        block_order(scratch, lit, size_t(gb.width), x0, y0, grid.tile);
+        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, scratch.order.data(), lights, list, list_size,
+                         v, tc);
         visibility = v;
       }
       tc.nonfinite +=
