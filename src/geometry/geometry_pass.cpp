@@ -87,6 +87,7 @@ struct TileFragments {
   VisitedRecords visited;
   std::vector<Fragment> fragments;
   std::vector<uint32_t> offsets;
+  uint32_t max_count = 0; // the longest list
 };
 
 } // namespace
@@ -259,6 +260,8 @@ public:
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     for_each_tile_parallel([&](int t) {
       const TileFragments &tile = tiles[size_t(t)];
+      // Without a fragment at layer k - 1 either, the tile was cleared then and is still clear.
+      if (k > 0 && tile.max_count < k) return;
       const TileRect rect = tile_rect(t);
       std::vector<float> depth(rect.count(), clear_depth());
       std::vector<uint32_t> winner(rect.count(), kNoRecord);
@@ -665,6 +668,7 @@ private:
       }
       out.fragments.resize(kept);
     }
+    out.max_count = *std::max_element(out.offsets.begin(), out.offsets.end());
     std::partial_sum(out.offsets.begin(), out.offsets.end(), out.offsets.begin());
     counters.transparent_fragments += out.fragments.size();
     counters.raster_ns += elapsed_ns(start);

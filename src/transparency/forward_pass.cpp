@@ -22,12 +22,15 @@ void accumulate(LightingCounters &sum, const LightingCounters &layer) {
   sum.shadow_trace_ns += layer.shadow_trace_ns;
 }
 
-// out = color * alpha + out * (1 - alpha), the glTF BLEND operator, where the layer has a fragment.
-void blend_over(std::vector<float> &out, const std::vector<float> &color, const std::vector<float> &alpha,
-                const std::vector<uint32_t> &counts, uint32_t k) {
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 4096), [&](const tbb::blocked_range<size_t> &r) {
+// out = color * alpha + out * (1 - alpha), the glTF BLEND operator, for each (out, color) pair of
+// planes, where layer k has a fragment.
+void blend_over(const std::vector<std::pair<std::vector<float> *, const std::vector<float> *>> &planes,
+                const std::vector<float> &alpha, const std::vector<uint32_t> &counts, uint32_t k) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, counts.size(), 4096), [&](const tbb::blocked_range<size_t> &r) {
     for (size_t i = r.begin(); i != r.end(); ++i)
-      if (counts[i] > k) out[i] = color[i] * alpha[i] + out[i] * (1.0f - alpha[i]);
+      if (counts[i] > k)
+        for (const auto &[out, color] : planes)
+          (*out)[i] = (*color)[i] * alpha[i] + (*out)[i] * (1.0f - alpha[i]);
   });
 }
 
@@ -66,15 +69,16 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
     LightingCounters lighting;
     shade(scene, layer, camera, lights, grid, shadows, settings.lighting, shaded, lighting);
     accumulate(counters.lighting, lighting);
-    for (int c = 0; c < 3; ++c) {
-      blend_over(image.rgba[size_t(c)], shaded.rgba[size_t(c)], alpha, counts, k);
-      if (settings.lighting.split_layers) {
-        blend_over(image.diffuse[size_t(c)], shaded.diffuse[size_t(c)], alpha, counts, k);
-        blend_over(image.specular[size_t(c)], shaded.specular[size_t(c)], alpha, counts, k);
+    // A too, A = alpha + A_behind * (1 - alpha): the shaded layer's A is 1 at its fragments.
+    std::vector<std::pair<std::vector<float> *, const std::vector<float> *>> planes;
+    for (size_t c = 0; c < 4; ++c)
+      planes.emplace_back(&image.rgba[c], &shaded.rgba[c]);
+    if (settings.lighting.split_layers)
+      for (size_t c = 0; c < 3; ++c) {
+        planes.emplace_back(&image.diffuse[c], &shaded.diffuse[c]);
+        planes.emplace_back(&image.specular[c], &shaded.specular[c]);
       }
-    }
-    // Coverage, A = alpha + A_behind * (1 - alpha): the shaded layer's A is 1 at its fragments.
-    blend_over(image.rgba[3], shaded.rgba[3], alpha, counts, k);
+    blend_over(planes, alpha, counts, k);
   }
 }
 
