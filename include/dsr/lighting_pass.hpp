@@ -56,6 +56,7 @@ struct LightGrid {
   int tile = 16, tiles_x = 0, tiles_y = 0;
   std::vector<uint32_t> offsets; // tiles + 1
   std::vector<uint32_t> lights;
+  std::vector<uint8_t> visible; // per tile: 1 when a pixel of it is covered (empty: not known)
 };
 
 // Tests each light's bounds (sphere of its culling radius; for spots also the cone) against each

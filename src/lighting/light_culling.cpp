@@ -208,6 +208,9 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
         list[cursor[tx]++] = light;
     }
   });
+  grid.visible.resize(tiles);
+  for (size_t t = 0; t < tiles; ++t)
+    grid.visible[t] = boxes[t].visible ? 1 : 0;
   grid.offsets.assign(tiles + 1, 0);
   for (size_t ty = 0; ty < size_t(grid.tiles_y); ++ty) {
     const uint32_t base = grid.offsets[ty * size_t(grid.tiles_x)];

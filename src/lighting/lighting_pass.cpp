@@ -216,6 +216,19 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       const uint32_t list_size = grid.offsets[t + 1] - grid.offsets[t];
       const int x0 = int(t % size_t(grid.tiles_x)) * grid.tile, y0 = int(t / size_t(grid.tiles_x)) * grid.tile;
       const int x1 = std::min(x0 + grid.tile, gb.width), y1 = std::min(y0 + grid.tile, gb.height);
+      if (!grid.visible.empty() && !grid.visible[t]) { // all sky: zeros, without reading the G-buffer
+        for (int y = y0; y < y1; ++y) {
+          const size_t row = size_t(y) * size_t(gb.width) + size_t(x0), n = size_t(x1 - x0);
+          for (auto &plane : out.rgba)
+            std::fill_n(plane.data() + row, n, 0.0f);
+          for (int c = 0; c < 3 && settings.split_layers; ++c) {
+            std::fill_n(out.diffuse[size_t(c)].data() + row, n, 0.0f);
+            std::fill_n(out.specular[size_t(c)].data() + row, n, 0.0f);
+          }
+          if (settings.lights_layer) std::fill_n(out.lights.data() + row, n, 0u);
+        }
+        continue;
+      }
       // Sky and unlit pixels are written here; lit ones are gathered for the kernel.
       size_t lit = 0;
       // The next tile's rows of every plane read or written here: one cache line per row per
