@@ -90,6 +90,22 @@ struct GBuffer {
   void allocate(int width, int height, LayerSet layers, bool reversed_z);
 };
 
+// Asks the kernel to back [data, data + bytes) with transparent huge pages where it can (2 MB
+// pages: a 1080p plane then costs 4 page faults instead of 2,000). Only advice: no effect on
+// contents, and none where THP is off.
+void advise_huge_pages(void *data, size_t bytes);
+
+// Sizes a full-image plane to n elements. Growing it allocates anew (the old contents are not
+// kept: a plane's writer writes every element) with the huge-page advice given before first touch.
+template <typename T> void size_plane(std::vector<T> &plane, size_t n) {
+  if (plane.capacity() < n) {
+    std::vector<T>().swap(plane);
+    plane.reserve(n);
+    advise_huge_pages(plane.data(), n * sizeof(T));
+  }
+  plane.resize(n);
+}
+
 // What a float plane holds where nothing is hit: infinity for Z, 0 elsewhere.
 float clear_value(Layer layer);
 

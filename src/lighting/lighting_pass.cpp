@@ -164,7 +164,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   const size_t n = gb.pixel_count();
   // Sized, not cleared: every pixel is written below, sky pixels with zeros.
   for (auto &plane : out.rgba)
-    plane.resize(n);
+    size_plane(plane, n);
   for (int c = 0; c < 3; ++c) {
     out.diffuse[size_t(c)].resize(settings.split_layers ? n : 0);
     out.specular[size_t(c)].resize(settings.split_layers ? n : 0);
