@@ -69,6 +69,28 @@ void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettin
                     GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr,
                     LayerSet sky_layers = LayerSet::all());
 
+// The box of sample positions a pass serves, in 1/256 pixel from the pixel's top-left corner.
+struct SampleSpan {
+  int x0 = 128, y0 = 128, x1 = 128, y1 = 128;
+};
+
+// The geometry pass of a multi-sample render: triangle setup and binning once (with pixel bounds
+// that hold every position of `span`), then one rasterization per sample position. Each G-buffer
+// is the one render_gbuffer() makes at that position. Keeps references to its arguments.
+class SampledGeometryPass {
+public:
+  SampledGeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
+                      LayerSet sky_layers, SampleSpan span, GeometryWorkspace &workspace);
+  ~SampledGeometryPass();
+  SampledGeometryPass(const SampledGeometryPass &) = delete;
+  SampledGeometryPass &operator=(const SampledGeometryPass &) = delete;
+  void render(int sample_x, int sample_y, GBuffer &gbuffer, GeometryCounters &counters);
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // The forward pass's fragments (DESIGN.md §1, §4): every sample of every alpha-BLEND triangle
 // that lies in front of the opaque depth, rasterized with the geometry pass's rules, kept per
 // pixel in compositing order (settings.transparency.mode). Memory is bounded by

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <optional>
 #include <span>
+#include <stdexcept>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -199,13 +200,18 @@ enum class PassKind { Opaque, Blend };
 
 class GeometryPass {
 public:
+  // `span` (default: the settings' sample position alone) holds every sample position the pass
+  // will rasterize at; triangles are binned with pixel bounds that hold them all.
   GeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-               LayerSet sky_layers, GeometryWorkspace::Buffers &work, PassKind kind = PassKind::Opaque)
+               LayerSet sky_layers, GeometryWorkspace::Buffers &work, PassKind kind = PassKind::Opaque,
+               std::optional<SampleSpan> span = std::nullopt)
       : kind_(kind), scene_(scene), camera_(camera), layers_(layers),
         sky_layers_((sky_layers | LayerSet{Layer::Z}) & layers), sample_x_(settings.sample_x),
-        sample_y_(settings.sample_y), view_{settings.width, settings.height, settings.raster_tile,
-                                            (settings.width + settings.raster_tile - 1) / settings.raster_tile,
-                                            (settings.height + settings.raster_tile - 1) / settings.raster_tile},
+        sample_y_(settings.sample_y),
+        span_(span.value_or(SampleSpan{settings.sample_x, settings.sample_y, settings.sample_x, settings.sample_y})),
+        view_{settings.width, settings.height, settings.raster_tile,
+              (settings.width + settings.raster_tile - 1) / settings.raster_tile,
+              (settings.height + settings.raster_tile - 1) / settings.raster_tile},
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
         triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)),
         clip_(work.clip), codes_(work.codes), work_(work) {
@@ -213,8 +219,10 @@ public:
       throw Error("render settings", "image size must be within 1..16384 pixels per side");
     if (settings.raster_tile < 4 || settings.raster_tile > 256)
       throw Error("render settings", "raster tile size must be within 4..256 pixels");
-    if (sample_x_ < 0 || sample_x_ >= kSubpixel || sample_y_ < 0 || sample_y_ >= kSubpixel)
-      throw Error("render settings", "the sample position must lie inside the pixel (0..255 in 1/256 pixel)");
+    if (span_.x0 < 0 || span_.x1 >= kSubpixel || span_.y0 < 0 || span_.y1 >= kSubpixel || span_.x0 > span_.x1 ||
+        span_.y0 > span_.y1)
+      throw Error("render settings", "sample positions must lie inside the pixel (0..255 in 1/256 pixel)");
+    set_sample(sample_x_, sample_y_);
     for (size_t l = 0; l < kLayerCount; ++l)
       if (sky_layers_.contains(Layer(l)) && !layer_info(Layer(l)).is_uint)
         for (int c = 0; c < layer_info(Layer(l)).channel_count; ++c)
@@ -223,11 +231,25 @@ public:
 
   void run(GBuffer &gb, GeometryCounters &counters) {
     prepare();
+    rasterize(gb, counters);
+  }
+
+  // Where the next rasterize() samples each pixel; inside the span given at construction.
+  void set_sample(int x, int y) {
+    if (x < span_.x0 || x > span_.x1 || y < span_.y0 || y > span_.y1)
+      throw std::logic_error("GeometryPass: a sample position outside the span it was set up for");
+    sample_x_ = x;
+    sample_y_ = y;
+  }
+
+  // The G-buffer at the current sample position, from the triangles prepare() binned.
+  void rasterize(GBuffer &gb, GeometryCounters &counters) {
     gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
     gb.sky_cleared = sky_layers_ | (layers_ & LayerSet{Layer::Id, Layer::Coverage});
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     for_each_tile_parallel([&](int t) { render_tile(t, gb, tile_counters[size_t(t)]); });
     collect_counters(tile_counters, counters);
+    counters_.setup_ns = 0; // the setup is timed once, with the first sample
   }
 
   // The forward pass's first half: every sample of a BLEND triangle in front of `opaque_depth`
@@ -303,6 +325,7 @@ private:
   float clear_depth() const { return camera_.reversed_z ? 0.0f : 1.0f; }
 
   // Selects, transforms, clips, snaps and bins the pass's triangles (once per pass).
+public:
   void prepare() {
     const auto start = std::chrono::steady_clock::now();
     select_instances();
@@ -318,6 +341,7 @@ private:
     counters_.setup_ns = elapsed_ns(start);
   }
 
+private:
   static void accumulate(GeometryCounters &a, const GeometryCounters &b) {
     a.triangles_backface += b.triangles_backface;
     a.triangles_outside += b.triangles_outside;
@@ -516,10 +540,11 @@ private:
     r.area = area;
     const int64_t min_x = std::min({r.x[0], r.x[1], r.x[2]}), max_x = std::max({r.x[0], r.x[1], r.x[2]});
     const int64_t min_y = std::min({r.y[0], r.y[1], r.y[2]}), max_y = std::max({r.y[0], r.y[1], r.y[2]});
-    const int64_t px0 = std::max<int64_t>(0, ceil_div(min_x - sample_x_, kSubpixel));
-    const int64_t px1 = std::min<int64_t>(view_.width - 1, floor_div(max_x - sample_x_, kSubpixel));
-    const int64_t py0 = std::max<int64_t>(0, ceil_div(min_y - sample_y_, kSubpixel));
-    const int64_t py1 = std::min<int64_t>(view_.height - 1, floor_div(max_y - sample_y_, kSubpixel));
+    // Pixels with a sample of the span inside the bounding box: p * 256 + o in [min, max].
+    const int64_t px0 = std::max<int64_t>(0, ceil_div(min_x - span_.x1, kSubpixel));
+    const int64_t px1 = std::min<int64_t>(view_.width - 1, floor_div(max_x - span_.x0, kSubpixel));
+    const int64_t py0 = std::max<int64_t>(0, ceil_div(min_y - span_.y1, kSubpixel));
+    const int64_t py1 = std::min<int64_t>(view_.height - 1, floor_div(max_y - span_.y0, kSubpixel));
     if (px0 > px1 || py0 > py1) {
       ++chunk.counters.triangles_no_sample;
       return;
@@ -812,6 +837,7 @@ private:
   LayerSet layers_;
   LayerSet sky_layers_;     // the layers whose sky pixels get the clear value
   int sample_x_, sample_y_; // the sample's offset in each pixel, 1/256 pixel
+  SampleSpan span_;         // every offset the binned triangles serve
   Viewport view_;
   GuardBand guard_;
   glm::mat4 world_to_clip_;
@@ -870,6 +896,28 @@ uint32_t TransparentFragments::max_count() const { return impl_->max_count; }
 void TransparentFragments::resolve_layer(uint32_t k, GBuffer &gbuffer, std::vector<float> &alpha,
                                          GeometryCounters &counters) const {
   impl_->pass->resolve_fragment_layer(*impl_->tiles, k, gbuffer, alpha, counters);
+}
+
+struct SampledGeometryPass::Impl {
+  std::optional<GeometryPass> pass;
+};
+
+SampledGeometryPass::SampledGeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings,
+                                         LayerSet layers, LayerSet sky_layers, SampleSpan span,
+                                         GeometryWorkspace &workspace)
+    : impl_(std::make_unique<Impl>()) {
+  RenderSettings first = settings;
+  first.sample_x = span.x0;
+  first.sample_y = span.y0;
+  impl_->pass.emplace(scene, camera, first, layers, sky_layers, workspace.buffers(), PassKind::Opaque, span);
+  impl_->pass->prepare();
+}
+
+SampledGeometryPass::~SampledGeometryPass() = default;
+
+void SampledGeometryPass::render(int sample_x, int sample_y, GBuffer &gbuffer, GeometryCounters &counters) {
+  impl_->pass->set_sample(sample_x, sample_y);
+  impl_->pass->rasterize(gbuffer, counters);
 }
 
 void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,

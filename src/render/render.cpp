@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include <tbb/task_arena.h>
@@ -83,21 +84,19 @@ struct RenderContext {
   const Camera &camera;
   const std::vector<Light> &lights;
   bool transparency;
-  GeometryWorkspace &workspace; // reused by the samples of a multi-sample render
+  SampledGeometryPass &geometry; // set up once for all the samples
   ForwardPassWorkspace &forward;
 };
 
-// The whole pipeline at one sample position: G-buffer, culling, shading, the forward pass.
-// `aovs` are the layers kept for writing (sky pixels cleared in them).
-void render_sample(const RenderContext &ctx, const RenderSettings &settings, LayerSet aovs, GBuffer &gbuffer,
-                   ShadedImage &beauty, std::vector<uint32_t> *transparent_layers) {
+// The whole pipeline at one sample position (settings.sample_x, sample_y): G-buffer, culling,
+// shading, the forward pass.
+void render_sample(const RenderContext &ctx, const RenderSettings &settings, GBuffer &gbuffer, ShadedImage &beauty,
+                   std::vector<uint32_t> *transparent_layers) {
   RenderStats &stats = ctx.stats;
   GeometryCounters counters;
   {
     StageTimer timer(stats, "geometry");
-    const LayerSet layers = gbuffer_layers_needed(ctx.scene, aovs | lighting_inputs(settings.lighting));
-    // Sky pixels are cleared only in the layers that are written out: shading reads none there.
-    render_gbuffer(ctx.scene, ctx.camera, settings, layers, gbuffer, counters, &ctx.workspace, aovs);
+    ctx.geometry.render(settings.sample_x, settings.sample_y, gbuffer, counters);
   }
   LightGrid grid;
   {
@@ -148,7 +147,10 @@ void render_sample(const RenderContext &ctx, const RenderSettings &settings, Lay
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
                     std::unique_ptr<RayScene> *bvh) {
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
-  const std::vector<SamplePosition> samples = sample_pattern(settings.spp);
+  // One sample: where the settings put it (the pixel centre unless a caller moved it).
+  const std::vector<SamplePosition> samples = settings.spp == 1
+                                                  ? std::vector<SamplePosition>{{settings.sample_x, settings.sample_y}}
+                                                  : sample_pattern(settings.spp);
   tbb::task_arena arena(std::max(threads, 1));
   RenderOutput out;
   out.sampling = sampling_description(settings.spp, settings.filter);
@@ -161,12 +163,22 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     std::unique_ptr<RayScene> local;
     GeometryWorkspace workspace;
     ForwardPassWorkspace forward;
+    SampleSpan span{256, 256, -1, -1};
+    for (const SamplePosition &p : samples)
+      span = {std::min(span.x0, p.x), std::min(span.y0, p.y), std::max(span.x1, p.x), std::max(span.y1, p.y)};
+    std::optional<SampledGeometryPass> geometry;
+    {
+      StageTimer timer(stats, "geometry");
+      // Sky pixels are cleared only in the layers that are written out: shading reads none there.
+      const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
+      geometry.emplace(scene, out.camera, settings, layers, settings.aovs, span, workspace);
+    }
     const RenderContext ctx{
         scene,     settings, stats, bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene),
-        workspace, forward};
+        *geometry, forward};
     std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
-      render_sample(ctx, settings, settings.aovs, out.gbuffer, out.beauty, layers);
+      render_sample(ctx, settings, out.gbuffer, out.beauty, layers);
       return;
     }
     // Every sample renders into the output's G-buffer and image, the first sample last: its
@@ -178,7 +190,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       RenderSettings at = settings;
       at.sample_x = samples[s].x;
       at.sample_y = samples[s].y;
-      render_sample(ctx, at, settings.aovs, out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
+      render_sample(ctx, at, out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
       StageTimer timer(stats, "resolve");
       accumulator.add(out.beauty, samples[s]);
     }
