@@ -64,7 +64,9 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
   std::vector<float> &alpha = work.alpha;
   ShadedImage &shaded = work.shaded;
   for (uint32_t k = 0; k < fragments.max_count(); ++k) {
-    fragments.resolve_layer(k, layer, alpha, counters.geometry);
+    GeometryCounters resolved; // the pass's setup counters again, and this layer's resolve
+    fragments.resolve_layer(k, layer, alpha, resolved);
+    counters.geometry.nonfinite_replaced += resolved.nonfinite_replaced;
     const LightGrid grid = cull_lights(layer, camera, lights, settings.lighting);
     LightingCounters lighting;
     shade(scene, layer, camera, lights, grid, shadows, settings.lighting, shaded, lighting);
