@@ -298,6 +298,22 @@ public:
     collect_counters(tile_counters, counters);
   }
 
+  // Selects, transforms, clips, snaps and bins the pass's triangles (once per pass).
+  void prepare() {
+    const auto start = std::chrono::steady_clock::now();
+    select_instances();
+    transform_vertices();
+    make_chunks();
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, chunks_.size(), 1),
+        [&](const tbb::blocked_range<size_t> &r) {
+          for (size_t c = r.begin(); c != r.end(); ++c)
+            setup_chunk(chunks_[c]);
+        },
+        tbb::simple_partitioner());
+    counters_.setup_ns = elapsed_ns(start);
+  }
+
   int tiles_x() const { return view_.tiles_x; }
   int tile_size() const { return view_.tile; }
 
@@ -324,24 +340,6 @@ private:
 
   float clear_depth() const { return camera_.reversed_z ? 0.0f : 1.0f; }
 
-  // Selects, transforms, clips, snaps and bins the pass's triangles (once per pass).
-public:
-  void prepare() {
-    const auto start = std::chrono::steady_clock::now();
-    select_instances();
-    transform_vertices();
-    make_chunks();
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, chunks_.size(), 1),
-        [&](const tbb::blocked_range<size_t> &r) {
-          for (size_t c = r.begin(); c != r.end(); ++c)
-            setup_chunk(chunks_[c]);
-        },
-        tbb::simple_partitioner());
-    counters_.setup_ns = elapsed_ns(start);
-  }
-
-private:
   static void accumulate(GeometryCounters &a, const GeometryCounters &b) {
     a.triangles_backface += b.triangles_backface;
     a.triangles_outside += b.triangles_outside;
