@@ -259,15 +259,9 @@ public:
     prepare();
     tiles.resize(size_t(view_.tile_count()));
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
-    const uint64_t limit = settings.max_fragment_bytes / sizeof(Fragment);
-    std::atomic<uint64_t> total{0};
+    FragmentBudget budget{settings.max_fragment_bytes / sizeof(Fragment), settings.max_fragment_bytes};
     for_each_tile_parallel([&](int t) {
-      TileFragments &tile = tiles[size_t(t)];
-      collect_tile_fragments(t, opaque_depth, settings, tile, tile_counters[size_t(t)]);
-      if (total.fetch_add(tile.fragments.size()) + tile.fragments.size() > limit)
-        throw Error("transparency", "the transparent fragments of this render need more than the " +
-                                        std::to_string(settings.max_fragment_bytes >> 20) +
-                                        " MiB allowed (--fragment-memory); raise it, or lower the image size");
+      collect_tile_fragments(t, opaque_depth, settings, budget, tiles[size_t(t)], tile_counters[size_t(t)]);
     });
     collect_counters(tile_counters, counters);
   }
@@ -650,8 +644,24 @@ private:
     resolve_tile(rect, depth.data(), winner.data(), visited, gb, nullptr, counters);
   }
 
+  // The fragments of all tiles, counted while they are made (a block at a time), so that no tile
+  // allocates much past the limit before it is checked.
+  struct FragmentBudget {
+    uint64_t limit;
+    uint64_t bytes;
+    std::atomic<uint64_t> used{0};
+    static constexpr uint64_t kBlock = 1 << 16;
+
+    void take(uint64_t count) {
+      if (used.fetch_add(count) + count > limit)
+        throw Error("transparency", "the transparent fragments of this render need more than the " +
+                                        std::to_string(bytes >> 20) +
+                                        " MiB allowed (--fragment-memory); raise it, or lower the image size");
+    }
+  };
+
   void collect_tile_fragments(int tile, const std::vector<float> &opaque_depth, const TransparencySettings &settings,
-                              TileFragments &out, GeometryCounters &counters) const {
+                              FragmentBudget &budget, TileFragments &out, GeometryCounters &counters) const {
     const auto start = std::chrono::steady_clock::now();
     const TileRect rect = tile_rect(tile);
     const bool reversed = camera_.reversed_z;
@@ -660,8 +670,11 @@ private:
     rasterize_tile(tile, rect, out.visited,
                    [&](size_t local, int px, int py, float z, const TriangleRecord &, const Chunk &, uint32_t ref) {
                      const float opaque = opaque_depth[size_t(py) * size_t(view_.width) + size_t(px)];
-                     if (reversed ? z > opaque : z < opaque) out.fragments.push_back({uint32_t(local), z, ref});
+                     if (!(reversed ? z > opaque : z < opaque)) return;
+                     out.fragments.push_back({uint32_t(local), z, ref});
+                     if (out.fragments.size() % FragmentBudget::kBlock == 0) budget.take(FragmentBudget::kBlock);
                    });
+    budget.take(out.fragments.size() % FragmentBudget::kBlock);
     // Compositing order, first composited first: the farthest fragment (or the object drawn
     // first); the stable sort keeps submission order among equals.
     auto farther = [reversed](float a, float b) { return reversed ? a < b : a > b; };

@@ -182,8 +182,11 @@ TEST(Transparency, SameBytesForAnyThreadCount) {
 
 TEST(Transparency, FragmentMemoryLimitIsAClearError) {
   RenderSettings settings = emission_only();
-  settings.transparency.max_fragment_bytes = 1000; // fewer than 3 * W * H fragments
+  constexpr uint64_t kFragmentBytes = 12, kFragments = 3 * W * H;
+  settings.transparency.max_fragment_bytes = kFragments * kFragmentBytes; // exactly enough
   RenderStats stats;
+  EXPECT_NO_THROW(render(stacked_quads({0, 1, 2}), settings, stats));
+  settings.transparency.max_fragment_bytes = kFragments * kFragmentBytes - 1; // one fragment short
   try {
     render(stacked_quads({0, 1, 2}), settings, stats);
     FAIL() << "no error";
