@@ -31,10 +31,10 @@ struct RenderOutput {
 
 // Runs the pipeline with settings.threads worker threads; adds timings and counters to stats.
 // With settings.spp > 1 the pipeline runs once per sample position (sample_pattern; triangle setup
-// and binning once for all) and the beauty is the filtered resolve; the G-buffer and the lights/layers counts are those of the first
-// sample, and the counters are summed over the samples.
-// With `bvh`, the shadow stage uses *bvh when it holds one (built for this same scene) and leaves
-// the one it builds there, so that renders of one scene from several cameras build it once.
+// and binning once for all) and the beauty is the filtered resolve; the G-buffer and the lights/layers counts are those
+// of the first sample, and the counters are summed over the samples. With `bvh`, the shadow stage uses *bvh when it
+// holds one (built for this same scene) and leaves the one it builds there, so that renders of one scene from several
+// cameras build it once.
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
                     std::unique_ptr<RayScene> *bvh = nullptr);
 
