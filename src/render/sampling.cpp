@@ -85,12 +85,12 @@ std::vector<SamplePosition> sample_pattern(int spp) {
 }
 
 std::string sampling_description(int spp, PixelFilter filter) {
-  const char *pattern = spp == 1 ? "the pixel centre" : spp <= 16 ? "Direct3D 11 standard pattern" : "stratified";
+  if (spp == 1) return "1 sample, the pixel centre";
+  const char *pattern = spp <= 16 ? "Direct3D 11 standard pattern" : "stratified";
   const char *name = filter == PixelFilter::Box        ? "box filter over the pixel"
                      : filter == PixelFilter::Gaussian ? "Gaussian filter (sigma 0.5, radius 1.5 px)"
                                                        : "Blackman-Harris filter (radius 2 px)";
-  return std::to_string(spp) + (spp == 1 ? " sample, " : " samples, ") + pattern + (spp == 1 ? "" : ", ") +
-         (spp == 1 ? "" : name);
+  return std::to_string(spp) + " samples, " + pattern + ", " + name;
 }
 
 float filter_radius(PixelFilter filter) {

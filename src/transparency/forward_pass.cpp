@@ -11,7 +11,6 @@ namespace {
 
 void accumulate(LightingCounters &sum, const LightingCounters &layer) {
   sum.lights_total = layer.lights_total;
-  sum.lights_per_tile_max = std::max(sum.lights_per_tile_max, layer.lights_per_tile_max);
   sum.pixels_shaded += layer.pixels_shaded;
   sum.pixel_light_evaluations += layer.pixel_light_evaluations;
   sum.nonfinite_replaced += layer.nonfinite_replaced;
