@@ -13,6 +13,21 @@ option(DSR_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DSR_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 # x86-64-v3 (AVX2, FMA, BMI2) runs on every machine dsr targets; SIMD beyond it is dispatched at run time.
 set(DSR_ARCH_FLAGS "-march=x86-64-v3" CACHE STRING "Architecture baseline flags")
+# Sanitizers for every target, e.g. -DDSR_SANITIZE=address,undefined (tools/sanitize.sh runs the suite so).
+set(DSR_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+# libFuzzer targets in fuzz/ (clang only; tools/fuzz.sh builds and runs them).
+option(DSR_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+if(DSR_SANITIZE)
+  # Undefined behaviour stops the program, so that a test or fuzz run fails on it.
+  add_compile_options(-fsanitize=${DSR_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${DSR_SANITIZE})
+endif()
+if(DSR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DSR_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 include(GNUInstallDirs)
 
@@ -32,6 +47,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
 endif()
 
 add_library(dsr
+  src/limits/limits.cpp
   src/scene/load_gltf.cpp
   src/scene/accessor.cpp
   src/scene/image_decode.cpp
@@ -105,4 +121,7 @@ if(DSR_BUILD_TESTS)
 endif()
 if(DSR_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(DSR_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -10,3 +10,8 @@ dsr_bench(geometry_pass_bench)
 dsr_bench(shading_bench)
 dsr_bench(shadow_bench)
 dsr_bench(transparency_bench)
+
+# Not a Google Benchmark program: a driver that times a grid of settings and measures their error.
+add_executable(time_vs_error time_vs_error.cpp)
+target_link_libraries(time_vs_error PRIVATE dsr dsr_scene_gen dsr_build_options CLI11::CLI11 PkgConfig::OpenImageIO TBB::tbb)
+target_compile_definitions(time_vs_error PRIVATE DSR_DEFAULT_SCENES_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes")

@@ -16,8 +16,9 @@ struct CompareOptions {
   std::optional<double> max_abs, max_rel, rmse;         // tolerances
   std::optional<double> allow_pixels;                   // pixels allowed over max_abs / max_rel ...
   bool allow_pixels_percent = false;                    // ... as a share of compared pixels (%)
-  bool ignore_edges = false; // leave out pixels whose REF id.inst / id.prim changes in the 3x3
-  double rel_floor = 1e-3;   // relative error = |test - ref| / max(|ref|, rel_floor)
+  bool ignore_edges = false;               // leave out pixels whose REF id.inst / id.prim changes in the 3x3
+  double rel_floor = 1e-3;                 // relative error = |test - ref| / max(|ref|, rel_floor)
+  uint64_t max_memory = uint64_t(8) << 30; // --max-memory: for both images' pixels, checked before reading them
 };
 
 // Error statistics of one channel, or of a layer (its channels together), over the compared

@@ -10,6 +10,8 @@
 #include <string_view>
 #include <vector>
 
+#include <glm/glm.hpp>
+
 namespace dsr {
 
 enum class Layer : uint8_t {
@@ -108,5 +110,27 @@ template <typename T> void size_plane(std::vector<T> &plane, size_t n) {
 
 // What a float plane holds where nothing is hit: infinity for Z, 0 elsewhere.
 float clear_value(Layer layer);
+
+// How a G-buffer stores what the lighting stage reads, as a GPU's G-buffer formats would. dsr's
+// planes stay float32 whatever the choice (every layer is exported as it is): the choices make the
+// values what those formats would give, so that the error they cost is measured, not dsr's speed.
+enum class NormalEncoding : uint8_t {
+  Float32,     // the shading normal as three floats
+  Octahedral16 // as two 16-bit snorm octahedral coordinates (RG16_SNORM), decoded when written
+};
+enum class PositionSource : uint8_t {
+  Stored,   // the interpolated world position
+  FromDepth // rebuilt from the pixel's sample position and window depth (float32 D32 depth)
+};
+struct GBufferFormat {
+  NormalEncoding normals = NormalEncoding::Float32;
+  PositionSource position = PositionSource::Stored;
+};
+
+// Octahedral mapping of a unit vector (Cigolle et al. 2014, "A Survey of Efficient Representations
+// for Independent Unit Vectors", JCGT 3(2)) quantized to snorm16: round(clamp(u, -1, 1) * 32767).
+std::array<int16_t, 2> oct_encode_snorm16(const glm::vec3 &n);
+// The unit vector of two snorm16 octahedral coordinates.
+glm::vec3 oct_decode_snorm16(const std::array<int16_t, 2> &q);
 
 } // namespace dsr

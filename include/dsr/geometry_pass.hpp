@@ -29,6 +29,9 @@ struct GeometryCounters {
   uint64_t samples_alpha_discarded = 0;   // alpha MASK
   uint64_t blend_primitives_deferred = 0; // alpha BLEND instances, left for the forward pass
   uint64_t nonfinite_replaced = 0;
+  // Shading normals of zero length (zero NORMAL or TANGENT data, a normal map that cancels the
+  // normal) or not finite, replaced by the geometric normal.
+  uint64_t normals_replaced = 0;
   uint64_t transparent_fragments = 0;         // BLEND samples in front of the opaque depth, kept
   uint64_t transparent_fragments_dropped = 0; // beyond the k nearest (TransparencyMode::KLayers)
   // Where the time goes: wall time of vertex transform + triangle setup + binning, and the sums

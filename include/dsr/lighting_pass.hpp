@@ -15,15 +15,21 @@
 
 namespace dsr {
 
+// Float: the Highway kernel (src/lighting/shade_kernel.cpp); Double: evaluate_light<double> of
+// shading.hpp for every sample and light, the reference the kernel is measured against.
+enum class ShadingPrecision : uint8_t { Float, Double };
+
 struct LightingSettings {
   MaterialMix mix = MaterialMix::Specification;
+  ShadingPrecision precision = ShadingPrecision::Float;
   glm::vec3 ambient{0.0f};   // uniform radiance, times occlusion, times the diffuse albedo
   bool tiled_culling = true; // false: every light shades every pixel
   int tile = 16;             // culling tile, pixels per side
   // A light without `range` is culled beyond the distance where its illuminance
   // intensity * max(color) / d^2 falls below this (lux). The radiance it drops at a pixel is at
   // most f * threshold * NoL <= f * threshold, f the BRDF value there (albedo / pi for a diffuse
-  // surface); with every range finite, culling drops nothing.
+  // surface); with every range finite, culling drops nothing. 0: no cut-off (range-less lights
+  // reach everywhere).
   float light_threshold = 1e-4f;
   bool shadows = true;        // ray-traced shadows (Embree); false: every light is unoccluded
   bool shadow_packets = true; // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)

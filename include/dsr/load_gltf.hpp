@@ -6,12 +6,14 @@
 #include <string>
 #include <vector>
 
+#include "dsr/limits.hpp"
 #include "dsr/scene.hpp"
 
 namespace dsr {
 
 struct LoadOptions {
   std::optional<int> scene; // glTF scene index; default: the file's `scene`, else 0
+  MemoryLimits limits;      // what the scene may decode to; passing it is an error, checked before allocating
 };
 
 // Extensions dsr implements; a file that requires any other is refused.

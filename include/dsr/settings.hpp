@@ -10,6 +10,7 @@
 #include "dsr/gbuffer.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/lights.hpp"
+#include "dsr/limits.hpp"
 
 namespace dsr {
 
@@ -52,11 +53,15 @@ struct RenderSettings {
   std::optional<std::vector<Light>> lights_file; // lights from --lights, in world space
   LightsMode lights_mode = LightsMode::Add;
   TransparencySettings transparency;
+  GBufferFormat gbuffer_format; // --gbuffer-normals, --gbuffer-position
   int spp = 1; // samples per pixel: 1 (the pixel centre), 2, 4, 8, 16 (Direct3D patterns), 64, 256, 1024
   PixelFilter filter = PixelFilter::Box;
   // Where the geometry pass samples each pixel, in 1/256 pixel from its top-left corner; render()
   // sets it for each sample of a multi-sample render.
   int sample_x = 128, sample_y = 128;
+  // --max-memory: the image planes and the per-triangle memory of a render (render() estimates
+  // them before allocating; fragment lists have their own limit, transparency.max_fragment_bytes).
+  uint64_t max_memory = MemoryLimits{}.max_memory;
 };
 
 } // namespace dsr

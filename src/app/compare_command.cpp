@@ -17,10 +17,12 @@ struct CompareArgs {
   std::string test, ref, channels, allow_pixels, report_file, heatmap_file;
   std::vector<std::string> map;
   CompareOptions options;
+  uint64_t max_memory_mib = CompareOptions{}.max_memory >> 20;
 };
 
 int run_compare(CompareArgs args) {
   CompareOptions &o = args.options;
+  o.max_memory = args.max_memory_mib << 20;
   std::istringstream list(args.channels);
   for (std::string name; std::getline(list, name, ',');)
     if (!name.empty()) o.channels.push_back(name);
@@ -68,6 +70,8 @@ std::function<int()> add_compare_command(CLI::App &cli) {
   cmd->add_flag("--ignore-edges", args->options.ignore_edges,
                 "leave out pixels whose REF id.inst/id.prim changes in their 3x3 neighbourhood");
   cmd->add_option("--report", args->report_file, "write every metric as JSON");
+  cmd->add_option("--max-memory", args->max_memory_mib, "MiB for the pixels of both images (default 8192)")
+      ->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
   cmd->add_option("--heatmap", args->heatmap_file, "write the per-pixel error: .png (viridis, with legend) or .exr");
   return [args] { return run_compare(*args); };
 }

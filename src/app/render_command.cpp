@@ -102,11 +102,9 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     SceneCache &c = cache ? *cache : local;
     if (!c.loaded || c.file != args.scene_file || c.scene != args.scene) {
       StageTimer timer(stats, "load");
-      LoadOptions load;
-      load.scene = args.scene;
       c.bvh.reset(); // it refers to the scene it was built for
       c.loaded.reset();
-      c.loaded = std::make_unique<Scene>(load_gltf(args.scene_file, load));
+      c.loaded = std::make_unique<Scene>(load_gltf(args.scene_file, load_options(args)));
       c.file = args.scene_file;
       c.scene = args.scene;
     } else {
@@ -126,8 +124,14 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     exr.scene_file = args.scene_file;
     exr.settings_json = settings_json(args, settings);
     exr.inputs_hash = inputs_hash(args, settings, &c);
+    std::ostringstream threshold;
+    threshold << settings.lighting.light_threshold;
     exr.beauty_note =
-        std::string("lit: ") + (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") + " BRDF, " +
+        std::string(args.ground_truth ? "ground truth (--ground-truth), " : "") +
+        "lit: " + (settings.lighting.precision == ShadingPrecision::Double ? "double" : "float") + " shading, " +
+        (settings.lighting.light_threshold > 0.0f ? "light cut-off " + threshold.str() + " lux"
+                                                  : std::string("no light cut-off")) +
+        ", " + (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") + " BRDF, " +
         std::to_string(out.lights.lights.size()) + " light(s), " +
         (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
         (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "") +

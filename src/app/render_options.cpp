@@ -109,7 +109,26 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.transparency.shadows =
       a.transparent_shadows == "transmittance" ? TransparentShadows::Transmittance : TransparentShadows::Opaque;
   s.transparency.max_fragment_bytes = a.fragment_memory_mib << 20;
+  s.max_memory = a.max_memory_mib << 20;
+  s.lighting.precision = a.precision == "double" ? ShadingPrecision::Double : ShadingPrecision::Float;
+  s.gbuffer_format.normals = a.gbuffer_normals == "oct16" ? NormalEncoding::Octahedral16 : NormalEncoding::Float32;
+  s.gbuffer_format.position = a.gbuffer_position == "depth" ? PositionSource::FromDepth : PositionSource::Stored;
+  if (a.ground_truth) { // the command line refuses it with any of these (add_sampling_options)
+    s.spp = 64;
+    s.filter = PixelFilter::Box;
+    s.lighting.precision = ShadingPrecision::Double;
+    s.lighting.light_threshold = 0.0f;
+    s.lighting.shadows = true;
+  }
   return s;
+}
+
+LoadOptions load_options(const RenderArgs &a) {
+  LoadOptions load;
+  load.scene = a.scene;
+  load.limits.max_memory = a.max_memory_mib << 20;
+  load.limits.max_expansion = a.max_expansion;
+  return load;
 }
 
 std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
@@ -134,10 +153,14 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["brdf"] = a.brdf;
   j["culling"] = a.culling;
   j["shadows"] = a.shadows;
-  j["light_threshold"] = a.light_threshold;
+  j["light_threshold"] = s.lighting.light_threshold;
+  j["precision"] = s.lighting.precision == ShadingPrecision::Double ? "double" : "float";
+  j["ground_truth"] = a.ground_truth;
+  j["gbuffer_normals"] = a.gbuffer_normals;
+  j["gbuffer_position"] = a.gbuffer_position;
   j["ambient"] = a.ambient;
   j["spp"] = s.spp;
-  j["filter"] = a.filter;
+  j["filter"] = s.filter == PixelFilter::Box ? "box" : a.filter;
   j["transparency"] = a.transparency;
   j["transparent_shadows"] = a.transparent_shadows;
   if (!a.lights_file.empty()) {
@@ -163,6 +186,12 @@ void add_view_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--threads", args->threads, "worker threads (default: all)")->check(CLI::Range(0, 1024));
   cmd->add_option("--raster-tile", args->raster_tile, "rasterizer bin tile in pixels (default 32)")
       ->check(CLI::Range(4, 256));
+  cmd->add_option("--max-memory", args->max_memory_mib,
+                  "MiB that loading the scene, and the image planes and triangles of a render, may use (default 8192)")
+      ->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
+  cmd->add_option("--max-expansion", args->max_expansion,
+                  "bytes the scene may decode to per byte of its files, plus 64 MiB (default 1024)")
+      ->check(CLI::Range(uint64_t(1), uint64_t(1) << 40));
 }
 
 void add_sampling_options(CLI::App *cmd, RenderArgs *args) {
@@ -179,6 +208,10 @@ void add_sampling_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--fragment-memory", args->fragment_memory_mib,
                   "MiB for the transparent fragment lists of one sample pass (default 4096)")
       ->check(CLI::Range(uint64_t(1), uint64_t(1) << 24));
+  // --ground-truth sets these itself (add_lighting_options adds it, before this).
+  if (CLI::Option *truth = cmd->get_option_no_throw("--ground-truth"))
+    for (const char *name : {"--spp", "--filter", "--precision", "--light-threshold", "--shadows"})
+      truth->excludes(cmd->get_option(name));
 }
 
 void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
@@ -195,8 +228,20 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--shadows", args->shadows, "raytraced (Embree occlusion rays) or none (default raytraced)")
       ->check(CLI::IsMember({"raytraced", "none"}));
   cmd->add_option("--light-threshold", args->light_threshold,
-                  "illuminance (lux) below which a light without range is culled (default 1e-4)")
-      ->check(CLI::PositiveNumber);
+                  "illuminance (lux) below which a light without range is culled; 0: never (default 1e-4)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--precision", args->precision,
+                  "shading arithmetic: float (the vectorized kernel) or double (the reference) (default float)")
+      ->check(CLI::IsMember({"float", "double"}));
+  cmd->add_flag("--ground-truth", args->ground_truth,
+                "the reference for measuring fast settings: --precision double --light-threshold 0 --shadows "
+                "raytraced --spp 64 --filter box");
+  cmd->add_option("--gbuffer-normals", args->gbuffer_normals,
+                  "normals as a GPU G-buffer stores them: float32 or oct16 (2x16-bit octahedral) (default float32)")
+      ->check(CLI::IsMember({"float32", "oct16"}));
+  cmd->add_option("--gbuffer-position", args->gbuffer_position,
+                  "world position: stored (interpolated) or depth (rebuilt from the depth buffer) (default stored)")
+      ->check(CLI::IsMember({"stored", "depth"}));
 }
 
 } // namespace dsr::app

@@ -6,6 +6,7 @@
 #include <ostream>
 #include <string>
 
+#include "dsr/load_gltf.hpp"
 #include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
@@ -30,9 +31,12 @@ struct RenderArgs {
   std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled",
                            shadows = "raytraced";
   float light_threshold = 1e-4f;
+  std::string precision = "float", gbuffer_normals = "float32", gbuffer_position = "stored";
+  bool ground_truth = false;
   int spp = 1;
   std::string filter = "box", transparency = "exact", transparent_shadows = "opaque";
   uint64_t fragment_memory_mib = 4096;
+  uint64_t max_memory_mib = MemoryLimits{}.max_memory >> 20, max_expansion = MemoryLimits{}.max_expansion;
   bool half = false;
   std::string stats_file, png_file;
 };
@@ -69,6 +73,8 @@ std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, 
 
 // Throws dsr::Error for malformed values (names the option).
 RenderSettings to_settings(const RenderArgs &args);
+// The scene index and the memory limits for loading args.scene_file.
+LoadOptions load_options(const RenderArgs &args);
 // The settings as recorded in an EXR header (dsr:settings).
 std::string settings_json(const RenderArgs &args, const RenderSettings &settings);
 

@@ -23,9 +23,7 @@ struct ValidateArgs {
 
 int run_validate(const ValidateArgs &args) {
   const RenderSettings settings = to_settings(args.render);
-  LoadOptions load;
-  load.scene = args.render.scene;
-  const Scene scene = load_gltf(args.render.scene_file, load);
+  const Scene scene = load_gltf(args.render.scene_file, load_options(args.render));
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
   ValidationReport report;
   arena.execute([&] {

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dsr/error.hpp"
+#include "dsr/limits.hpp"
 #include "output/atomic_file.hpp"
 
 namespace dsr {
@@ -31,11 +32,19 @@ struct Image {
   }
 };
 
-Image read_image(const std::filesystem::path &file) {
+Image read_image(const std::filesystem::path &file, MemoryBudget &budget) {
   auto in = OIIO::ImageInput::open(file.string());
   if (!in) throw Error(file.string(), "cannot read: " + OIIO::geterror());
   Image img;
   img.spec = in->spec();
+  if (img.spec.width <= 0 || img.spec.height <= 0 || img.spec.nchannels <= 0)
+    throw Error(file.string(), "has no pixels (" + std::to_string(img.spec.width) + "x" +
+                                   std::to_string(img.spec.height) + ", " + std::to_string(img.spec.nchannels) +
+                                   " channels)");
+  budget.charge(uint64_t(img.spec.width) * uint64_t(img.spec.height) * uint64_t(img.spec.nchannels) * sizeof(float),
+                file.string(),
+                "a " + std::to_string(img.spec.width) + "x" + std::to_string(img.spec.height) + " image of " +
+                    std::to_string(img.spec.nchannels) + " channels");
   img.pixels.resize(size_t(img.spec.width) * size_t(img.spec.height) * size_t(img.spec.nchannels));
   if (!in->read_image(0, 0, 0, img.spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data()))
     throw Error(file.string(), "cannot read pixels: " + in->geterror());
@@ -108,7 +117,8 @@ nlohmann::ordered_json stats_json(const ErrorStats &s) {
 
 CompareReport compare_images(const std::filesystem::path &test_file, const std::filesystem::path &ref_file,
                              const CompareOptions &o) {
-  const Image test = read_image(test_file), ref = read_image(ref_file);
+  MemoryBudget budget(o.max_memory, "--max-memory " + format_bytes(o.max_memory));
+  const Image test = read_image(test_file, budget), ref = read_image(ref_file, budget);
   if (test.spec.width != ref.spec.width || test.spec.height != ref.spec.height)
     throw Error(test_file.string(), "is " + std::to_string(test.spec.width) + "x" + std::to_string(test.spec.height) +
                                         ", " + ref_file.string() + " is " + std::to_string(ref.spec.width) + "x" +

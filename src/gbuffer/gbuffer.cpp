@@ -1,5 +1,7 @@
 #include "dsr/gbuffer.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -83,5 +85,34 @@ void advise_huge_pages(void *data, size_t bytes) {
 }
 
 float clear_value(Layer layer) { return layer == Layer::Z ? std::numeric_limits<float>::infinity() : 0.0f; }
+
+} // namespace dsr
+
+namespace dsr {
+
+namespace {
+float sign_not_zero(float v) { return v >= 0.0f ? 1.0f : -1.0f; }
+int16_t snorm16(float v) { return int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767.0f)); }
+} // namespace
+
+std::array<int16_t, 2> oct_encode_snorm16(const glm::vec3 &n) {
+  const float l1 = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
+  if (!(l1 > 0.0f) || !std::isfinite(l1)) return {0, 0}; // no direction: +Z
+  glm::vec2 p = glm::vec2(n) / l1;
+  if (n.z < 0.0f)
+    p = glm::vec2((1.0f - std::abs(p.y)) * sign_not_zero(p.x), (1.0f - std::abs(p.x)) * sign_not_zero(p.y));
+  return {snorm16(p.x), snorm16(p.y)};
+}
+
+glm::vec3 oct_decode_snorm16(const std::array<int16_t, 2> &q) {
+  const glm::vec2 p(std::max(q[0] / 32767.0f, -1.0f), std::max(q[1] / 32767.0f, -1.0f));
+  glm::vec3 n(p, 1.0f - std::abs(p.x) - std::abs(p.y));
+  if (n.z < 0.0f) {
+    const glm::vec2 folded((1.0f - std::abs(p.y)) * sign_not_zero(p.x), (1.0f - std::abs(p.x)) * sign_not_zero(p.y));
+    n.x = folded.x;
+    n.y = folded.y;
+  }
+  return glm::normalize(n);
+}
 
 } // namespace dsr

@@ -213,6 +213,7 @@ public:
               (settings.width + settings.raster_tile - 1) / settings.raster_tile,
               (settings.height + settings.raster_tile - 1) / settings.raster_tile},
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
+        camera_to_world_(glm::inverse(glm::dmat4(camera.world_to_camera))), format_(settings.gbuffer_format),
         triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)),
         clip_(work.clip), codes_(work.codes), work_(work) {
     if (settings.width <= 0 || settings.height <= 0 || settings.width > 16384 || settings.height > 16384)
@@ -345,6 +346,7 @@ private:
     a.pixels_covered += b.pixels_covered;
     a.samples_alpha_discarded += b.samples_alpha_discarded;
     a.nonfinite_replaced += b.nonfinite_replaced;
+    a.normals_replaced += b.normals_replaced;
     a.transparent_fragments += b.transparent_fragments;
     a.transparent_fragments_dropped += b.transparent_fragments_dropped;
     a.raster_ns += b.raster_ns;
@@ -768,11 +770,28 @@ private:
     s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
     s.interpolation = setup_interpolation(*s.record, chunk, sample_x_, sample_y_);
     s.textured = s.view->textured;
-    if (layers_.contains(Layer::Ng) || (layers_.contains(Layer::N) && prim.normals.empty())) {
+    if (layers_.contains(Layer::Ng) || layers_.contains(Layer::N)) {
       const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
       s.ng = safe_normalize(s.view->inst->normal_matrix * glm::cross(b - a, c - a));
       if (s.record->flags & kBackFace) s.ng = -s.ng;
     }
+  }
+
+  // The world position a careful GPU shader rebuilds from a D32 depth buffer, in float: the view
+  // depth from the window depth through the projection's z row (perspective: z_v = -P32 / (z +
+  // P22); orthographic: (z - P32) / P22), then the view ray through the pixel's sample position
+  // scaled to it, then camera to world. (A 4x4 inverse view-projection applied in float instead
+  // loses about 100 times more: its w cancels.)
+  glm::vec3 position_from_depth(int px, int py, float depth) const {
+    const glm::mat4 &m = camera_.projection;
+    const float x = 2.0f * (float(px) + float(sample_x_) / float(kSubpixel)) / float(view_.width) - 1.0f;
+    const float y = 1.0f - 2.0f * (float(py) + float(sample_y_) / float(kSubpixel)) / float(view_.height);
+    const bool perspective = camera_.type == ProjectionType::Perspective;
+    const float z_view = perspective ? -m[3][2] / (depth + m[2][2]) : (depth - m[3][2]) / m[2][2];
+    const float w = perspective ? -z_view : 1.0f;
+    const glm::vec4 view((x * w - m[2][0] * z_view - m[3][0]) / m[0][0], (y * w - m[2][1] * z_view - m[3][1]) / m[1][1],
+                         z_view, 1.0f);
+    return glm::vec3(camera_to_world_ * view);
   }
 
   // Writes the material and geometry values of the visible surface at one pixel; a layer the
@@ -794,7 +813,10 @@ private:
 
     if (layers_.contains(Layer::P) || layers_.contains(Layer::Z)) {
       const glm::vec3 p_world = glm::vec3(world * glm::vec4(blend(prim.positions, tri, ip.b), 1.0f));
-      if (layers_.contains(Layer::P)) write3(gb, Layer::P, pixel, p_world, counters);
+      if (format_.position == PositionSource::FromDepth && layers_.contains(Layer::P))
+        write3(gb, Layer::P, pixel, position_from_depth(px, py, gb.depth[pixel]), counters);
+      else if (layers_.contains(Layer::P))
+        write3(gb, Layer::P, pixel, p_world, counters);
       if (layers_.contains(Layer::Z)) {
         const float z_view = (camera_.world_to_camera * glm::vec4(p_world, 1.0f)).z;
         gb.plane(Layer::Z, 0)[pixel] = finite_or_zero(-z_view, counters);
@@ -808,6 +830,11 @@ private:
         if (flip) n = -n;
       }
       if (m.normal.present() && !prim.tangents.empty()) n = tc.normal_mapped(m, world, n);
+      if (n == glm::vec3(0.0f) && surface.ng != glm::vec3(0.0f)) { // safe_normalize's answer to no direction
+        n = surface.ng;
+        ++counters.normals_replaced;
+      }
+      if (format_.normals == NormalEncoding::Octahedral16) n = oct_decode_snorm16(oct_encode_snorm16(n));
       write3(gb, Layer::N, pixel, n, counters);
     }
     if (layers_.contains(Layer::Ng)) write3(gb, Layer::Ng, pixel, surface.ng, counters);
@@ -852,6 +879,8 @@ private:
   Viewport view_;
   GuardBand guard_;
   glm::mat4 world_to_clip_;
+  glm::mat4 camera_to_world_; // inverted in double
+  GBufferFormat format_;
   uint32_t triangles_per_chunk_;
   GeometryCounters counters_;
   std::vector<InstanceView> visible_;

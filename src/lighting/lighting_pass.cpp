@@ -152,6 +152,45 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
   }
 }
 
+// The double-precision path, on the same gathered block as the kernel: `reached` (non-null) marks
+// the pairs that contribute before shadowing, as kernel::mark_reached does; otherwise the block's
+// diffuse and specular get the sum over the list, each light times its visibility, accumulated in
+// double and rounded once. Returns the pairs whose non-finite result was replaced by 0.
+uint64_t shade_block_double(const kernel::SampleBlock &block, const std::vector<PunctualLight<double>> &lights,
+                            const uint32_t *list, size_t list_size, MaterialMix mix, const float *visibility,
+                            size_t stride, float *reached) {
+  uint64_t nonfinite = 0;
+  for (size_t i = 0; i < block.count; ++i) {
+    SurfaceSample<double> s;
+    for (int c = 0; c < 3; ++c) {
+      s.position[c] = block.position[c][i];
+      s.normal[c] = block.normal[c][i];
+      s.to_eye[c] = block.to_eye[c][i];
+      s.base_color[c] = block.base_color[c][i];
+    }
+    s.metallic = block.metallic[i];
+    s.perceptual_roughness = block.perceptual_roughness[i];
+    glm::dvec3 diffuse(0.0), specular(0.0);
+    for (size_t k = 0; k < list_size; ++k) {
+      const LightContribution<double> c = evaluate_light(s, lights[list[k]], mix);
+      if (reached) {
+        reached[k * stride + i] = c.reached ? 1.0f : 0.0f;
+        continue;
+      }
+      const double v = visibility ? double(visibility[k * stride + i]) : 1.0;
+      diffuse += c.radiance.diffuse * v;
+      specular += c.radiance.specular * v;
+      nonfinite += c.nonfinite;
+    }
+    if (reached) continue;
+    for (int c = 0; c < 3; ++c) {
+      block.diffuse[c][i] = float(diffuse[c]);
+      block.specular[c][i] = float(specular[c]);
+    }
+  }
+  return nonfinite;
+}
+
 } // namespace
 
 const char *shading_simd_target() { return kernel::shade_block_target(); }
@@ -171,10 +210,15 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   }
   out.lights.resize(settings.lights_layer ? n : 0);
 
+  const bool exact = settings.precision == ShadingPrecision::Double;
   std::vector<kernel::KernelLight> kernel_lights;
-  kernel_lights.reserve(lights.size());
-  for (const Light &l : lights)
-    kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
+  std::vector<PunctualLight<double>> double_lights;
+  for (const Light &l : lights) {
+    if (exact)
+      double_lights.push_back(to_punctual<double>(l));
+    else
+      kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
+  }
   const glm::mat4 camera_to_world = glm::inverse(camera.world_to_camera);
   const glm::vec3 eye(camera_to_world[3]);
   const glm::vec3 backward = glm::normalize(glm::vec3(camera_to_world[2]));
@@ -284,14 +328,19 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       const float *visibility = nullptr;
       if (shadows && list_size > 0) {
         float *v = scratch.visibility_for(list_size);
-        kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
+        if (exact)
+          shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
+        else
+          kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
         block_order(scratch, lit, size_t(gb.width), x0, y0, grid.tile);
         cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, scratch.order.data(), lights, list, list_size,
                          v, tc);
         visibility = v;
       }
-      tc.nonfinite +=
-          kernel::shade_block(block, kernel_lights.data(), list, list_size, settings.mix, visibility, scratch.capacity);
+      tc.nonfinite += exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, visibility,
+                                                 scratch.capacity, nullptr)
+                            : kernel::shade_block(block, kernel_lights.data(), list, list_size, settings.mix,
+                                                  visibility, scratch.capacity);
       tc.evaluations += uint64_t(lit) * list_size;
       tc.lit += lit;
       for (size_t k = 0; k < lit; ++k) {

@@ -11,10 +11,6 @@
 namespace dsr {
 namespace {
 
-// An accessor that no bufferView backs is allocated from its count alone; cap it so that a
-// hostile count cannot make dsr allocate without bound (2^28 elements is 4 GiB of vec4).
-constexpr uint64_t kMaxElementsWithoutView = uint64_t(1) << 28;
-
 int component_size(int component_type) {
   switch (component_type) {
   case TINYGLTF_COMPONENT_TYPE_BYTE:
@@ -155,10 +151,13 @@ const tinygltf::Accessor &checked_accessor(const tinygltf::Model &model, int ind
   return model.accessors[size_t(index)];
 }
 
-void check_count_without_view(const tinygltf::Accessor &acc, const std::string &where) {
-  if (acc.bufferView < 0 && acc.count > kMaxElementsWithoutView)
-    throw Error(where, "count " + std::to_string(acc.count) + " without a bufferView exceeds the limit of " +
-                           std::to_string(kMaxElementsWithoutView));
+// The decoded array is counted before it is allocated: an accessor without a bufferView (zeros,
+// perhaps with sparse values) is sized from its count alone.
+void charge_elements(MemoryBudget &budget, const tinygltf::Accessor &acc, uint64_t element_bytes,
+                     const std::string &where) {
+  const uint64_t count = acc.count;
+  const uint64_t bytes = count > UINT64_MAX / element_bytes ? UINT64_MAX : count * element_bytes;
+  budget.charge(bytes, where, std::to_string(count) + " elements");
 }
 
 std::string accessor_where(const std::string &where, int index) {
@@ -168,8 +167,8 @@ std::string accessor_where(const std::string &where, int index) {
 } // namespace
 
 std::vector<glm::vec4> read_float_accessor(const tinygltf::Model &model, int index,
-                                           std::initializer_list<int> expected_components,
-                                           const std::string &where_in) {
+                                           std::initializer_list<int> expected_components, const std::string &where_in,
+                                           MemoryBudget &budget) {
   const auto &acc = checked_accessor(model, index, where_in);
   const std::string where = accessor_where(where_in, index);
   const int csize = component_size(acc.componentType);
@@ -178,11 +177,11 @@ std::vector<glm::vec4> read_float_accessor(const tinygltf::Model &model, int ind
   if (std::find(expected_components.begin(), expected_components.end(), ncomp) == expected_components.end())
     throw Error(where, "type has " + std::to_string(ncomp) + " components, which this attribute does not allow");
   const uint64_t element_size = uint64_t(csize) * uint64_t(ncomp);
-  check_count_without_view(acc, where);
 
   ElementSpan span;
   if (acc.bufferView >= 0)
     span = checked_span(model, acc.bufferView, acc.byteOffset, acc.count, element_size, true, where);
+  charge_elements(budget, acc, sizeof(glm::vec4), where);
   std::vector<glm::vec4> out(acc.count, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
   auto decode_into = [&](glm::vec4 &dst, const unsigned char *src) {
     for (int c = 0; c < ncomp; ++c)
@@ -197,7 +196,8 @@ std::vector<glm::vec4> read_float_accessor(const tinygltf::Model &model, int ind
   return out;
 }
 
-std::vector<uint32_t> read_index_accessor(const tinygltf::Model &model, int index, const std::string &where_in) {
+std::vector<uint32_t> read_index_accessor(const tinygltf::Model &model, int index, const std::string &where_in,
+                                          MemoryBudget &budget) {
   const auto &acc = checked_accessor(model, index, where_in);
   const std::string where = accessor_where(where_in, index);
   if (acc.type != TINYGLTF_TYPE_SCALAR) throw Error(where, "indices must be SCALAR");
@@ -205,8 +205,8 @@ std::vector<uint32_t> read_index_accessor(const tinygltf::Model &model, int inde
       acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
       acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
     throw Error(where, "indices componentType " + std::to_string(acc.componentType) + " is not an unsigned integer");
-  check_count_without_view(acc, where);
   const int csize = component_size(acc.componentType);
+  charge_elements(budget, acc, sizeof(uint32_t), where);
   std::vector<uint32_t> out(acc.count, 0u);
   if (acc.bufferView >= 0) {
     const ElementSpan span =

@@ -23,7 +23,7 @@ const char *format_hint(const unsigned char *bytes, size_t size) {
 
 } // namespace
 
-DecodedImage decode_image(const unsigned char *bytes, size_t size, const std::string &where) {
+DecodedImage decode_image(const unsigned char *bytes, size_t size, const std::string &where, MemoryBudget &budget) {
   const char *hint = format_hint(bytes, size);
   if (!hint) throw Error(where, "not a PNG or JPEG image");
   OIIO::Filesystem::IOMemReader reader(bytes, size);
@@ -38,6 +38,9 @@ DecodedImage decode_image(const unsigned char *bytes, size_t size, const std::st
   if (spec.width <= 0 || spec.height <= 0 || int64_t(spec.width) * spec.height > kMaxTexels)
     throw Error(where, "image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
                            " is empty or larger than 16384x16384");
+  const uint64_t texels = uint64_t(spec.width) * uint64_t(spec.height);
+  budget.charge(texels * sizeof(glm::vec4) * 4 / 3, where,
+                "a " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " texture and its mip chain");
   const int channels = std::min(spec.nchannels, 4);
   DecodedImage out;
   out.width = spec.width;

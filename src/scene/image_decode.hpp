@@ -6,6 +6,8 @@
 
 #include <glm/glm.hpp>
 
+#include "dsr/limits.hpp"
+
 namespace dsr {
 
 struct DecodedImage {
@@ -15,6 +17,8 @@ struct DecodedImage {
 };
 
 // Decodes PNG or JPEG bytes; throws dsr::Error(where, reason) when they are not a valid image.
-DecodedImage decode_image(const unsigned char *bytes, size_t size, const std::string &where);
+// The texels and the mip chain built from them are charged to `budget` once the header gives the
+// size, before anything is decoded.
+DecodedImage decode_image(const unsigned char *bytes, size_t size, const std::string &where, MemoryBudget &budget);
 
 } // namespace dsr

@@ -140,7 +140,8 @@ double number_or(const tinygltf::Value &obj, const char *key, double fallback) {
 
 class Loader {
 public:
-  Loader(const tinygltf::Model &model, std::string file) : model_(model), file_(std::move(file)) {}
+  Loader(const tinygltf::Model &model, std::string file, MemoryBudget &budget)
+      : model_(model), file_(std::move(file)), budget_(budget) {}
 
   Scene load(const LoadOptions &options) {
     scene_.file = file_;
@@ -228,7 +229,7 @@ private:
     const auto key = std::make_pair(image, srgb);
     if (auto it = chain_of_.find(key); it != chain_of_.end()) return it->second;
     const auto &img = model_.images[size_t(image)];
-    DecodedImage decoded = decode_image(img.image.data(), img.image.size(), at("images", size_t(image)));
+    DecodedImage decoded = decode_image(img.image.data(), img.image.size(), at("images", size_t(image)), budget_);
     MipChain chain = build_mip_chain(decoded.width, decoded.height, std::move(decoded.texels), srgb, decoded.eight_bit);
     chain.image = image;
     scene_.mip_chains.push_back(std::move(chain));
@@ -313,13 +314,13 @@ private:
     const int position = attribute("POSITION");
     if (position < 0) throw Error(where, "has no POSITION attribute");
     Primitive out;
-    for (const glm::vec4 &v : read_float_accessor(model_, position, {3}, where + " POSITION"))
+    for (const glm::vec4 &v : read_float_accessor(model_, position, {3}, where + " POSITION", budget_))
       out.positions.emplace_back(v);
     const size_t vertex_count = out.positions.size();
     auto read_attribute = [&](const char *name, std::initializer_list<int> components) {
       std::vector<glm::vec4> values;
       if (int a = attribute(name); a >= 0) {
-        values = read_float_accessor(model_, a, components, where + " " + name);
+        values = read_float_accessor(model_, a, components, where + " " + name, budget_);
         if (values.size() != vertex_count)
           throw Error(where, std::string(name) + " has " + std::to_string(values.size()) + " elements, POSITION has " +
                                  std::to_string(vertex_count));
@@ -336,7 +337,7 @@ private:
 
     std::vector<uint32_t> vertices;
     if (p.indices >= 0) {
-      vertices = read_index_accessor(model_, p.indices, where + " indices");
+      vertices = read_index_accessor(model_, p.indices, where + " indices", budget_);
       for (size_t i = 0; i < vertices.size(); ++i)
         if (vertices[i] >= vertex_count)
           throw Error(where + " (accessors[" + std::to_string(p.indices) + "])",
@@ -348,6 +349,8 @@ private:
       for (size_t i = 0; i < vertex_count; ++i)
         vertices[i] = uint32_t(i);
     }
+    if (mode != TINYGLTF_MODE_TRIANGLES && vertices.size() > 2)
+      budget_.charge(uint64_t(vertices.size() - 2) * 3 * sizeof(uint32_t), where, "the strip or fan's triangle list");
     out.indices = triangle_list(vertices, mode);
     drop_nonfinite_triangles(out);
     if (p.material >= 0 && size_t(p.material) >= scene_.materials.size())
@@ -438,8 +441,12 @@ private:
     if (node.mesh >= 0) {
       if (size_t(node.mesh) >= model_.meshes.size())
         throw Error(where, "mesh " + std::to_string(node.mesh) + " does not exist");
-      for (int prim : mesh_primitives(node.mesh))
-        scene_.instances.push_back(make_instance(world, prim, node_index, scene_.primitives[size_t(prim)].bounds));
+      for (int prim : mesh_primitives(node.mesh)) {
+        const Primitive &p = scene_.primitives[size_t(prim)];
+        budget_.charge(p.indices.size() / 3 * kBytesPerInstancedTriangle, where,
+                       "an instance of " + std::to_string(p.indices.size() / 3) + " triangles");
+        scene_.instances.push_back(make_instance(world, prim, node_index, p.bounds));
+      }
     }
     if (node.camera >= 0) add_camera(node, node.camera, world, where);
     if (auto it = node.extensions.find("KHR_lights_punctual"); it != node.extensions.end())
@@ -508,6 +515,7 @@ private:
 
   const tinygltf::Model &model_;
   std::string file_;
+  MemoryBudget &budget_;
   Scene scene_;
   std::map<std::pair<int, bool>, int> chain_of_;
   std::map<int, std::vector<int>> primitives_of_mesh_;
@@ -515,9 +523,31 @@ private:
 
 } // namespace
 
+// The bytes of the scene's files: the .gltf/.glb and the external buffers and images it read.
+uint64_t input_bytes(const std::filesystem::path &file, const tinygltf::Model &model) {
+  uint64_t bytes = std::filesystem::file_size(file);
+  auto external = [](const std::string &uri) { return !uri.empty() && uri.rfind("data:", 0) != 0; };
+  for (const auto &b : model.buffers)
+    if (external(b.uri)) bytes += b.data.size();
+  for (const auto &i : model.images)
+    if (external(i.uri)) bytes += i.image.size();
+  return bytes;
+}
+
 Scene load_gltf(const std::filesystem::path &file, const LoadOptions &options) {
   const tinygltf::Model model = read_model(file);
-  return Loader(model, file.string()).load(options);
+  const MemoryLimits &limits = options.limits;
+  const uint64_t input = input_bytes(file, model);
+  const uint64_t by_expansion = input > (UINT64_MAX - kExpansionAllowance) / std::max<uint64_t>(limits.max_expansion, 1)
+                                    ? UINT64_MAX
+                                    : input * limits.max_expansion + kExpansionAllowance;
+  MemoryBudget budget =
+      by_expansion < limits.max_memory
+          ? MemoryBudget(by_expansion, "--max-expansion " + std::to_string(limits.max_expansion) + " x the " +
+                                           format_bytes(input) + " of the scene's files + " +
+                                           format_bytes(kExpansionAllowance))
+          : MemoryBudget(limits.max_memory, "--max-memory " + format_bytes(limits.max_memory));
+  return Loader(model, file.string(), budget).load(options);
 }
 
 } // namespace dsr

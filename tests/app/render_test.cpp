@@ -158,6 +158,48 @@ TEST(Cli, MultiSampleTransparentRenderRecordsHowItSampled) {
   EXPECT_GT(*std::max_element(layers.begin(), layers.end()), 0u);
 }
 
+TEST(Cli, GroundTruthSaysWhatItIsAndRefusesSettingsItFixes) {
+  const auto dir = test::temp_dir("cli_truth");
+  const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+  const auto file = dir / "truth.exr";
+  ASSERT_EQ(run("render " + scene + " -o " + file.string() + " --width 32 --height 18 --ground-truth 2>/dev/null"), 0);
+  Imf::InputFile in(file.c_str());
+  const auto *beauty = in.header().findTypedAttribute<Imf::StringAttribute>("dsr:beauty");
+  const auto *sampling = in.header().findTypedAttribute<Imf::StringAttribute>("dsr:sampling");
+  ASSERT_NE(beauty, nullptr);
+  ASSERT_NE(sampling, nullptr);
+  for (const char *part : {"ground truth", "double shading", "no light cut-off", "ray-traced shadows"})
+    EXPECT_NE(beauty->value().find(part), std::string::npos) << beauty->value();
+  EXPECT_NE(sampling->value().find("64 samples"), std::string::npos) << sampling->value();
+  EXPECT_NE(sampling->value().find("box filter over the pixel"), std::string::npos) << sampling->value();
+  for (const char *conflict : {"--spp 4", "--precision float", "--light-threshold 1e-3", "--shadows none"})
+    EXPECT_EQ(
+        run("render " + scene + " -o " + (dir / "x.exr").string() + " --ground-truth " + conflict + " 2>/dev/null"), 2)
+        << conflict;
+}
+
+TEST(Cli, MemoryLimitsRefuseBeforeAllocating) {
+  const auto dir = test::temp_dir("cli_memory");
+  const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+  const auto err = dir / "err.txt";
+  // 16384^2 pixels need ~30 GB of planes: refused at once, naming the option, nothing written.
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "x.exr").string() + " --width 16384 --height 16384 --aov all 2> " +
+                err.string()),
+            2);
+  EXPECT_NE(slurp(err).find("--max-memory 8192 MiB"), std::string::npos) << slurp(err);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+  // The same render fits when the limit allows it; a small one fails under a 1 MiB limit.
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "y.exr").string() + " --width 600 --height 600 2>/dev/null"), 0);
+  EXPECT_EQ(run("render " + scene + " -o " + (dir / "z.exr").string() +
+                " --width 600 --height 600 --max-memory 1 2>/dev/null"),
+            2);
+  // compare: two 600x600 RGBA images are 11.5 MB of float pixels.
+  const std::string pair = (dir / "y.exr").string() + " " + (dir / "y.exr").string();
+  EXPECT_EQ(run("compare " + pair + " --max-memory 12 > /dev/null 2>&1"), 0);
+  EXPECT_EQ(run("compare " + pair + " --max-memory 10 > /dev/null 2> " + err.string()), 2);
+  EXPECT_NE(slurp(err).find("--max-memory 10 MiB"), std::string::npos) << slurp(err);
+}
+
 TEST(Cli, InfoJsonHasTheCounts) {
   const auto dir = test::temp_dir("cli_info");
   const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";

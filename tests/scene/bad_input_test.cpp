@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <fstream>
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
 #include "dsr/error.hpp"
 #include "dsr/load_gltf.hpp"
 #include "scene/gltf_fixture.hpp"
@@ -90,8 +93,71 @@ TEST(BadInput, CountThatWouldNeedTerabytes) {
   // Without a bufferView the count alone would size the allocation: refused too.
   f.json["accessors"][0].erase("bufferView");
   const auto file = f.write_gltf(test::temp_dir("huge2"), "huge2");
-  expect_error(file, {"accessors[0]", "exceeds the limit"});
+  expect_error(file, {"accessors[0]", "passes the limit", "--max-expansion"});
   expect_cli_error(file);
+}
+
+// Bombs: small files that decode to far more than their size. Each is refused before the memory
+// is allocated, naming the limit, and loads once the limit is raised (so the limit, not a
+// malformation, is what refused it).
+TEST(BadInput, AccessorBombIsRefusedUnlessTheExpansionLimitAllowsIt) {
+  auto f = GltfFixture::triangle();
+  // 6M vertices of zeros (96 MB decoded) from a file of under 1 KB.
+  f.json["accessors"][0] = {{"componentType", 5126}, {"count", 6000000}, {"type", "VEC3"}};
+  f.json["meshes"][0]["primitives"][0] = {{"attributes", {{"POSITION", 0}}}};
+  const auto file = f.write_gltf(test::temp_dir("bomb_accessor"), "bomb");
+  expect_error(file, {"accessors[0]", "6000000 elements", "passes the limit", "--max-expansion 1024"});
+  expect_cli_error(file);
+  LoadOptions raised;
+  raised.limits.max_expansion = 1000000;
+  EXPECT_EQ(load_gltf(file, raised).triangle_count(), 2000000u); // degenerate, but loaded
+  raised.limits.max_memory = 50 << 20;                           // the other limit still holds
+  try {
+    load_gltf(file, raised);
+    ADD_FAILURE() << "loaded within 50 MiB";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("--max-memory 50 MiB"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BadInput, InstancingBombIsRefused) {
+  auto f = GltfFixture::triangle();
+  // One mesh of 100k triangles (1.2 MB of positions, charged) placed by 200 nodes: 20M triangles
+  // for the geometry pass, 3.8 GB at kBytesPerInstancedTriangle.
+  f.json["accessors"][0] = {{"componentType", 5126}, {"count", 300000}, {"type", "VEC3"}};
+  f.json["meshes"][0]["primitives"][0] = {{"attributes", {{"POSITION", 0}}}};
+  f.json["scenes"][0]["nodes"] = nlohmann::json::array();
+  f.json["nodes"] = nlohmann::json::array();
+  for (int i = 0; i < 200; ++i) {
+    f.json["nodes"].push_back({{"mesh", 0}});
+    f.json["scenes"][0]["nodes"].push_back(i);
+  }
+  const auto file = f.write_gltf(test::temp_dir("bomb_instances"), "bomb");
+  expect_error(file, {"nodes[", "an instance of 100000 triangles", "passes the limit"});
+  LoadOptions raised;
+  raised.limits.max_expansion = uint64_t(1) << 30;
+  EXPECT_EQ(load_gltf(file, raised).triangle_count(), 20000000u);
+}
+
+TEST(BadInput, DecompressionBombImageIsRefusedFromItsHeader) {
+  // A 4096x4096 PNG of one color: a few kB that decode to 358 MB of texels and mips.
+  const auto dir = test::temp_dir("bomb_image");
+  auto f = GltfFixture::triangle();
+  {
+    OIIO::ImageBuf flat(OIIO::ImageSpec(4096, 4096, 3, OIIO::TypeDesc::UINT8));
+    OIIO::ImageBufAlgo::fill(flat, {0.5f, 0.5f, 0.5f});
+    ASSERT_TRUE(flat.write((dir / "flat.png").string()));
+  }
+  ASSERT_LT(std::filesystem::file_size(dir / "flat.png"), uint64_t(1) << 20);
+  f.json["images"] = {{{"uri", "flat.png"}}};
+  f.json["textures"] = {{{"source", 0}}};
+  f.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+  f.json["meshes"][0]["primitives"][0]["material"] = 0;
+  const auto file = f.write_gltf(dir, "bomb");
+  expect_error(file, {"images[0]", "4096x4096 texture", "passes the limit"});
+  LoadOptions raised;
+  raised.limits.max_expansion = 1000000;
+  EXPECT_EQ(load_gltf(file, raised).mip_chains.size(), 1u);
 }
 
 TEST(BadInput, UnsupportedRequiredExtension) {

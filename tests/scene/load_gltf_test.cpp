@@ -79,14 +79,17 @@ TEST(LoadGltf, KnownSceneFacts) {
   const Scene igea = load_gltf(test::scene_file("Igea"));
   EXPECT_EQ(igea.triangle_count(), 268686u);
   // MultipleScenes: its default scene is 1; --scene 0 picks the other one.
-  const Scene s0 = load_gltf(test::scene_file("MultipleScenes"), {0});
+  LoadOptions scene0, scene7;
+  scene0.scene = 0;
+  scene7.scene = 7;
+  const Scene s0 = load_gltf(test::scene_file("MultipleScenes"), scene0);
   const Scene s1 = load_gltf(test::scene_file("MultipleScenes"));
   EXPECT_EQ(s1.scene_index, 1);
   ASSERT_EQ(s0.instances.size(), 1u);
   ASSERT_EQ(s1.instances.size(), 1u);
   EXPECT_EQ(s0.instances[0].node, 0); // each scene places its own node's mesh
   EXPECT_EQ(s1.instances[0].node, 1);
-  EXPECT_THROW(load_gltf(test::scene_file("MultipleScenes"), {7}), Error);
+  EXPECT_THROW(load_gltf(test::scene_file("MultipleScenes"), scene7), Error);
   // Textures decode through OpenImageIO into mip chains down to 1x1.
   const Scene box = load_gltf(test::scene_file("BoxTextured"));
   ASSERT_EQ(box.mip_chains.size(), 1u);

@@ -1,0 +1,323 @@
+// Run time against error: each benchmark scene rendered under a grid of fast settings, timed, and
+// compared with its ground truth (--ground-truth: double-precision shading, no light cut-off,
+// ray-traced shadows, 64 stratified samples, box filter) with dsr compare's metrics.
+//
+//   time_vs_error OUT_DIR [--quick] [--runs 5] [--width W --height H] [--scenes a,b,...]
+//
+// Writes OUT_DIR/time_vs_error.csv, .md (a table per scene, Pareto front marked) and .png (time
+// against RMSE per scene, log-log, the front in red). bench/README.md explains the results.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
+#include "bench_scenes.hpp"
+#include "dsr/compare.hpp"
+#include "dsr/output.hpp"
+#include "dsr/render.hpp"
+#include "dsr/stats.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Setting {
+  std::string name;
+  float threshold = 1e-4f;
+  bool shadows = true;
+  bool double_precision = false;
+  int spp = 1;
+  int tile = 16;
+  bool oct16 = false;
+  bool position_from_depth = false;
+};
+
+struct Point {
+  std::string scene;
+  Setting setting;
+  double wall_ms = 0, cpu_ms = 0; // medians
+  double rmse = 0, max_rel = 0, share_over = 0;
+  bool pareto = false;
+};
+
+std::string threshold_text(float t) {
+  std::ostringstream s;
+  s << t;
+  return s.str();
+}
+
+// The grid: spp x light threshold x shadows, and the other choices one at a time from the default.
+std::vector<Setting> settings_grid(bool quick) {
+  std::vector<Setting> out;
+  const std::vector<int> spps = quick ? std::vector<int>{1, 4} : std::vector<int>{1, 4, 16};
+  const std::vector<float> thresholds =
+      quick ? std::vector<float>{1e-2f, 1e-4f} : std::vector<float>{1e-2f, 1e-3f, 1e-4f, 1e-5f, 1e-6f};
+  for (int spp : spps)
+    for (float t : thresholds)
+      for (bool shadows : {true, false}) {
+        Setting s;
+        s.spp = spp;
+        s.threshold = t;
+        s.shadows = shadows;
+        s.name = "spp " + std::to_string(spp) + ", cut-off " + threshold_text(t) + (shadows ? "" : ", no shadows");
+        out.push_back(s);
+      }
+  const Setting base;
+  auto variant = [&](const std::string &name, auto change) {
+    Setting s = base;
+    change(s);
+    s.name = name;
+    out.push_back(s);
+  };
+  variant("double shading", [](Setting &s) { s.double_precision = true; });
+  variant("tile 8", [](Setting &s) { s.tile = 8; });
+  variant("tile 32", [](Setting &s) { s.tile = 32; });
+  variant("oct16 normals", [](Setting &s) { s.oct16 = true; });
+  variant("position from depth", [](Setting &s) { s.position_from_depth = true; });
+  return out;
+}
+
+dsr::RenderSettings render_settings(const std::string &scene, int width, int height) {
+  dsr::RenderSettings r;
+  r.width = width;
+  r.height = height;
+  if (scene == "atrium") r.camera.gltf_camera = "0";
+  return r;
+}
+
+// 64 point lights without range around the scene (its bounds grown by half on every side), each
+// giving 1 lux at 1/20 of the scene's diagonal: local lights, so that the cut-off matters.
+std::vector<dsr::Light> benchmark_lights(const dsr::Scene &scene) {
+  dsr::Scene grown;
+  const glm::vec3 half = 0.5f * (scene.bounds.max - scene.bounds.min);
+  grown.bounds.min = scene.bounds.min - half;
+  grown.bounds.max = scene.bounds.max + half;
+  std::vector<dsr::Light> lights = dsr::bench::point_lights(grown, 64, true);
+  const float d = glm::length(scene.bounds.max - scene.bounds.min) / 20.0f;
+  for (dsr::Light &l : lights)
+    l.intensity = d * d;
+  return lights;
+}
+
+void write_beauty(const std::filesystem::path &file, const dsr::RenderOutput &out) {
+  const dsr::ShadedImage &b = out.beauty;
+  dsr::write_exr_channels(file, b.width, b.height,
+                          {{"R", b.rgba[0].data()}, {"G", b.rgba[1].data()}, {"B", b.rgba[2].data()}});
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+void mark_pareto(std::vector<Point> &points) {
+  for (Point &p : points) {
+    p.pareto = true;
+    for (const Point &q : points)
+      if (q.scene == p.scene && &q != &p && q.wall_ms <= p.wall_ms && q.rmse <= p.rmse &&
+          (q.wall_ms < p.wall_ms || q.rmse < p.rmse))
+        p.pareto = false;
+  }
+}
+
+void write_csv(const std::filesystem::path &file, const std::vector<Point> &points, int runs) {
+  std::ofstream out(file);
+  out << "scene,setting,spp,light_threshold,shadows,precision,tile,normals,position,runs,wall_ms_median,cpu_ms_"
+         "median,rmse,max_rel,share_over_1e-3,pareto\n";
+  for (const Point &p : points) {
+    const Setting &s = p.setting;
+    out << p.scene << ",\"" << s.name << "\"," << s.spp << ',' << s.threshold << ',' << (s.shadows ? "on" : "off")
+        << ',' << (s.double_precision ? "double" : "float") << ',' << s.tile << ',' << (s.oct16 ? "oct16" : "float32")
+        << ',' << (s.position_from_depth ? "depth" : "stored") << ',' << runs << ',' << p.wall_ms << ',' << p.cpu_ms
+        << ',' << p.rmse << ',' << p.max_rel << ',' << p.share_over << ',' << (p.pareto ? 1 : 0) << '\n';
+  }
+}
+
+void write_markdown(const std::filesystem::path &file, std::vector<Point> points, int width, int height, int runs) {
+  std::ofstream out(file);
+  out << "# Run time against error\n\n"
+      << width << "x" << height << ", " << runs
+      << " timed runs per setting (median), all hardware threads; error of the beauty (R, G, B) against "
+         "`--ground-truth`. `*`: on the Pareto front of wall time and RMSE.\n";
+  std::stable_sort(points.begin(), points.end(), [](const Point &a, const Point &b) {
+    return a.scene != b.scene ? a.scene < b.scene : a.wall_ms < b.wall_ms;
+  });
+  std::string scene;
+  for (const Point &p : points) {
+    if (p.scene != scene) {
+      scene = p.scene;
+      out << "\n## " << scene << "\n\n| | setting | wall ms | CPU ms | RMSE | max rel | pixels over 1e-3 |\n"
+          << "|---|---|---:|---:|---:|---:|---:|\n";
+    }
+    char line[256];
+    std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.2f | %.3g | %.3g | %.2f%% |\n", p.pareto ? "*" : "",
+                  p.setting.name.c_str(), p.wall_ms, p.cpu_ms, p.rmse, p.max_rel, 100.0 * p.share_over);
+    out << line;
+  }
+}
+
+// One panel per scene: wall time (x) against RMSE (y), both log10, decades marked.
+void write_plot(const std::filesystem::path &file, const std::vector<Point> &points,
+                const std::vector<std::string> &scenes) {
+  const int pw = 560, ph = 420, cols = 2, rows = int(scenes.size() + 1) / 2;
+  const int left = 70, right = 20, top = 40, bottom = 50;
+  OIIO::ImageBuf img(OIIO::ImageSpec(pw * cols, ph * rows, 3, OIIO::TypeDesc::FLOAT));
+  OIIO::ImageBufAlgo::fill(img, {1.0f, 1.0f, 1.0f});
+  const char *font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+  const float black[3] = {0, 0, 0}, grey[3] = {0.6f, 0.6f, 0.6f}, light[3] = {0.9f, 0.9f, 0.9f},
+              red[3] = {0.85f, 0.1f, 0.1f};
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    const int ox = int(k % 2) * pw, oy = int(k / 2) * ph;
+    std::vector<const Point *> ps;
+    for (const Point &p : points)
+      if (p.scene == scenes[k]) ps.push_back(&p);
+    if (ps.empty()) continue;
+    double t0 = 1e30, t1 = 0, e0 = 1e30, e1 = 0;
+    for (const Point *p : ps) {
+      t0 = std::min(t0, p->wall_ms), t1 = std::max(t1, p->wall_ms);
+      e0 = std::min(e0, std::max(p->rmse, 1e-7)), e1 = std::max(e1, std::max(p->rmse, 1e-7));
+    }
+    const double lt0 = std::floor(std::log10(t0)), lt1 = std::ceil(std::log10(t1) + 1e-9);
+    const double le0 = std::floor(std::log10(e0)), le1 = std::ceil(std::log10(e1) + 1e-9);
+    const int x0 = ox + left, x1 = ox + pw - right, y0 = oy + top, y1 = oy + ph - bottom;
+    auto px = [&](double t) { return x0 + int((std::log10(t) - lt0) / std::max(lt1 - lt0, 1.0) * (x1 - x0)); };
+    auto py = [&](double e) {
+      return y1 - int((std::log10(std::max(e, 1e-7)) - le0) / std::max(le1 - le0, 1.0) * (y1 - y0));
+    };
+    for (double d = lt0; d <= lt1; d += 1) {
+      const int x = px(std::pow(10.0, d));
+      OIIO::ImageBufAlgo::render_line(img, x, y0, x, y1, light);
+      OIIO::ImageBufAlgo::render_text(img, x - 12, y1 + 18, threshold_text(float(std::pow(10.0, d))), 13, font, black);
+    }
+    for (double d = le0; d <= le1; d += 1) {
+      const int y = py(std::pow(10.0, d));
+      OIIO::ImageBufAlgo::render_line(img, x0, y, x1, y, light);
+      OIIO::ImageBufAlgo::render_text(img, ox + 8, y + 4, threshold_text(float(std::pow(10.0, d))), 13, font, black);
+    }
+    OIIO::ImageBufAlgo::render_box(img, x0, y0, x1, y1, black);
+    OIIO::ImageBufAlgo::render_text(img, x0, oy + 24, scenes[k], 18, font, black);
+    OIIO::ImageBufAlgo::render_text(img, x0 + 120, y1 + 40, "wall time per frame, ms (median)", 14, font, black);
+    OIIO::ImageBufAlgo::render_text(img, x1 - 200, oy + 24, "RMSE vs ground truth", 14, font, black);
+    std::vector<const Point *> front;
+    for (const Point *p : ps) {
+      const int x = px(p->wall_ms), y = py(p->rmse);
+      OIIO::ImageBufAlgo::render_box(img, x - 3, y - 3, x + 3, y + 3, p->pareto ? red : grey, true);
+      if (p->pareto) front.push_back(p);
+    }
+    std::sort(front.begin(), front.end(), [](const Point *a, const Point *b) { return a->wall_ms < b->wall_ms; });
+    for (size_t i = 0; i < front.size(); ++i) {
+      const int x = px(front[i]->wall_ms), y = py(front[i]->rmse);
+      if (i + 1 < front.size())
+        OIIO::ImageBufAlgo::render_line(img, x, y, px(front[i + 1]->wall_ms), py(front[i + 1]->rmse), red);
+      OIIO::ImageBufAlgo::render_text(img, x + 6, y - 4, front[i]->setting.name, 11, font, red);
+    }
+  }
+  if (!img.write(file.string())) throw std::runtime_error(file.string() + ": " + img.geterror());
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  CLI::App app("dsr run time against error: fast settings measured against --ground-truth");
+  std::string out_dir, scene_list = "atrium,Igea,DamagedHelmet,MetalRoughSpheresNoTextures";
+  bool quick = false;
+  int runs = 5, width = 0, height = 0;
+  app.add_option("out", out_dir, "folder for time_vs_error.csv, .md and .png")->required();
+  app.add_flag("--quick", quick, "a smaller grid at 128x72 (under 2 minutes)");
+  app.add_option("--runs", runs, "timed runs per setting; the median is reported (default 5)")
+      ->check(CLI::Range(1, 100));
+  app.add_option("--width", width, "image width (default 320, 128 with --quick)");
+  app.add_option("--height", height, "image height (default 180, 72 with --quick)");
+  app.add_option("--scenes", scene_list, "comma-separated benchmark scenes");
+  CLI11_PARSE(app, argc, argv);
+  if (width == 0) width = quick ? 128 : 320;
+  if (height == 0) height = quick ? 72 : 180;
+  std::vector<std::string> scenes;
+  std::istringstream list(scene_list);
+  for (std::string s; std::getline(list, s, ',');)
+    if (!s.empty()) scenes.push_back(s);
+
+  const std::filesystem::path out = out_dir, images = out / "images";
+  std::filesystem::create_directories(images);
+  const std::vector<Setting> grid = settings_grid(quick);
+  std::vector<Point> points;
+  std::vector<std::string> rendered;
+  const auto start = Clock::now();
+  try {
+    for (const std::string &name : scenes) {
+      const auto file = dsr::bench::scene_file(name);
+      if (!file) {
+        std::cerr << "time_vs_error: " << name << " not found under " << dsr::bench::scenes_dir()
+                  << " (set DSR_SCENES); skipped\n";
+        continue;
+      }
+      const dsr::Scene scene = dsr::load_gltf(*file);
+      std::unique_ptr<dsr::RayScene> bvh; // built by the first render, reused: a per-scene cost, not per frame
+      dsr::RenderSettings truth = render_settings(name, width, height);
+      truth.lights_file = benchmark_lights(scene);
+      truth.spp = 64;
+      truth.lighting.precision = dsr::ShadingPrecision::Double;
+      truth.lighting.light_threshold = 0.0f;
+      dsr::RenderStats stats;
+      const auto truth_file = images / (name + "_ground_truth.exr");
+      write_beauty(truth_file, dsr::render(scene, truth, stats, &bvh));
+      std::cerr << name << ": ground truth in " << std::chrono::duration<double>(Clock::now() - start).count()
+                << " s since start\n";
+      for (size_t k = 0; k < grid.size(); ++k) {
+        const Setting &s = grid[k];
+        dsr::RenderSettings r = render_settings(name, width, height);
+        r.lights_file = truth.lights_file;
+        r.spp = s.spp;
+        r.lighting.light_threshold = s.threshold;
+        r.lighting.shadows = s.shadows;
+        r.lighting.precision = s.double_precision ? dsr::ShadingPrecision::Double : dsr::ShadingPrecision::Float;
+        r.lighting.tile = s.tile;
+        r.gbuffer_format.normals = s.oct16 ? dsr::NormalEncoding::Octahedral16 : dsr::NormalEncoding::Float32;
+        r.gbuffer_format.position =
+            s.position_from_depth ? dsr::PositionSource::FromDepth : dsr::PositionSource::Stored;
+        const auto test_file = images / (name + "_" + std::to_string(k) + ".exr");
+        write_beauty(test_file, dsr::render(scene, r, stats, &bvh)); // also the warm-up run
+        std::vector<double> wall, cpu;
+        for (int i = 0; i < runs; ++i) {
+          dsr::RenderStats run_stats;
+          const double cpu0 = dsr::process_cpu_ms();
+          const auto t0 = Clock::now();
+          dsr::render(scene, r, run_stats, &bvh);
+          wall.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          cpu.push_back(dsr::process_cpu_ms() - cpu0);
+        }
+        dsr::CompareOptions compare;
+        compare.max_rel = 1e-3;
+        const dsr::CompareReport report = dsr::compare_images(test_file, truth_file, compare);
+        Point p{name, s, median(wall), median(cpu)};
+        for (const dsr::ErrorStats &e : report.layers) { // the beauty's R, G, B together
+          p.rmse = e.rmse;
+          p.max_rel = e.max_rel;
+        }
+        p.share_over = report.pixels_compared ? double(report.pixels_over) / double(report.pixels_compared) : 0.0;
+        points.push_back(p);
+      }
+      rendered.push_back(name);
+    }
+  } catch (const std::exception &e) {
+    std::cerr << "time_vs_error: " << e.what() << '\n';
+    return 2;
+  }
+  mark_pareto(points);
+  write_csv(out / "time_vs_error.csv", points, runs);
+  write_markdown(out / "time_vs_error.md", points, width, height, runs);
+  write_plot(out / "time_vs_error.png", points, rendered);
+  std::cerr << "time_vs_error: " << points.size() << " points in "
+            << std::chrono::duration<double>(Clock::now() - start).count() << " s; wrote " << out / "time_vs_error.*"
+            << '\n';
+  return 0;
+}

@@ -1,0 +1,15 @@
+# libFuzzer targets (DSR_FUZZ=ON, clang). tools/fuzz.sh builds them with ASan and UBSan, makes the
+# seed corpus from ../shared/scenes and runs a timed campaign; fuzz/regression/ holds every input
+# that once failed, replayed by tools/fuzz.sh --regression.
+function(dsr_fuzz_target name)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE dsr dsr_build_options)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+dsr_fuzz_target(fuzz_gltf fuzz_gltf.cpp)
+dsr_fuzz_target(fuzz_exr fuzz_exr.cpp)
+
+add_executable(pack_glb pack_glb.cpp)
+target_link_libraries(pack_glb PRIVATE dsr_build_options nlohmann_json::nlohmann_json)
