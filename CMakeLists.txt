@@ -79,6 +79,10 @@ target_include_directories(dsr PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(dsr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(dsr PRIVATE DSR_VERSION="${PROJECT_VERSION}")
+if(DSR_SANITIZE)
+  # A sanitized static library needs the sanitizer runtime wherever it is linked, installed copies too.
+  target_link_options(dsr INTERFACE -fsanitize=${DSR_SANITIZE})
+endif()
 target_link_libraries(dsr
   PUBLIC glm::glm
   PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy embree OpenEXR::OpenEXR PkgConfig::OpenImageIO

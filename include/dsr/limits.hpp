@@ -19,6 +19,10 @@ struct MemoryLimits {
 };
 
 constexpr uint64_t kExpansionAllowance = uint64_t(64) << 20;
+// An image file (EXR for dsr compare) decodes to at most this many float bytes per byte of the
+// file, plus kExpansionAllowance: deflate compresses by at most about 1032:1, and a half stored
+// in 2 bytes is read as a 4-byte float. A header that claims more is not a complete image.
+constexpr uint64_t kMaxImageExpansion = 4096;
 // What the geometry pass allocates per instanced triangle (its setup record, the binned copy, and
 // clip-space vertices), an upper estimate used by the limits above.
 constexpr uint64_t kBytesPerInstancedTriangle = 192;

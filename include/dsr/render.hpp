@@ -38,4 +38,10 @@ struct RenderOutput {
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
                     std::unique_ptr<RayScene> *bvh = nullptr);
 
+// Estimates what a render of `scene` with `settings` allocates that grows with the image or the
+// scene (G-buffer planes, images, accumulator, per-triangle memory), plus `extra_per_pixel` bytes
+// per pixel a caller adds, and throws dsr::Error naming --max-memory when it passes
+// settings.max_memory. render() calls it before allocating.
+void check_render_memory(const Scene &scene, const RenderSettings &settings, uint64_t extra_per_pixel = 0);
+
 } // namespace dsr

@@ -61,7 +61,7 @@ int run_info(const InfoArgs &args) {
   const Scene scene = load_gltf(args.scene_file, load);
   const SceneInfo info = describe_scene(scene);
   if (args.json) {
-    std::cout << to_json(info, scene).dump(2) << '\n';
+    std::cout << to_json(info, scene).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     return 0;
   }
   std::cout << scene.file << " (scene " << scene.scene_index << " of " << info.scenes << ")\n"

@@ -167,7 +167,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
     j["lights"] = a.lights_file;
     j["lights_mode"] = a.lights_mode;
   }
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void add_view_options(CLI::App *cmd, RenderArgs *args) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <map>
@@ -32,7 +33,41 @@ struct Image {
   }
 };
 
+// OpenEXR allocates each header attribute at the size its header declares before reading it:
+// a 4 kB file that declares a 2 GB attribute makes it allocate 2 GB. The headers are walked here
+// first (OpenEXR file layout: magic, version, then per part attributes "name\0type\0" + int32
+// size + value up to an empty name) and a size beyond the end of the file is refused.
+void check_exr_headers(const std::filesystem::path &file) {
+  std::ifstream in(file, std::ios::binary);
+  const uint64_t file_size = std::filesystem::file_size(file);
+  uint32_t magic = 0, version = 0;
+  in.read(reinterpret_cast<char *>(&magic), 4).read(reinterpret_cast<char *>(&version), 4);
+  if (!in || magic != 20000630u) return; // not OpenEXR: OpenImageIO says what it is
+  const bool multipart = version & 0x1000;
+  auto read_name = [&](std::string &name) {
+    name.clear();
+    for (char c; in.get(c) && c != '\0';)
+      if (name.size() < 256) name.push_back(c);
+    return bool(in);
+  };
+  for (std::string name, type;;) {
+    if (!read_name(name)) return; // truncated: OpenEXR reports it
+    if (name.empty()) {
+      if (!multipart || in.peek() == 0) return; // end of the (last) header
+      continue;
+    }
+    int32_t size = 0;
+    if (!read_name(type) || !in.read(reinterpret_cast<char *>(&size), 4)) return;
+    const uint64_t at = uint64_t(in.tellg());
+    if (size < 0 || uint64_t(size) > file_size - std::min(at, file_size))
+      throw Error(file.string(), "header attribute '" + name + "' declares " + std::to_string(size) +
+                                     " bytes, more than the file holds after it");
+    in.seekg(size, std::ios::cur);
+  }
+}
+
 Image read_image(const std::filesystem::path &file, MemoryBudget &budget) {
+  check_exr_headers(file);
   auto in = OIIO::ImageInput::open(file.string());
   if (!in) throw Error(file.string(), "cannot read: " + OIIO::geterror());
   Image img;
@@ -41,10 +76,15 @@ Image read_image(const std::filesystem::path &file, MemoryBudget &budget) {
     throw Error(file.string(), "has no pixels (" + std::to_string(img.spec.width) + "x" +
                                    std::to_string(img.spec.height) + ", " + std::to_string(img.spec.nchannels) +
                                    " channels)");
-  budget.charge(uint64_t(img.spec.width) * uint64_t(img.spec.height) * uint64_t(img.spec.nchannels) * sizeof(float),
-                file.string(),
-                "a " + std::to_string(img.spec.width) + "x" + std::to_string(img.spec.height) + " image of " +
-                    std::to_string(img.spec.nchannels) + " channels");
+  const uint64_t bytes =
+      uint64_t(img.spec.width) * uint64_t(img.spec.height) * uint64_t(img.spec.nchannels) * sizeof(float);
+  const std::string what = "a " + std::to_string(img.spec.width) + "x" + std::to_string(img.spec.height) +
+                           " image of " + std::to_string(img.spec.nchannels) + " channels";
+  const uint64_t file_bytes = std::filesystem::file_size(file);
+  if (bytes > file_bytes * kMaxImageExpansion + kExpansionAllowance)
+    throw Error(file.string(), what + " cannot come from a file of " + format_bytes(file_bytes) +
+                                   ": the header claims more pixels than the file can hold");
+  budget.charge(bytes, file.string(), what);
   img.pixels.resize(size_t(img.spec.width) * size_t(img.spec.height) * size_t(img.spec.nchannels));
   if (!in->read_image(0, 0, 0, img.spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data()))
     throw Error(file.string(), "cannot read pixels: " + in->geterror());
@@ -249,7 +289,8 @@ std::string CompareReport::to_json() const {
   j["layers"] = nlohmann::ordered_json::array();
   for (const ErrorStats &s : layers)
     j["layers"].push_back(stats_json(s));
-  return j.dump(2);
+  // Channel names, file names and glTF names need not be UTF-8: invalid bytes become U+FFFD.
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string CompareReport::summary() const {

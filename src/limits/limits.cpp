@@ -13,8 +13,9 @@ std::string format_bytes(uint64_t bytes) {
 
 void MemoryBudget::charge(uint64_t bytes, const std::string &where, const std::string &what) {
   if (bytes > limit_ - std::min(used_, limit_))
-    throw Error(where, what + " needs " + format_bytes(bytes) + ", which with the " + format_bytes(used_) +
-                           " already allocated passes the limit of " + format_bytes(limit_) + " (" + limit_name_ + ")");
+    throw Error(where, what + " needs " + format_bytes(bytes) + ", which" +
+                           (used_ ? " with the " + format_bytes(used_) + " already allocated" : std::string()) +
+                           " passes the limit of " + format_bytes(limit_) + " (" + limit_name_ + ")");
   used_ += bytes;
 }
 

@@ -42,7 +42,8 @@ std::string RenderStats::to_json() const {
   j["run"] = nlohmann::ordered_json::object();
   for (const auto &[name, v] : run)
     j["run"][name] = v;
-  return j.dump(2);
+  // Channel names, file names and glTF names need not be UTF-8: invalid bytes become U+FFFD.
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void write_stats_json(const std::filesystem::path &file, const RenderStats &stats) {

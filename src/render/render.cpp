@@ -143,11 +143,13 @@ void render_sample(const RenderContext &ctx, const RenderSettings &settings, GBu
   stats.measures["geometry_resolve_thread_ms"] += double(counters.resolve_ns) * 1e-6;
 }
 
-// What a render allocates that grows with the image or the scene: the G-buffer's planes, the
-// shaded image and its optional layers, the multi-sample accumulator, the forward pass's second
-// G-buffer and image, the geometry pass's per-triangle memory and the BVH's.
-uint64_t estimate_render_bytes(const Scene &scene, const RenderSettings &settings, const LayerSet &layers,
-                               bool transparency) {
+} // namespace
+
+// The G-buffer's planes, the shaded image and its optional layers, the multi-sample accumulator,
+// the forward pass's second G-buffer and image, the geometry pass's per-triangle memory and the BVH's.
+void check_render_memory(const Scene &scene, const RenderSettings &settings, uint64_t extra_per_pixel) {
+  const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
+  const bool transparency = has_transparency(scene);
   uint64_t per_pixel = 4 + 12; // depth, ids
   for (size_t l = 0; l < kLayerCount; ++l)
     if (layers.contains(Layer(l)) && Layer(l) != Layer::Z && Layer(l) != Layer::Id)
@@ -158,10 +160,11 @@ uint64_t estimate_render_bytes(const Scene &scene, const RenderSettings &setting
   const uint64_t triangles = scene.triangle_count();
   const uint64_t per_triangle = kBytesPerInstancedTriangle * (settings.lighting.shadows ? 2 : 1);
   const uint64_t pixels = uint64_t(std::max(settings.width, 0)) * uint64_t(std::max(settings.height, 0));
-  return pixels * per_pixel + triangles * per_triangle;
+  MemoryBudget(settings.max_memory, "--max-memory " + format_bytes(settings.max_memory))
+      .charge(pixels * (per_pixel + extra_per_pixel) + triangles * per_triangle, scene.file,
+              "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " image of " +
+                  std::to_string(triangles) + " triangles");
 }
-
-} // namespace
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
                     std::unique_ptr<RayScene> *bvh) {
@@ -190,10 +193,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       StageTimer timer(stats, "geometry");
       // Sky pixels are cleared only in the layers that are written out: shading reads none there.
       const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
-      MemoryBudget(settings.max_memory, "--max-memory " + format_bytes(settings.max_memory))
-          .charge(estimate_render_bytes(scene, settings, layers, has_transparency(scene)), scene.file,
-                  "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " render of " +
-                      std::to_string(scene.triangle_count()) + " triangles");
+      check_render_memory(scene, settings);
       geometry.emplace(scene, out.camera, settings, layers, settings.aovs, span, workspace);
     }
     const RenderContext ctx{

@@ -11,6 +11,7 @@
 #include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/lights.hpp"
+#include "dsr/render.hpp"
 #include "dsr/stats.hpp"
 #include "texture/surface_textures.hpp"
 
@@ -53,6 +54,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   report.width = W;
   report.height = H;
   const size_t n = size_t(W) * size_t(H);
+  check_render_memory(scene, settings, 2 * 4 + 4 * 12 + 3 * 4); // and RayBuffer's planes
   const Camera camera = make_camera(scene, settings.camera, W, H);
 
   // Timed: the layers the rays below also make (ids, depth, P, Ng, N), on a second frame with the
@@ -325,7 +327,8 @@ std::string ValidationReport::to_json() const {
   j["ray_cpu_ms"] = ray_cpu_ms;
   j["ray_over_raster"] = raster_cpu_ms > 0.0 ? ray_cpu_ms / raster_cpu_ms : 0.0;
   j["passed"] = passed();
-  return j.dump(2);
+  // Channel names, file names and glTF names need not be UTF-8: invalid bytes become U+FFFD.
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 } // namespace dsr

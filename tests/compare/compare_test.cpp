@@ -249,3 +249,29 @@ TEST(Compare, CliExitsOneWhenAToleranceIsExceeded) {
 
 } // namespace
 } // namespace dsr
+
+namespace dsr {
+namespace {
+
+// Every input the EXR fuzzer once failed on (fuzz/regression/exr, see tools/fuzz.sh) now gives a
+// result or a dsr::Error, quickly and without a large allocation: its JSON report is written too
+// (invalid UTF-8 in a channel name once made it throw).
+TEST(Compare, FuzzRegressionInputsAreAnsweredNotCrashedOn) {
+  size_t files = 0;
+  for (const auto &entry : std::filesystem::directory_iterator(std::string(DSR_SOURCE_DIR) + "/fuzz/regression/exr")) {
+    SCOPED_TRACE(entry.path().string());
+    ++files;
+    CompareOptions options;
+    options.max_memory = uint64_t(256) << 20;
+    try {
+      const CompareReport report = compare_images(entry.path(), entry.path(), options);
+      EXPECT_FALSE(report.to_json().empty());
+    } catch (const Error &e) {
+      EXPECT_NE(std::string(e.what()).find(entry.path().filename().string()), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_GE(files, 2u);
+}
+
+} // namespace
+} // namespace dsr
