@@ -45,7 +45,7 @@ struct Point {
   std::string scene;
   Setting setting;
   double wall_ms = 0, cpu_ms = 0; // medians
-  double rmse = 0, max_rel = 0, share_over = 0;
+  double rmse = 0, mean_abs = 0, max_rel = 0, share_over = 0;
   bool pareto = false;
 };
 
@@ -119,12 +119,16 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
+// On the front: no other setting of the scene is as fast and as accurate, one of the two strictly.
+// RMSEs within 1% count as equal (settings that do the same work differ by rounding only), so a
+// setting is not on the front for being slower by the last digits of its error.
 void mark_pareto(std::vector<Point> &points) {
+  constexpr double kSameError = 0.01;
   for (Point &p : points) {
     p.pareto = true;
     for (const Point &q : points)
-      if (q.scene == p.scene && &q != &p && q.wall_ms <= p.wall_ms && q.rmse <= p.rmse &&
-          (q.wall_ms < p.wall_ms || q.rmse < p.rmse))
+      if (q.scene == p.scene && &q != &p && q.wall_ms <= p.wall_ms && q.rmse <= p.rmse * (1.0 + kSameError) &&
+          (q.wall_ms < p.wall_ms || q.rmse < p.rmse * (1.0 - kSameError)))
         p.pareto = false;
   }
 }
@@ -132,13 +136,14 @@ void mark_pareto(std::vector<Point> &points) {
 void write_csv(const std::filesystem::path &file, const std::vector<Point> &points, int runs) {
   std::ofstream out(file);
   out << "scene,setting,spp,light_threshold,shadows,precision,tile,normals,position,runs,wall_ms_median,cpu_ms_"
-         "median,rmse,max_rel,share_over_1e-3,pareto\n";
+         "median,rmse,mean_abs,max_rel,share_over_1e-3,pareto\n";
   for (const Point &p : points) {
     const Setting &s = p.setting;
     out << p.scene << ",\"" << s.name << "\"," << s.spp << ',' << s.threshold << ',' << (s.shadows ? "on" : "off")
         << ',' << (s.double_precision ? "double" : "float") << ',' << s.tile << ',' << (s.oct16 ? "oct16" : "float32")
         << ',' << (s.position_from_depth ? "depth" : "stored") << ',' << runs << ',' << p.wall_ms << ',' << p.cpu_ms
-        << ',' << p.rmse << ',' << p.max_rel << ',' << p.share_over << ',' << (p.pareto ? 1 : 0) << '\n';
+        << ',' << p.rmse << ',' << p.mean_abs << ',' << p.max_rel << ',' << p.share_over << ',' << (p.pareto ? 1 : 0)
+        << '\n';
   }
 }
 
@@ -155,12 +160,12 @@ void write_markdown(const std::filesystem::path &file, std::vector<Point> points
   for (const Point &p : points) {
     if (p.scene != scene) {
       scene = p.scene;
-      out << "\n## " << scene << "\n\n| | setting | wall ms | CPU ms | RMSE | max rel | pixels over 1e-3 |\n"
-          << "|---|---|---:|---:|---:|---:|---:|\n";
+      out << "\n## " << scene << "\n\n| | setting | wall ms | CPU ms | RMSE | mean abs | max rel | pixels over 1e-3 |\n"
+          << "|---|---|---:|---:|---:|---:|---:|---:|\n";
     }
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.2f | %.3g | %.3g | %.2f%% |\n", p.pareto ? "*" : "",
-                  p.setting.name.c_str(), p.wall_ms, p.cpu_ms, p.rmse, p.max_rel, 100.0 * p.share_over);
+    std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.2f | %.3g | %.3g | %.3g | %.2f%% |\n", p.pareto ? "*" : "",
+                  p.setting.name.c_str(), p.wall_ms, p.cpu_ms, p.rmse, p.mean_abs, p.max_rel, 100.0 * p.share_over);
     out << line;
   }
 }
@@ -301,6 +306,7 @@ int main(int argc, char **argv) {
         Point p{name, s, median(wall), median(cpu)};
         for (const dsr::ErrorStats &e : report.layers) { // the beauty's R, G, B together
           p.rmse = e.rmse;
+          p.mean_abs = e.mean_abs;
           p.max_rel = e.max_rel;
         }
         p.share_over = report.pixels_compared ? double(report.pixels_over) / double(report.pixels_compared) : 0.0;

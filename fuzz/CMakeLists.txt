@@ -1,6 +1,7 @@
 # libFuzzer targets (DSR_FUZZ=ON, clang). tools/fuzz.sh builds them with ASan and UBSan, makes the
-# seed corpus from ../shared/scenes and runs a timed campaign; fuzz/regression/ holds every input
-# that once failed, replayed by tools/fuzz.sh --regression.
+# seed corpus from ../shared/scenes and runs a timed campaign. fuzz/regression/<target>/ holds
+# every input that once failed (and, for gltf, the bombs the memory limits refuse), replayed by
+# tools/fuzz.sh --regression and, without sanitizers, by the BadInput and Compare tests.
 function(dsr_fuzz_target name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)

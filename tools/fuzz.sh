@@ -31,6 +31,7 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=
   -DDSR_SANITIZE=address,undefined -DDSR_FUZZ=ON -DDSR_BUILD_TESTS=OFF -DDSR_BUILD_BENCH=OFF > /dev/null
 cmake --build "$build" --target fuzz_gltf fuzz_exr pack_glb dsr_cli
 
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tools/lsan.supp}
 targets=(gltf exr)
 [ "$target" = all ] || targets=("$target")
 

@@ -10,5 +10,6 @@ cmake --build build-sanitize
 # Leaks are reported too; TBB's and Embree's worker threads keep their arenas until exit, which LSan
 # does not count as a leak.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tools/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 ctest --test-dir build-sanitize -j2 --output-on-failure "$@"

@@ -8,6 +8,7 @@
 
 #include "dsr/error.hpp"
 #include "dsr/load_gltf.hpp"
+#include "dsr/render.hpp"
 #include "scene/gltf_fixture.hpp"
 #include "test_util.hpp"
 
@@ -203,6 +204,33 @@ TEST(BadInput, NodeCycleIsRefused) {
   auto f = GltfFixture::triangle();
   f.json["nodes"] = {{{"mesh", 0}, {"children", {1}}}, {{"children", {0}}}};
   expect_error(f.write_gltf(test::temp_dir("cycle"), "cycle"), {"nodes[0]", "reached twice"});
+}
+
+} // namespace
+} // namespace dsr
+
+namespace dsr {
+namespace {
+
+// fuzz/regression/gltf (tools/fuzz.sh replays it under the sanitizers too): every input loads or
+// gives a dsr::Error that names the file, and what loads renders.
+TEST(BadInput, FuzzRegressionInputsAreAnsweredNotCrashedOn) {
+  size_t files = 0;
+  for (const auto &entry : std::filesystem::directory_iterator(std::string(DSR_SOURCE_DIR) + "/fuzz/regression/gltf")) {
+    SCOPED_TRACE(entry.path().string());
+    ++files;
+    try {
+      const Scene scene = load_gltf(entry.path());
+      RenderSettings settings;
+      settings.width = settings.height = 16;
+      settings.lighting.shadows = false;
+      RenderStats stats;
+      render(scene, settings, stats);
+    } catch (const Error &e) {
+      EXPECT_NE(std::string(e.what()).find(entry.path().filename().string()), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_GE(files, 3u);
 }
 
 } // namespace
