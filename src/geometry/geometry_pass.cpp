@@ -813,10 +813,10 @@ private:
 
     if (layers_.contains(Layer::P) || layers_.contains(Layer::Z)) {
       const glm::vec3 p_world = glm::vec3(world * glm::vec4(blend(prim.positions, tri, ip.b), 1.0f));
-      if (format_.position == PositionSource::FromDepth && layers_.contains(Layer::P))
-        write3(gb, Layer::P, pixel, position_from_depth(px, py, gb.depth[pixel]), counters);
-      else if (layers_.contains(Layer::P))
-        write3(gb, Layer::P, pixel, p_world, counters);
+      if (layers_.contains(Layer::P))
+        write3(gb, Layer::P, pixel,
+               format_.position == PositionSource::FromDepth ? position_from_depth(px, py, gb.depth[pixel]) : p_world,
+               counters);
       if (layers_.contains(Layer::Z)) {
         const float z_view = (camera_.world_to_camera * glm::vec4(p_world, 1.0f)).z;
         gb.plane(Layer::Z, 0)[pixel] = finite_or_zero(-z_view, counters);
