@@ -21,7 +21,8 @@ inline std::filesystem::path write_input(const uint8_t *data, size_t size, const
     return d;
   }();
   const std::filesystem::path file = dir / ("input" + extension);
-  std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char *>(data), std::streamsize(size));
+  std::ofstream(file, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char *>(data), std::streamsize(size));
   return file;
 }
 

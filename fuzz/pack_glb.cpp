@@ -81,7 +81,8 @@ int main(int argc, char **argv) {
     put_u32(out, uint32_t(bin.size()));
     put_u32(out, 0x004E4942); // "BIN"
     out.insert(out.end(), bin.begin(), bin.end());
-    std::ofstream(argv[2], std::ios::binary).write(reinterpret_cast<const char *>(out.data()), std::streamsize(out.size()));
+    std::ofstream(argv[2], std::ios::binary)
+        .write(reinterpret_cast<const char *>(out.data()), std::streamsize(out.size()));
   } catch (const std::exception &e) {
     std::fprintf(stderr, "pack_glb: %s: %s\n", argv[1], e.what());
     return 1;
