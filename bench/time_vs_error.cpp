@@ -49,7 +49,7 @@ struct Point {
   bool pareto = false;
 };
 
-std::string threshold_text(float t) {
+std::string number_text(float t) {
   std::ostringstream s;
   s << t;
   return s.str();
@@ -68,7 +68,7 @@ std::vector<Setting> settings_grid(bool quick) {
         s.spp = spp;
         s.threshold = t;
         s.shadows = shadows;
-        s.name = "spp " + std::to_string(spp) + ", cut-off " + threshold_text(t) + (shadows ? "" : ", no shadows");
+        s.name = "spp " + std::to_string(spp) + ", cut-off " + number_text(t) + (shadows ? "" : ", no shadows");
         out.push_back(s);
       }
   const Setting base;
@@ -201,12 +201,12 @@ void write_plot(const std::filesystem::path &file, const std::vector<Point> &poi
     for (double d = lt0; d <= lt1; d += 1) {
       const int x = px(std::pow(10.0, d));
       OIIO::ImageBufAlgo::render_line(img, x, y0, x, y1, light);
-      OIIO::ImageBufAlgo::render_text(img, x - 12, y1 + 18, threshold_text(float(std::pow(10.0, d))), 13, font, black);
+      OIIO::ImageBufAlgo::render_text(img, x - 12, y1 + 18, number_text(float(std::pow(10.0, d))), 13, font, black);
     }
     for (double d = le0; d <= le1; d += 1) {
       const int y = py(std::pow(10.0, d));
       OIIO::ImageBufAlgo::render_line(img, x0, y, x1, y, light);
-      OIIO::ImageBufAlgo::render_text(img, ox + 8, y + 4, threshold_text(float(std::pow(10.0, d))), 13, font, black);
+      OIIO::ImageBufAlgo::render_text(img, ox + 8, y + 4, number_text(float(std::pow(10.0, d))), 13, font, black);
     }
     OIIO::ImageBufAlgo::render_box(img, x0, y0, x1, y1, black);
     OIIO::ImageBufAlgo::render_text(img, x0, oy + 24, scenes[k], 18, font, black);

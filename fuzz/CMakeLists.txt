@@ -14,3 +14,4 @@ dsr_fuzz_target(fuzz_exr fuzz_exr.cpp)
 
 add_executable(pack_glb pack_glb.cpp)
 target_link_libraries(pack_glb PRIVATE dsr_build_options nlohmann_json::nlohmann_json)
+target_include_directories(pack_glb PRIVATE ${PROJECT_SOURCE_DIR}/tests)

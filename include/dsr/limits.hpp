@@ -35,8 +35,6 @@ public:
 
   // `bytes` about to be allocated for `what` at `where` (a file and object, as dsr::Error takes).
   void charge(uint64_t bytes, const std::string &where, const std::string &what);
-  uint64_t used() const { return used_; }
-  uint64_t limit() const { return limit_; }
 
 private:
   uint64_t limit_, used_ = 0;

@@ -780,8 +780,8 @@ private:
   // The world position a careful GPU shader rebuilds from a D32 depth buffer, in float: the view
   // depth from the window depth through the projection's z row (perspective: z_v = -P32 / (z +
   // P22); orthographic: (z - P32) / P22), then the view ray through the pixel's sample position
-  // scaled to it, then camera to world. (A 4x4 inverse view-projection applied in float instead
-  // loses about 100 times more: its w cancels.)
+  // scaled to it, then camera to world. (A 4x4 inverse view-projection applied in float instead,
+  // its w cancelling, was 7 times further off at the worst pixel of DamagedHelmet at 160x120.)
   glm::vec3 position_from_depth(int px, int py, float depth) const {
     const glm::mat4 &m = camera_.projection;
     const float x = 2.0f * (float(px) + float(sample_x_) / float(kSubpixel)) / float(view_.width) - 1.0f;
