@@ -41,6 +41,9 @@ target_compile_options(dsr_build_options INTERFACE -Wall -Wextra -ffp-contract=o
 # Highway targets below the x86-64-v3 baseline could never run, and would differ in their last bits
 # (no FMA); the lighting kernel is compiled for AVX2 and AVX-512 only.
 target_compile_definitions(dsr_build_options INTERFACE "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
+# GCC leaves small GLM operators (mat4 * vec4) out of line in the per-pixel loops, and the call
+# then stalls on store forwarding; inlining changes no result (-ffp-contract=off).
+target_compile_definitions(dsr_build_options INTERFACE GLM_FORCE_INLINE)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   # GCC 12 reports std::string concatenation as overlapping memcpy at -O3 (GCC bug 105651).
   target_compile_options(dsr_build_options INTERFACE -Wno-restrict)

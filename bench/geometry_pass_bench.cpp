@@ -1,5 +1,6 @@
 // Geometry pass benchmark: loaded scene -> filled G-buffer at 1920x1080, no file I/O, with 1 and
-// 2 threads, on Igea, MetalRoughSpheresNoTextures and the generated atrium.
+// 2 threads, on Igea, MetalRoughSpheresNoTextures, DamagedHelmet (five textures, normal-mapped) and
+// the generated atrium.
 //
 //   build/bench/geometry_pass_bench [--benchmark_filter=Igea] [--benchmark_repetitions=5]
 //
@@ -87,6 +88,11 @@ BENCHMARK_CAPTURE(BM_GeometryPass, Igea, std::string("Igea"))
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_GeometryPass, MetalRoughSpheresNoTextures, std::string("MetalRoughSpheresNoTextures"))
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GeometryPass, DamagedHelmet, std::string("DamagedHelmet"))
     ->Arg(1)
     ->Arg(2)
     ->UseRealTime()

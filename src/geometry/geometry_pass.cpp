@@ -752,7 +752,7 @@ private:
     const InstanceView *view = nullptr;
     const uint32_t *tri = nullptr;
     InterpolationSetup interpolation;
-    glm::vec3 ng{0.0f}; // facing the viewer on back faces; set when a layer needs it
+    glm::vec3 ng{0.0f}; // geometric_normal(), when the Ng layer or N of a mesh without normals needs it
     bool textured = false;
   };
 
@@ -770,11 +770,16 @@ private:
     s.tri = prim.indices.data() + 3 * size_t(s.record->triangle);
     s.interpolation = setup_interpolation(*s.record, chunk, sample_x_, sample_y_);
     s.textured = s.view->textured;
-    if (layers_.contains(Layer::Ng) || layers_.contains(Layer::N)) {
-      const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
-      s.ng = safe_normalize(s.view->inst->normal_matrix * glm::cross(b - a, c - a));
-      if (s.record->flags & kBackFace) s.ng = -s.ng;
-    }
+    // Without vertex normals N is Ng; otherwise N needs it only to replace a zero normal (rare).
+    if (layers_.contains(Layer::Ng) || (layers_.contains(Layer::N) && prim.normals.empty())) s.ng = geometric_normal(s);
+  }
+
+  // The triangle's unit normal in world space, facing the viewer on back faces.
+  glm::vec3 geometric_normal(const SurfaceSetup &s) const {
+    const Primitive &prim = *s.view->prim;
+    const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
+    const glm::vec3 ng = safe_normalize(s.view->inst->normal_matrix * glm::cross(b - a, c - a));
+    return (s.record->flags & kBackFace) ? -ng : ng;
   }
 
   // The world position a careful GPU shader rebuilds from a D32 depth buffer, in float: the view
@@ -830,9 +835,12 @@ private:
         if (flip) n = -n;
       }
       if (m.normal.present() && !prim.tangents.empty()) n = tc.normal_mapped(m, world, n);
-      if (n == glm::vec3(0.0f) && surface.ng != glm::vec3(0.0f)) { // safe_normalize's answer to no direction
-        n = surface.ng;
-        ++counters.normals_replaced;
+      if (n == glm::vec3(0.0f)) { // safe_normalize's answer to no direction
+        const glm::vec3 ng = prim.normals.empty() ? surface.ng : geometric_normal(surface);
+        if (ng != glm::vec3(0.0f)) {
+          n = ng;
+          ++counters.normals_replaced;
+        }
       }
       if (format_.normals == NormalEncoding::Octahedral16) n = oct_decode_snorm16(oct_encode_snorm16(n));
       write3(gb, Layer::N, pixel, n, counters);

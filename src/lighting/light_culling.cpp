@@ -32,18 +32,18 @@ struct LightBounds {
   float cos_outer = 0.0f, sin_outer = 0.0f;
 };
 
-bool sphere_meets_box(const glm::vec3 &c, float r, const Box &b) {
-  const glm::vec3 nearest = glm::clamp(c, b.min, b.max);
-  const glm::vec3 d = c - nearest;
-  return glm::dot(d, d) <= r * r;
-}
-
 // Cone (apex, axis, half angle, length) against a sphere (Wronski 2016, "Cull that cone!").
 bool cone_meets_sphere(const LightBounds &l, const glm::vec3 &center, float radius) {
   const glm::vec3 v = center - l.center;
   const float v2 = glm::dot(v, v), along = glm::dot(v, l.axis);
   const float closest = l.cos_outer * std::sqrt(std::max(v2 - along * along, 0.0f)) - along * l.sin_outer;
   return !(closest > radius || along > radius + l.radius || along < -radius);
+}
+
+bool sphere_meets_box(const glm::vec3 &c, float r, const Box &b) {
+  const glm::vec3 nearest = glm::clamp(c, b.min, b.max);
+  const glm::vec3 d = c - nearest;
+  return glm::dot(d, d) <= r * r;
 }
 
 } // namespace
@@ -75,22 +75,35 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
     return glm::vec3(p) / p.w;
   };
   // Each light's conservative rectangle of tiles, from its view-space bounding box projected to
-  // the screen (the whole screen when the box reaches the near plane); tile rows then list the
-  // lights that may reach them, in light order, so a tile tests only those.
+  // the screen; tile rows then list the lights that may reach them, in light order, so a tile
+  // tests only those. In perspective only the part of the box in front of the eye can reach a
+  // visible point: the box is cut at half the near distance (visible points lie beyond the near
+  // plane, up to rounding), and a light wholly behind that plane reaches no tile.
   struct TileRect {
     int x0, y0, x1, y1;
   };
   const TileRect everything{0, 0, grid.tiles_x - 1, grid.tiles_y - 1};
+  const bool perspective = camera.type == ProjectionType::Perspective;
   std::vector<std::vector<uint32_t>> row_lights(size_t(grid.tiles_y));
   std::vector<TileRect> rects(bounds.size(), everything);
   for (size_t i = 0; i < bounds.size(); ++i) {
     const LightBounds &b = bounds[i];
     TileRect &rect = rects[i];
-    if (!b.everywhere && b.center.z + b.radius < -camera.znear) {
+    if (!b.everywhere) {
+      const glm::vec3 box_min = b.center - b.radius;
+      glm::vec3 box_max = b.center + b.radius;
+      if (perspective) {
+        const float cut = -0.5f * camera.znear;
+        if (box_min.z > cut) {
+          rect = {0, 0, -1, -1};
+          continue;
+        }
+        box_max.z = std::min(box_max.z, cut);
+      }
       glm::vec2 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
       for (int corner = 0; corner < 8; ++corner) {
-        const glm::vec3 p =
-            b.center + b.radius * glm::vec3((corner & 1) ? 1 : -1, (corner & 2) ? 1 : -1, (corner & 4) ? 1 : -1);
+        const glm::vec3 p((corner & 1) ? box_max.x : box_min.x, (corner & 2) ? box_max.y : box_min.y,
+                          (corner & 4) ? box_max.z : box_min.z);
         const glm::vec4 c = camera.projection * glm::vec4(p, 1.0f);
         const glm::vec2 ndc = glm::vec2(c) / c.w;
         lo = glm::min(lo, ndc);
@@ -185,16 +198,37 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
     std::vector<std::pair<uint32_t, uint32_t>> hits; // (tile x, light)
     for (size_t ty = r.begin(); ty != r.end(); ++ty) {
       hits.clear();
+      const size_t row = ty * size_t(grid.tiles_x);
+      // The row's visible tiles, as a span and one box around theirs: a light that misses the
+      // row's box misses each of its tiles.
+      int first = grid.tiles_x, last = -1;
+      Box row_box;
+      for (int tx = 0; tx < grid.tiles_x; ++tx) {
+        const TileBox &tb = boxes[row + size_t(tx)];
+        if (!tb.visible) continue;
+        first = std::min(first, tx);
+        last = tx;
+        row_box.min = glm::min(row_box.min, tb.box.min);
+        row_box.max = glm::max(row_box.max, tb.box.max);
+      }
+      // Hits are written without a branch on the (unpredictable) test result: each is stored,
+      // and kept by advancing the count.
+      size_t count = 0;
       for (uint32_t i : row_lights[ty]) {
         const LightBounds &b = bounds[i];
-        for (int tx = rects[i].x0; tx <= rects[i].x1; ++tx) {
-          const TileBox &tb = boxes[ty * size_t(grid.tiles_x) + size_t(tx)];
-          if (!tb.visible) continue;
-          const bool reaches = b.everywhere || (sphere_meets_box(b.center, b.radius, tb.box) &&
-                                                (!b.spot || cone_meets_sphere(b, tb.center, tb.radius)));
-          if (reaches) hits.emplace_back(uint32_t(tx), i);
+        if (!b.everywhere && !sphere_meets_box(b.center, b.radius, row_box)) continue;
+        const int x0 = std::max(rects[i].x0, first), x1 = std::min(rects[i].x1, last);
+        if (x0 > x1) continue;
+        hits.resize(count + size_t(x1 - x0 + 1));
+        for (int tx = x0; tx <= x1; ++tx) {
+          const TileBox &tb = boxes[row + size_t(tx)];
+          bool reaches = tb.visible && (b.everywhere || sphere_meets_box(b.center, b.radius, tb.box));
+          if (reaches && b.spot && !b.everywhere) reaches = cone_meets_sphere(b, tb.center, tb.radius);
+          hits[count] = {uint32_t(tx), i};
+          count += reaches ? 1 : 0;
         }
       }
+      hits.resize(count);
       std::vector<uint32_t> &offsets = row_offsets[ty];
       offsets.assign(size_t(grid.tiles_x) + 1, 0);
       for (const auto &[tx, light] : hits)

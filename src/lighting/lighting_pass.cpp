@@ -1,7 +1,10 @@
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <limits>
+
+#include <x86intrin.h>
 
 #include <hwy/aligned_allocator.h>
 #include <tbb/blocked_range.h>
@@ -29,7 +32,7 @@ glm::vec3 read3(const GBuffer &gb, Layer layer, size_t i) {
 
 struct TileCounters {
   uint64_t pixels = 0, evaluations = 0, nonfinite = 0;
-  uint64_t shadow_rays = 0, shadow_rays_occluded = 0, shadow_trace_ns = 0;
+  uint64_t shadow_rays = 0, shadow_rays_occluded = 0, shadow_trace_ticks = 0;
   uint64_t lit = 0; // pixels given to the kernel (covered, not unlit)
 };
 
@@ -40,8 +43,6 @@ struct TileScratch {
   size_t capacity = 0;
   hwy::AlignedFreeUniquePtr<float[]> storage; // kRayNear + 1 planes of `capacity` floats, vector-aligned
   std::vector<uint32_t> pixel;
-  std::vector<uint32_t> order; // the samples in 4x4-block order, for shadow packets
-  std::vector<std::pair<uint32_t, uint32_t>> keyed;
   hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
   size_t visibility_lights = 0;
 
@@ -82,71 +83,71 @@ struct TileScratch {
   }
 };
 
-// The tile's `count` lit samples ordered by 4x4 pixel block (blocks row by row, pixels row by row
-// inside a block), so that 16 consecutive samples of a full block are one block.
-void block_order(TileScratch &scratch, size_t count, size_t width, int x0, int y0, int tile) {
-  const uint32_t blocks_x = uint32_t(tile + 3) / 4;
-  scratch.keyed.resize(count);
-  for (size_t k = 0; k < count; ++k) {
-    const uint32_t x = uint32_t(scratch.pixel[k] % width) - uint32_t(x0),
-                   y = uint32_t(scratch.pixel[k] / width) - uint32_t(y0);
-    scratch.keyed[k] = {((y / 4) * blocks_x + x / 4) * 16 + (y % 4) * 4 + x % 4, uint32_t(k)};
-  }
-  std::sort(scratch.keyed.begin(), scratch.keyed.end());
-  scratch.order.resize(count);
-  for (size_t k = 0; k < count; ++k)
-    scratch.order[k] = scratch.keyed[k].second;
+// Zeros one tile row of a plane. std::fill_n calls memset, whose call costs as much as the 64
+// bytes of a 16-pixel row; the loop of the default tile width compiles to one or two vector stores.
+void zero_row(float *row, size_t n) {
+  if (n == 16)
+    for (size_t k = 0; k < 16; ++k)
+      row[k] = 0.0f;
+  else
+    std::fill_n(row, n, 0.0f);
 }
 
 // Casts one occlusion ray for each sample-light pair marked in `visibility` (1: the light reaches
 // the sample before shadowing) and sets the pair's visibility (0 occluded, else the transmittance).
-// Rays of one light over the samples of a 4x4 pixel block (`order` lists the samples block by
-// block) travel together in packets of 16: their origins are close, so Embree traverses the same
-// nodes for the whole packet. The
-// origin is offset along the geometric normal (facing the viewer), the segment starts one offset
-// further and stops short of the light by the light's offset (DESIGN.md §5).
-void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count, const uint32_t *order,
+// The samples are in 4x4 pixel block order (blocks row by row, pixels row by row inside a block),
+// so a packet of 16 consecutive samples is one block when the block is fully lit: its origins are
+// close, and Embree traverses the same nodes for the whole packet. The origin is offset along the
+// geometric normal (facing the viewer), the segment starts one offset further and stops short of the
+// light by the light's offset (DESIGN.md §5). Time inside Embree is counted in time-stamp counter
+// ticks (`trace_ticks`): a steady_clock read costs 30-60 ns on the virtual machines dsr runs on, a
+// tenth of a sparse packet, the counter a quarter of that.
+void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count,
                       const std::vector<Light> &lights, const uint32_t *list, size_t list_size, float *visibility,
                       TileCounters &tc) {
   RayScene::OcclusionPacket packet;
+  const float *origin[3] = {scratch.plane(TileScratch::kRayOrigin), scratch.plane(TileScratch::kRayOrigin + 1),
+                            scratch.plane(TileScratch::kRayOrigin + 2)};
+  const float *tnear = scratch.plane(TileScratch::kRayNear);
   for (size_t k = 0; k < list_size; ++k) {
     const Light &light = lights[list[k]];
     float *v = visibility + k * scratch.capacity;
     for (size_t first = 0; first < count; first += 16) {
-      int active = 0;
-      for (size_t j = 0; j < 16; ++j) {
-        const size_t i = first + j < count ? order[first + j] : 0;
-        packet.valid[j] = first + j < count && v[i] > 0.0f ? -1 : 0;
+      // The lanes the light reaches; for a light behind the surface there are none.
+      uint32_t reached = 0;
+      for (uint32_t j = 0; j < 16; ++j)
+        reached |= uint32_t(v[first + j] > 0.0f) << j;
+      if (count - first < 16) reached &= (1u << (count - first)) - 1u; // padding lanes
+      if (reached == 0) continue;
+      for (uint32_t j = 0; j < 16; ++j) {
+        packet.valid[j] = (reached >> j & 1u) ? -1 : 0;
         if (!packet.valid[j]) continue;
-        ++active;
-        const glm::vec3 origin(scratch.plane(TileScratch::kRayOrigin)[i], scratch.plane(TileScratch::kRayOrigin + 1)[i],
-                               scratch.plane(TileScratch::kRayOrigin + 2)[i]);
+        const size_t i = first + j;
+        const glm::vec3 o(origin[0][i], origin[1][i], origin[2][i]);
         glm::vec3 dir;
         float tfar;
         if (light.type == LightType::Directional) {
           dir = -light.direction;
           tfar = std::numeric_limits<float>::infinity();
         } else {
-          dir = glm::normalize(light.position - origin);
-          tfar = glm::dot(offset_ray_origin(light.position, -dir) - origin, dir);
+          dir = glm::normalize(light.position - o);
+          tfar = glm::dot(offset_ray_origin(light.position, -dir) - o, dir);
         }
         for (int c = 0; c < 3; ++c) {
-          packet.origin[c][j] = origin[c];
+          packet.origin[c][j] = o[c];
           packet.direction[c][j] = dir[c];
         }
-        packet.tnear[j] = scratch.plane(TileScratch::kRayNear)[i];
+        packet.tnear[j] = tnear[i];
         packet.tfar[j] = tfar;
       }
-      if (active == 0) continue;
-      const auto start = std::chrono::steady_clock::now();
+      const uint64_t start = __rdtsc();
       rays.occluded(packet, packets);
-      tc.shadow_trace_ns += uint64_t(
-          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
-      tc.shadow_rays += uint64_t(active);
-      for (size_t j = 0; j < 16; ++j) {
+      tc.shadow_trace_ticks += __rdtsc() - start;
+      tc.shadow_rays += uint64_t(std::popcount(reached));
+      for (uint32_t j = 0; j < 16; ++j) {
         if (!packet.valid[j]) continue;
         if (packet.occluded[j]) ++tc.shadow_rays_occluded;
-        v[order[first + j]] = packet.occluded[j] ? 0.0f : packet.transmittance[j];
+        v[first + j] = packet.occluded[j] ? 0.0f : packet.transmittance[j];
       }
     }
   }
@@ -198,6 +199,8 @@ const char *shading_simd_target() { return kernel::shade_block_target(); }
 void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const std::vector<Light> &lights,
            const LightGrid &grid, const RayScene *shadows, const LightingSettings &settings, ShadedImage &out,
            LightingCounters &counters) {
+  const auto stage_start = std::chrono::steady_clock::now();
+  const uint64_t stage_start_ticks = __rdtsc();
   out.width = gb.width;
   out.height = gb.height;
   const size_t n = gb.pixel_count();
@@ -240,6 +243,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     for (int c = 0; c < 3; ++c)
       prefetched.push_back(gb.plane(Layer::Ng, c));
   tbb::enumerable_thread_specific<TileScratch> scratches;
+  const int block = shadows ? 4 : grid.tile;
   auto write = [&](size_t i, const glm::vec3 &diffuse, const glm::vec3 &specular, float coverage, uint32_t count) {
     for (int c = 0; c < 3; ++c) {
       out.rgba[size_t(c)][i] = diffuse[c] + specular[c];
@@ -264,10 +268,10 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
         for (int y = y0; y < y1; ++y) {
           const size_t row = size_t(y) * size_t(gb.width) + size_t(x0), n = size_t(x1 - x0);
           for (auto &plane : out.rgba)
-            std::fill_n(plane.data() + row, n, 0.0f);
+            zero_row(plane.data() + row, n);
           for (int c = 0; c < 3 && settings.split_layers; ++c) {
-            std::fill_n(out.diffuse[size_t(c)].data() + row, n, 0.0f);
-            std::fill_n(out.specular[size_t(c)].data() + row, n, 0.0f);
+            zero_row(out.diffuse[size_t(c)].data() + row, n);
+            zero_row(out.specular[size_t(c)].data() + row, n);
           }
           if (settings.lights_layer) std::fill_n(out.lights.data() + row, n, 0u);
         }
@@ -289,40 +293,44 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
             __builtin_prefetch(&plane[i], 1);
         }
       }
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-          if (!gb.covered(i)) {
-            write(i, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 0u);
-            continue;
-          }
-          ++tc.pixels;
-          const glm::vec3 base = read3(gb, Layer::Albedo, i);
-          if (any_unlit && scene.material(gb.id[2][i]).unlit) { // KHR_materials_unlit: the base color is the result
-            write(i, base, glm::vec3(0.0f), 1.0f, 0u);
-            continue;
-          }
-          const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
-          const glm::vec3 v = orthographic ? backward : glm::normalize(eye - p);
-          for (int c = 0; c < 3; ++c) {
-            scratch.plane(c)[lit] = p[c];
-            scratch.plane(3 + c)[lit] = nrm[c];
-            scratch.plane(6 + c)[lit] = v[c];
-            scratch.plane(9 + c)[lit] = base[c];
-          }
-          if (shadows) {
-            const glm::vec3 origin = offset_ray_origin(p, read3(gb, Layer::Ng, i));
-            for (int c = 0; c < 3; ++c)
-              scratch.plane(TileScratch::kRayOrigin + c)[lit] = origin[c];
-            // Hits nearer than the offset are ignored as well: they are a surface that the shaded
-            // point lies on, such as the other face of a corner (touched, not crossed).
-            scratch.plane(TileScratch::kRayNear)[lit] = glm::length(origin - p);
-          }
-          scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
-          scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
-          scratch.pixel[lit] = uint32_t(i);
-          ++lit;
-        }
+      // With shadows in 4x4 pixel block order, the order of shadow packets (cast_shadow_rays);
+      // otherwise row by row (one block), which reads each plane's rows in memory order.
+      for (int by = y0; by < y1; by += block)
+        for (int bx = x0; bx < x1; bx += block)
+          for (int y = by; y < std::min(by + block, y1); ++y)
+            for (int x = bx; x < std::min(bx + block, x1); ++x) {
+              const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
+              if (!gb.covered(i)) {
+                write(i, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 0u);
+                continue;
+              }
+              ++tc.pixels;
+              const glm::vec3 base = read3(gb, Layer::Albedo, i);
+              if (any_unlit && scene.material(gb.id[2][i]).unlit) { // KHR_materials_unlit: the base color is the result
+                write(i, base, glm::vec3(0.0f), 1.0f, 0u);
+                continue;
+              }
+              const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
+              const glm::vec3 v = orthographic ? backward : glm::normalize(eye - p);
+              for (int c = 0; c < 3; ++c) {
+                scratch.plane(c)[lit] = p[c];
+                scratch.plane(3 + c)[lit] = nrm[c];
+                scratch.plane(6 + c)[lit] = v[c];
+                scratch.plane(9 + c)[lit] = base[c];
+              }
+              if (shadows) {
+                const glm::vec3 origin = offset_ray_origin(p, read3(gb, Layer::Ng, i));
+                for (int c = 0; c < 3; ++c)
+                  scratch.plane(TileScratch::kRayOrigin + c)[lit] = origin[c];
+                // Hits nearer than the offset are ignored as well: they are a surface that the shaded
+                // point lies on, such as the other face of a corner (touched, not crossed).
+                scratch.plane(TileScratch::kRayNear)[lit] = glm::length(origin - p);
+              }
+              scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
+              scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
+              scratch.pixel[lit] = uint32_t(i);
+              ++lit;
+            }
       if (lit == 0) continue;
       const kernel::SampleBlock block = scratch.block(lit);
       const float *visibility = nullptr;
@@ -332,9 +340,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
           shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
         else
           kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-        block_order(scratch, lit, size_t(gb.width), x0, y0, grid.tile);
-        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, scratch.order.data(), lights, list, list_size,
-                         v, tc);
+        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, lights, list, list_size, v, tc);
         visibility = v;
       }
       tc.nonfinite += exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, visibility,
@@ -362,7 +368,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   });
 
   counters.lights_total = lights.size();
-  uint64_t lit_tiles = 0, listed = 0, lit_pixels = 0;
+  uint64_t lit_tiles = 0, listed = 0, lit_pixels = 0, trace_ticks = 0;
   for (size_t t = 0; t < tiles; ++t) {
     const TileCounters &tc = tile_counters[t];
     counters.pixels_shaded += tc.pixels;
@@ -371,7 +377,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     counters.shadow_rays += tc.shadow_rays;
     lit_pixels += tc.lit;
     counters.shadow_rays_occluded += tc.shadow_rays_occluded;
-    counters.shadow_trace_ns += tc.shadow_trace_ns;
+    trace_ticks += tc.shadow_trace_ticks;
     if (tc.pixels == 0) continue;
     const uint64_t size = grid.offsets[t + 1] - grid.offsets[t];
     ++lit_tiles;
@@ -379,6 +385,12 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     counters.lights_per_tile_max = std::max(counters.lights_per_tile_max, size);
   }
   counters.lights_per_tile_avg = lit_tiles ? double(listed) / double(lit_tiles) : 0.0;
+  // Ticks to nanoseconds at the rate the counter ran during this stage (x86-64 time-stamp counters
+  // tick at a constant rate).
+  const double stage_ns = double(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - stage_start).count());
+  const uint64_t stage_ticks = __rdtsc() - stage_start_ticks;
+  if (stage_ticks > 0) counters.shadow_trace_ns += uint64_t(double(trace_ticks) * stage_ns / double(stage_ticks));
   if (shadows) {
     counters.shadow_pairs_unreached = counters.pixel_light_evaluations - counters.shadow_rays;
     counters.shadow_pairs_culled = lit_pixels * lights.size() - counters.pixel_light_evaluations;

@@ -66,12 +66,18 @@ float reduce_coordinate(float u, Wrap wrap) {
   return u;
 }
 
+// Vulkan's addressing rule for a texel index. The coordinate was reduced to one period, so the
+// index lies within a period of it (at most one away): the common case needs no division.
 int wrap_index(int i, int size, Wrap wrap) {
   switch (wrap) {
-  case Wrap::Repeat: return ((i % size) + size) % size;
+  case Wrap::Repeat:
+    if (i >= 0 && i < size) return i;
+    if (i >= -size && i < 0) return i + size;
+    if (i >= size && i < 2 * size) return i - size;
+    return ((i % size) + size) % size;
   case Wrap::MirroredRepeat: {
     const int period = 2 * size;
-    const int t = ((i % period) + period) % period;
+    const int t = i >= 0 && i < period ? i : ((i % period) + period) % period;
     return t < size ? t : period - 1 - t;
   }
   case Wrap::ClampToEdge: return std::clamp(i, 0, size - 1);
@@ -79,22 +85,23 @@ int wrap_index(int i, int size, Wrap wrap) {
   return 0;
 }
 
-glm::vec4 texel(const MipLevel &level, int x, int y, const Sampler &s) {
-  x = wrap_index(x, level.width, s.wrap_s);
-  y = wrap_index(y, level.height, s.wrap_t);
+glm::vec4 texel(const MipLevel &level, int x, int y) {
   return level.texels[size_t(y) * size_t(level.width) + size_t(x)];
 }
 
 glm::vec4 sample_level(const MipLevel &level, const Sampler &s, glm::vec2 uv, bool linear) {
   const float u = reduce_coordinate(uv.x, s.wrap_s) * float(level.width);
   const float v = reduce_coordinate(uv.y, s.wrap_t) * float(level.height);
-  if (!linear) return texel(level, int(std::floor(u)), int(std::floor(v)), s);
+  if (!linear)
+    return texel(level, wrap_index(int(std::floor(u)), level.width, s.wrap_s),
+                 wrap_index(int(std::floor(v)), level.height, s.wrap_t));
   const float fu = u - 0.5f, fv = v - 0.5f;
   const float iu = std::floor(fu), iv = std::floor(fv);
   const float a = fu - iu, b = fv - iv;
-  const int x0 = int(iu), y0 = int(iv);
-  return (1.0f - a) * (1.0f - b) * texel(level, x0, y0, s) + a * (1.0f - b) * texel(level, x0 + 1, y0, s) +
-         (1.0f - a) * b * texel(level, x0, y0 + 1, s) + a * b * texel(level, x0 + 1, y0 + 1, s);
+  const int x0 = wrap_index(int(iu), level.width, s.wrap_s), x1 = wrap_index(int(iu) + 1, level.width, s.wrap_s);
+  const int y0 = wrap_index(int(iv), level.height, s.wrap_t), y1 = wrap_index(int(iv) + 1, level.height, s.wrap_t);
+  return (1.0f - a) * (1.0f - b) * texel(level, x0, y0) + a * (1.0f - b) * texel(level, x1, y0) +
+         (1.0f - a) * b * texel(level, x0, y1) + a * b * texel(level, x1, y1);
 }
 
 } // namespace
