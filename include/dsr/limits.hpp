@@ -24,8 +24,9 @@ constexpr uint64_t kExpansionAllowance = uint64_t(64) << 20;
 // in 2 bytes is read as a 4-byte float. A header that claims more is not a complete image.
 constexpr uint64_t kMaxImageExpansion = 4096;
 // What the geometry pass allocates per instanced triangle (its setup record, the binned copy, and
-// clip-space vertices), an upper estimate used by the limits above.
-constexpr uint64_t kBytesPerInstancedTriangle = 192;
+// clip-space, outcode and window data of up to three vertices; checked against the types where they
+// are defined), an upper estimate used by the limits above.
+constexpr uint64_t kBytesPerInstancedTriangle = 272;
 
 // Counts bytes against a limit; charge() throws before an allocation would pass it.
 class MemoryBudget {

@@ -34,7 +34,7 @@ struct ValidationReport {
   // otherwise, and the tolerance of N carries into the BRDF.
   double max_beauty_relative_error = 0.0, max_beauty_relative_error_textured = 0.0;
   double mean_beauty_relative_error = 0.0;
-  double raster_cpu_ms = 0.0, ray_cpu_ms = 0.0; // the two ways of making the same visibility
+  double raster_cpu_ms = 0.0, ray_cpu_ms = 0.0; // the same visibility (ids, depth, P, Ng) made both ways
   std::vector<PixelClass> classes;              // per pixel, row-major
   std::vector<float> depth_error;               // per pixel, relative (0 where not compared)
 

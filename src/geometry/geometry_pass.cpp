@@ -1,4 +1,5 @@
 #include "dsr/geometry_pass.hpp"
+#include "dsr/limits.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -91,11 +92,22 @@ struct TileFragments {
   uint32_t max_count = 0; // the longest list
 };
 
+// A vertex in window space as a triangle record holds it: position snapped to 1/256 pixel, depth, 1/w.
+struct WindowVertex {
+  int32_t x, y;
+  float z, inv_w;
+};
+
+static_assert(2 * sizeof(TriangleRecord) + 3 * (sizeof(glm::vec4) + sizeof(uint16_t) + sizeof(WindowVertex)) <=
+                  kBytesPerInstancedTriangle,
+              "the memory limits' estimate per triangle must hold what the geometry pass allocates");
+
 } // namespace
 
 struct GeometryWorkspace::Buffers {
   std::vector<glm::vec4> clip;               // clip-space position of every visible instance's vertices
   std::vector<uint16_t> codes;               // their outcodes
+  std::vector<WindowVertex> window;          // their window positions, where no clipping is needed
   std::vector<Chunk> chunks;                 // triangle records and tile bins, in submission order; a render
                                              // uses a prefix, the rest keep their memory for later renders
   std::vector<TileFragments> fragment_tiles; // the forward pass's fragment lists
@@ -215,7 +227,7 @@ public:
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
         camera_to_world_(glm::inverse(glm::dmat4(camera.world_to_camera))), format_(settings.gbuffer_format),
         triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)),
-        clip_(work.clip), codes_(work.codes), work_(work) {
+        clip_(work.clip), codes_(work.codes), window_(work.window), work_(work) {
     if (settings.width <= 0 || settings.height <= 0 || settings.width > 16384 || settings.height > 16384)
       throw Error("render settings", "image size must be within 1..16384 pixels per side");
     if (settings.raster_tile < 4 || settings.raster_tile > 256)
@@ -411,6 +423,7 @@ private:
       vertex_base_[i + 1] = vertex_base_[i] + visible_[i].prim->positions.size();
     clip_.resize(vertex_base_.back());
     codes_.resize(vertex_base_.back());
+    window_.resize(vertex_base_.back());
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, vertex_base_.back(), 4096), [&](const tbb::blocked_range<size_t> &r) {
           size_t inst =
@@ -422,6 +435,8 @@ private:
                 visible_[inst].object_to_clip * glm::vec4(visible_[inst].prim->positions[v - vertex_base_[inst]], 1.0f);
             clip_[v] = c;
             codes_[v] = outcode(c, guard_);
+            // Shared by the vertex's triangles; one that needs clipping gets new vertices instead.
+            if (!(codes_[v] & (kMustClipBits | kNonFinite))) window_[v] = to_window(c);
           }
         });
   }
@@ -466,7 +481,7 @@ private:
       }
       const uint16_t must_clip = (c0 | c1 | c2) & kMustClipBits;
       if (!must_clip) {
-        emit(chunk, iv, t, {clip_[v0], clip_[v1], clip_[v2]}, nullptr);
+        emit(chunk, iv, t, {window_[v0], window_[v1], window_[v2]}, nullptr);
         continue;
       }
       ++chunk.counters.triangles_clipped;
@@ -478,7 +493,7 @@ private:
       for (int k = 1; k + 1 < poly.count; ++k) {
         const ClipVertex &a = poly.v[0], &b = poly.v[size_t(k)], &c = poly.v[size_t(k + 1)];
         const glm::mat3 bary(a.bary, b.bary, c.bary);
-        emit(chunk, iv, t, {a.clip, b.clip, c.clip}, &bary);
+        emit(chunk, iv, t, {to_window(a.clip), to_window(b.clip), to_window(c.clip)}, &bary);
       }
     }
     // Counting sort by tile (emit() counted): each tile's list keeps submission order.
@@ -496,19 +511,26 @@ private:
         f(uint32_t(ty * view_.tiles_x + tx));
   }
 
-  // Projects, snaps, culls and bins one (possibly clipped) triangle.
-  void emit(Chunk &chunk, const InstanceView &iv, uint32_t triangle, std::array<glm::vec4, 3> clip,
+  // Projects a clip-space vertex inside the guard band and the depth range to the window, and
+  // snaps it to 1/256 pixel.
+  WindowVertex to_window(const glm::vec4 &clip) const {
+    const float half_w = 0.5f * float(view_.width), half_h = 0.5f * float(view_.height);
+    const float inv_w = 1.0f / clip.w;
+    const float wx = (clip.x * inv_w) * half_w + half_w;
+    const float wy = half_h - (clip.y * inv_w) * half_h;
+    return {int32_t(std::nearbyint(wx * float(kSubpixel))), int32_t(std::nearbyint(wy * float(kSubpixel))),
+            std::clamp(clip.z * inv_w, 0.0f, 1.0f), inv_w};
+  }
+
+  // Culls and bins one (possibly clipped) triangle.
+  void emit(Chunk &chunk, const InstanceView &iv, uint32_t triangle, const std::array<WindowVertex, 3> &v,
             const glm::mat3 *clip_bary) {
     TriangleRecord r{};
-    const float half_w = 0.5f * float(view_.width), half_h = 0.5f * float(view_.height);
     for (int k = 0; k < 3; ++k) {
-      const float inv_w = 1.0f / clip[size_t(k)].w;
-      const float wx = (clip[size_t(k)].x * inv_w) * half_w + half_w;
-      const float wy = half_h - (clip[size_t(k)].y * inv_w) * half_h;
-      r.x[k] = int32_t(std::nearbyint(wx * float(kSubpixel)));
-      r.y[k] = int32_t(std::nearbyint(wy * float(kSubpixel)));
-      r.z[k] = std::clamp(clip[size_t(k)].z * inv_w, 0.0f, 1.0f);
-      r.inv_w[k] = inv_w;
+      r.x[k] = v[size_t(k)].x;
+      r.y[k] = v[size_t(k)].y;
+      r.z[k] = v[size_t(k)].z;
+      r.inv_w[k] = v[size_t(k)].inv_w;
     }
     int64_t area = (int64_t(r.x[1]) - r.x[0]) * (int64_t(r.y[2]) - r.y[0]) -
                    (int64_t(r.y[1]) - r.y[0]) * (int64_t(r.x[2]) - r.x[0]);
@@ -897,6 +919,7 @@ private:
   std::vector<size_t> vertex_base_;
   std::vector<glm::vec4> &clip_;
   std::vector<uint16_t> &codes_;
+  std::vector<WindowVertex> &window_;
   GeometryWorkspace::Buffers &work_;
   std::span<Chunk> chunks_;                         // the workspace's chunks in use
   std::vector<std::pair<Layer, int>> sky_channels_; // float planes of sky_layers_

@@ -21,6 +21,10 @@ namespace {
 
 constexpr double kFloatEpsilon = 1.0 / 16777216.0; // 2^-24, float32's unit roundoff
 const LayerSet kComparedLayers{Layer::Z, Layer::P, Layer::N, Layer::Ng, Layer::Id};
+// What both timed passes make: which surface each pixel sees (ids), its depth, position and
+// geometric normal. N is left out of the timing: the rasterizer's is normal-mapped (texture
+// filtering), the ray's is not, so timing it would not compare two ways of doing the same work.
+const LayerSet kVisibilityLayers{Layer::Z, Layer::P, Layer::Ng, Layer::Id};
 // A vertex snapped to 1/256 pixel moves by at most 1/512 pixel in x and in y.
 constexpr double kSnapShift = 1.4142135623730951 / 512.0;
 
@@ -33,7 +37,8 @@ double angle_deg(const glm::vec3 &a, const glm::vec3 &b) {
 // The ray-traced G-buffer: what the primary ray through each pixel centre hits.
 struct RayBuffer {
   std::vector<uint32_t> instance, triangle;
-  std::vector<glm::vec3> position, ng, n, barycentrics;
+  std::vector<glm::vec3> direction, position, ng, n, barycentrics;
+  std::vector<uint8_t> back_face;          // the ray hit the triangle's back
   std::vector<float> depth;                // view depth of the hit
   std::vector<float> depth_tolerance;      // relative, from the snapping shift and float rounding
   std::vector<float> normal_tolerance_deg; // for N; negative: N not compared (normal map)
@@ -54,20 +59,20 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   report.width = W;
   report.height = H;
   const size_t n = size_t(W) * size_t(H);
-  check_render_memory(scene, settings, 2 * 4 + 4 * 12 + 3 * 4); // and RayBuffer's planes
+  check_render_memory(scene, settings, 2 * 4 + 5 * 12 + 3 * 4 + 1); // and RayBuffer's planes
   const Camera camera = make_camera(scene, settings.camera, W, H);
 
-  // Timed: the layers the rays below also make (ids, depth, P, Ng, N), on a second frame with the
-  // memory in place, as the ray pass has its buffers before it is timed. Only covered pixels are
-  // compared and shaded, so the sky needs no clearing beyond Z and the ids.
+  // Timed: the layers the timed ray pass below also makes, on a second frame with the memory in
+  // place, as the ray pass has its buffers before it is timed. Only covered pixels are compared
+  // and shaded, so the sky needs no clearing beyond Z and the ids.
   GBuffer gb;
   GeometryWorkspace workspace;
   GeometryCounters counters;
-  render_gbuffer(scene, camera, settings, kComparedLayers, gb, counters, &workspace, {});
+  render_gbuffer(scene, camera, settings, kVisibilityLayers, gb, counters, &workspace, {});
   const double raster_cpu0 = process_cpu_ms();
-  render_gbuffer(scene, camera, settings, kComparedLayers, gb, counters, &workspace, {});
+  render_gbuffer(scene, camera, settings, kVisibilityLayers, gb, counters, &workspace, {});
   report.raster_cpu_ms = process_cpu_ms() - raster_cpu0;
-  // Then with the material layers shading reads as well.
+  // Then with N and the material layers shading reads: the G-buffer that is compared.
   render_gbuffer(scene, camera, settings,
                  gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers), gb, counters,
                  &workspace, {});
@@ -88,6 +93,8 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   RayBuffer rb;
   rb.instance.assign(n, kNoHit);
   rb.triangle.assign(n, kNoHit);
+  rb.direction.assign(n, glm::vec3(0.0f));
+  rb.back_face.assign(n, 0);
   rb.position.assign(n, glm::vec3(0.0f));
   rb.ng.assign(n, glm::vec3(0.0f));
   rb.n.assign(n, glm::vec3(0.0f));
@@ -121,66 +128,76 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
           const size_t i = size_t(y) * size_t(W) + size_t(x0 + j);
           const Instance &inst = scene.instances[packet.instance[j]];
           const Primitive &prim = scene.primitives[size_t(inst.primitive)];
-          const Material &m = scene.material_of(prim);
           const uint32_t *t = prim.indices.data() + 3 * size_t(packet.triangle[j]);
-          const glm::vec3 bary(1.0f - packet.u[j] - packet.v[j], packet.u[j], packet.v[j]);
           const glm::vec3 dir(packet.direction[0][j], packet.direction[1][j], packet.direction[2][j]);
           rb.instance[i] = packet.instance[j];
           rb.triangle[i] = packet.triangle[j];
-          rb.barycentrics[i] = bary;
-          // The hit point from the ray itself; the normals with the geometry pass's formulas at the
-          // ray's barycentrics.
+          rb.barycentrics[i] = glm::vec3(1.0f - packet.u[j] - packet.v[j], packet.u[j], packet.v[j]);
+          rb.direction[i] = dir;
+          // The hit point from the ray itself; Ng with the geometry pass's formula, facing the ray.
           const glm::vec3 &p0 = prim.positions[t[0]], &p1 = prim.positions[t[1]], &p2 = prim.positions[t[2]];
           const glm::vec3 origin(packet.origin[0][j], packet.origin[1][j], packet.origin[2][j]);
           rb.position[i] = glm::vec3(glm::dvec3(origin) + double(packet.t[j]) * glm::dvec3(dir));
           rb.depth[i] = -(camera.world_to_camera * glm::vec4(rb.position[i], 1.0f)).z;
-          glm::vec3 ng = safe_normalize(inst.normal_matrix * glm::cross(p1 - p0, p2 - p0));
-          const bool back = glm::dot(ng, dir) > 0.0f;
-          if (back) ng = -ng;
-          rb.ng[i] = ng;
-          glm::vec3 vn[3] = {ng, ng, ng};
-          if (!prim.normals.empty())
-            for (int k = 0; k < 3; ++k)
-              vn[k] = safe_normalize(inst.normal_matrix * prim.normals[t[k]]) * (back ? -1.0f : 1.0f);
-          rb.n[i] =
-              prim.normals.empty()
-                  ? ng
-                  : safe_normalize(inst.normal_matrix * (bary.x * prim.normals[t[0]] + bary.y * prim.normals[t[1]] +
-                                                         bary.z * prim.normals[t[2]])) *
-                        (back ? -1.0f : 1.0f);
-          // Depth: the snapping shift moves the surface along the ray by shift * tan(angle); float32
-          // rounding of the interpolated position is relative to |P| and the eye, not to the depth.
-          const double d = double(rb.depth[i]);
-          const double cos_angle = std::max(1e-3, std::abs(double(glm::dot(ng, dir))));
-          const double tan_angle = std::sqrt(1.0 - cos_angle * cos_angle) / cos_angle;
-          const double footprint = orthographic ? pixel_size : pixel_size * d;
-          const double magnitude = double(glm::length(rb.position[i])) + double(glm::length(eye));
-          rb.depth_tolerance[i] = float((kSnapShift * footprint * tan_angle + 64.0 * kFloatEpsilon * magnitude) / d);
-          // N: the shift moves barycentrics by at most shift / (the triangle's smallest altitude in
-          // pixels); N turns by at most that times the spread of its vertex normals.
-          if (m.normal.present() && !prim.tangents.empty()) {
-            rb.normal_tolerance_deg[i] = -1.0f;
-          } else {
-            glm::dvec2 s[3];
-            bool projectable = true;
-            for (int k = 0; k < 3; ++k) {
-              const glm::vec4 c = world_to_clip * (inst.world * glm::vec4(prim.positions[t[k]], 1.0f));
-              projectable = projectable && c.w > 0.0f;
-              s[k] = glm::dvec2(c.x / c.w * 0.5 * W, c.y / c.w * 0.5 * H);
-            }
-            const double area2 =
-                std::abs((s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x));
-            const double longest =
-                std::max({glm::length(s[1] - s[0]), glm::length(s[2] - s[1]), glm::length(s[0] - s[2])});
-            const double altitude = longest > 0.0 ? area2 / longest : 0.0;
-            const double spread = std::max({angle_deg(vn[0], vn[1]), angle_deg(vn[1], vn[2]), angle_deg(vn[2], vn[0])});
-            rb.normal_tolerance_deg[i] =
-                projectable && altitude > 0.0 ? float(2.0 * spread * kSnapShift / altitude + 1e-3) : 180.0f;
-          }
+          const glm::vec3 ng = safe_normalize(inst.normal_matrix * glm::cross(p1 - p0, p2 - p0));
+          rb.back_face[i] = glm::dot(ng, dir) > 0.0f;
+          rb.ng[i] = rb.back_face[i] ? -ng : ng;
         }
       }
   });
   report.ray_cpu_ms = process_cpu_ms() - ray_cpu0;
+
+  // Not timed: N with the geometry pass's formulas at the ray's barycentrics, and the tolerances.
+  tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int> &rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x = 0; x < W; ++x) {
+        const size_t i = size_t(y) * size_t(W) + size_t(x);
+        if (rb.instance[i] == kNoHit) continue;
+        const Instance &inst = scene.instances[rb.instance[i]];
+        const Primitive &prim = scene.primitives[size_t(inst.primitive)];
+        const Material &m = scene.material_of(prim);
+        const uint32_t *t = prim.indices.data() + 3 * size_t(rb.triangle[i]);
+        const glm::vec3 &bary = rb.barycentrics[i], &ng = rb.ng[i], &dir = rb.direction[i];
+        const bool back = rb.back_face[i];
+        glm::vec3 vn[3] = {ng, ng, ng};
+        if (!prim.normals.empty())
+          for (int k = 0; k < 3; ++k)
+            vn[k] = safe_normalize(inst.normal_matrix * prim.normals[t[k]]) * (back ? -1.0f : 1.0f);
+        rb.n[i] = prim.normals.empty()
+                      ? ng
+                      : safe_normalize(inst.normal_matrix * (bary.x * prim.normals[t[0]] + bary.y * prim.normals[t[1]] +
+                                                             bary.z * prim.normals[t[2]])) *
+                            (back ? -1.0f : 1.0f);
+        // Depth: the snapping shift moves the surface along the ray by shift * tan(angle); float32
+        // rounding of the interpolated position is relative to |P| and the eye, not to the depth.
+        const double d = double(rb.depth[i]);
+        const double cos_angle = std::max(1e-3, std::abs(double(glm::dot(ng, dir))));
+        const double tan_angle = std::sqrt(1.0 - cos_angle * cos_angle) / cos_angle;
+        const double footprint = orthographic ? pixel_size : pixel_size * d;
+        const double magnitude = double(glm::length(rb.position[i])) + double(glm::length(eye));
+        rb.depth_tolerance[i] = float((kSnapShift * footprint * tan_angle + 64.0 * kFloatEpsilon * magnitude) / d);
+        // N: the shift moves barycentrics by at most shift / (the triangle's smallest altitude in
+        // pixels); N turns by at most that times the spread of its vertex normals.
+        if (m.normal.present() && !prim.tangents.empty()) {
+          rb.normal_tolerance_deg[i] = -1.0f;
+        } else {
+          glm::dvec2 s[3];
+          bool projectable = true;
+          for (int k = 0; k < 3; ++k) {
+            const glm::vec4 c = world_to_clip * (inst.world * glm::vec4(prim.positions[t[k]], 1.0f));
+            projectable = projectable && c.w > 0.0f;
+            s[k] = glm::dvec2(c.x / c.w * 0.5 * W, c.y / c.w * 0.5 * H);
+          }
+          const double area2 = std::abs((s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x));
+          const double longest =
+              std::max({glm::length(s[1] - s[0]), glm::length(s[2] - s[1]), glm::length(s[0] - s[2])});
+          const double altitude = longest > 0.0 ? area2 / longest : 0.0;
+          const double spread = std::max({angle_deg(vn[0], vn[1]), angle_deg(vn[1], vn[2]), angle_deg(vn[2], vn[0])});
+          rb.normal_tolerance_deg[i] =
+              projectable && altitude > 0.0 ? float(2.0 * spread * kSnapShift / altitude + 1e-3) : 180.0f;
+        }
+      }
+  });
 
   // The ray-traced G-buffer with the geometry pass's material formulas at the ray's barycentrics
   // (textures at level 0: a ray has no screen derivatives), shaded like the rasterized one.
