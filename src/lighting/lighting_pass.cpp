@@ -38,10 +38,12 @@ struct TileCounters {
 
 // One tile's lit samples as the kernel reads them, reused from tile to tile by each thread.
 struct TileScratch {
-  // Shadow rays: origin (3 planes, offset off the surface) and tnear, one per sample.
-  static constexpr int kInputs = 14, kOutputs = 6, kRayOrigin = kInputs + kOutputs, kRayNear = kRayOrigin + 3;
+  // Shadow rays: origin (3 planes, offset off the surface), tnear, and the geometric normal they
+  // are made from, one per sample.
+  static constexpr int kInputs = 14, kOutputs = 6, kRayOrigin = kInputs + kOutputs, kRayNear = kRayOrigin + 3,
+                       kRayNormal = kRayNear + 1, kPlanes = kRayNormal + 3;
   size_t capacity = 0;
-  hwy::AlignedFreeUniquePtr<float[]> storage; // kRayNear + 1 planes of `capacity` floats, vector-aligned
+  hwy::AlignedFreeUniquePtr<float[]> storage; // kPlanes planes of `capacity` floats, vector-aligned
   std::vector<uint32_t> pixel;
   hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
   size_t visibility_lights = 0;
@@ -76,7 +78,7 @@ struct TileScratch {
     const size_t padded = (pixels + kernel::kMaxLanes - 1) / kernel::kMaxLanes * kernel::kMaxLanes;
     if (padded <= capacity) return;
     capacity = padded;
-    const size_t floats = size_t(kRayNear + 1) * capacity;
+    const size_t floats = size_t(kPlanes) * capacity;
     storage = hwy::AllocateAligned<float>(floats);
     std::fill_n(storage.get(), floats, 0.0f); // padding lanes hold finite values
     pixel.resize(capacity);
@@ -103,14 +105,14 @@ void zero_row(float *row, size_t n) {
 // ticks (`trace_ticks`): a steady_clock read costs 30-60 ns on the virtual machines dsr runs on, a
 // tenth of a sparse packet, the counter a quarter of that.
 void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count,
-                      const std::vector<Light> &lights, const uint32_t *list, size_t list_size, float *visibility,
-                      TileCounters &tc) {
+                      const std::vector<kernel::KernelLight> &lights, const uint32_t *list, size_t list_size,
+                      float *visibility, TileCounters &tc) {
   RayScene::OcclusionPacket packet;
-  const float *origin[3] = {scratch.plane(TileScratch::kRayOrigin), scratch.plane(TileScratch::kRayOrigin + 1),
-                            scratch.plane(TileScratch::kRayOrigin + 2)};
+  const float *const origin[3] = {scratch.plane(TileScratch::kRayOrigin), scratch.plane(TileScratch::kRayOrigin + 1),
+                                  scratch.plane(TileScratch::kRayOrigin + 2)};
+  float *const direction[3] = {packet.direction[0], packet.direction[1], packet.direction[2]};
   const float *tnear = scratch.plane(TileScratch::kRayNear);
   for (size_t k = 0; k < list_size; ++k) {
-    const Light &light = lights[list[k]];
     float *v = visibility + k * scratch.capacity;
     for (size_t first = 0; first < count; first += 16) {
       // The lanes the light reaches; for a light behind the surface there are none.
@@ -119,27 +121,13 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
         reached |= uint32_t(v[first + j] > 0.0f) << j;
       if (count - first < 16) reached &= (1u << (count - first)) - 1u; // padding lanes
       if (reached == 0) continue;
-      for (uint32_t j = 0; j < 16; ++j) {
+      // All 16 lanes are made (planes are padded to 16), the unreached ones are not cast.
+      for (uint32_t j = 0; j < 16; ++j)
         packet.valid[j] = (reached >> j & 1u) ? -1 : 0;
-        if (!packet.valid[j]) continue;
-        const size_t i = first + j;
-        const glm::vec3 o(origin[0][i], origin[1][i], origin[2][i]);
-        glm::vec3 dir;
-        float tfar;
-        if (light.type == LightType::Directional) {
-          dir = -light.direction;
-          tfar = std::numeric_limits<float>::infinity();
-        } else {
-          dir = glm::normalize(light.position - o);
-          tfar = glm::dot(offset_ray_origin(light.position, -dir) - o, dir);
-        }
-        for (int c = 0; c < 3; ++c) {
-          packet.origin[c][j] = o[c];
-          packet.direction[c][j] = dir[c];
-        }
-        packet.tnear[j] = tnear[i];
-        packet.tfar[j] = tfar;
-      }
+      for (int c = 0; c < 3; ++c)
+        std::copy_n(origin[c] + first, 16, packet.origin[c]);
+      std::copy_n(tnear + first, 16, packet.tnear);
+      kernel::shadow_rays(origin, first, lights[list[k]], direction, packet.tfar);
       const uint64_t start = __rdtsc();
       rays.occluded(packet, packets);
       tc.shadow_trace_ticks += __rdtsc() - start;
@@ -216,11 +204,9 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   const bool exact = settings.precision == ShadingPrecision::Double;
   std::vector<kernel::KernelLight> kernel_lights;
   std::vector<PunctualLight<double>> double_lights;
-  for (const Light &l : lights) {
-    if (exact)
-      double_lights.push_back(to_punctual<double>(l));
-    else
-      kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
+  for (const Light &l : lights) { // the kernel's lights also make the shadow rays of either precision
+    kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
+    if (exact) double_lights.push_back(to_punctual<double>(l));
   }
   const glm::mat4 camera_to_world = glm::inverse(camera.world_to_camera);
   const glm::vec3 eye(camera_to_world[3]);
@@ -318,14 +304,9 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
                 scratch.plane(6 + c)[lit] = v[c];
                 scratch.plane(9 + c)[lit] = base[c];
               }
-              if (shadows) {
-                const glm::vec3 origin = offset_ray_origin(p, read3(gb, Layer::Ng, i));
+              if (shadows)
                 for (int c = 0; c < 3; ++c)
-                  scratch.plane(TileScratch::kRayOrigin + c)[lit] = origin[c];
-                // Hits nearer than the offset are ignored as well: they are a surface that the shaded
-                // point lies on, such as the other face of a corner (touched, not crossed).
-                scratch.plane(TileScratch::kRayNear)[lit] = glm::length(origin - p);
-              }
+                  scratch.plane(TileScratch::kRayNormal + c)[lit] = gb.plane(Layer::Ng, c)[i];
               scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
               scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
               scratch.pixel[lit] = uint32_t(i);
@@ -335,12 +316,20 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       const kernel::SampleBlock block = scratch.block(lit);
       const float *visibility = nullptr;
       if (shadows && list_size > 0) {
+        // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
+        // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
+        const float *const position[3] = {scratch.plane(0), scratch.plane(1), scratch.plane(2)};
+        const float *const ng[3] = {scratch.plane(TileScratch::kRayNormal), scratch.plane(TileScratch::kRayNormal + 1),
+                                    scratch.plane(TileScratch::kRayNormal + 2)};
+        float *const origin[3] = {scratch.plane(TileScratch::kRayOrigin), scratch.plane(TileScratch::kRayOrigin + 1),
+                                  scratch.plane(TileScratch::kRayOrigin + 2)};
+        kernel::ray_origins(lit, position, ng, origin, scratch.plane(TileScratch::kRayNear));
         float *v = scratch.visibility_for(list_size);
         if (exact)
           shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
         else
           kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, lights, list, list_size, v, tc);
+        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, kernel_lights, list, list_size, v, tc);
         visibility = v;
       }
       tc.nonfinite += exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, visibility,

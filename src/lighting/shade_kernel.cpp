@@ -3,6 +3,9 @@
 #define HWY_TARGET_INCLUDE "lighting/shade_kernel.cpp"
 #include <hwy/foreach_target.h> // IWYU pragma: keep
 
+#include <cmath>
+#include <limits>
+
 #include <hwy/highway.h>
 
 #include "lighting/shade_kernel.hpp"
@@ -236,6 +239,68 @@ uint64_t ShadeBlock(const SampleBlock &block, const KernelLight *lights, const u
              : ShadeBlockMix<MaterialMix::Simplified>(block, lights, list, list_size, visibility, stride);
 }
 
+// offset_ray_origin() of shading.hpp for one coordinate of a vector of points p, normals n.
+HWY_INLINE V offset_ray_coordinate(V p, V n) {
+  const D d;
+  const hn::RebindToSigned<D> di;
+  const auto ulps = hn::ConvertTo(di, hn::Mul(hn::Set(d, 256.0f), n)); // truncates, as int32_t(float)
+  const auto negative = hn::RebindMask(di, hn::Lt(p, hn::Zero(d)));
+  const auto bits = hn::Add(hn::BitCast(di, p), hn::IfThenElse(negative, hn::Neg(ulps), ulps));
+  return hn::IfThenElse(hn::Lt(hn::Abs(p), hn::Set(d, 1.0f / 32.0f)),
+                        hn::Add(p, hn::Mul(hn::Set(d, 1.0f / 65536.0f), n)), hn::BitCast(d, bits));
+}
+
+// The functions below use Mul and Add in GLM's order (no MulAdd): the same operations as
+// glm::normalize, glm::length, glm::dot and offset_ray_origin in scalar float, so that their rays
+// are those of a scalar loop.
+HWY_INLINE V dot3_scalar_order(const V a[3], const V b[3]) {
+  return hn::Add(hn::Add(hn::Mul(a[0], b[0]), hn::Mul(a[1], b[1])), hn::Mul(a[2], b[2]));
+}
+
+void RayOrigins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
+                float *tnear) {
+  const D d;
+  for (size_t i = 0; i < count; i += hn::Lanes(d)) {
+    V offset[3];
+    for (int c = 0; c < 3; ++c) {
+      const V p = hn::Load(d, position[c] + i);
+      const V o = offset_ray_coordinate(p, hn::Load(d, ng[c] + i));
+      hn::Store(o, d, origin[c] + i);
+      offset[c] = hn::Sub(o, p);
+    }
+    hn::Store(hn::Sqrt(dot3_scalar_order(offset, offset)), d, tnear + i);
+  }
+}
+
+void ShadowRays(const float *const origin[3], size_t first, const KernelLight &light, float *const direction[3],
+                float *tfar) {
+  const D d;
+  for (size_t j = 0; j < 16; j += hn::Lanes(d)) {
+    V o[3], dir[3];
+    for (int c = 0; c < 3; ++c)
+      o[c] = hn::LoadU(d, origin[c] + first + j);
+    V far = hn::Set(d, std::numeric_limits<float>::infinity());
+    if (light.type == PunctualType::Directional) {
+      for (int c = 0; c < 3; ++c)
+        dir[c] = hn::Set(d, light.to_light[c]);
+    } else {
+      V v[3];
+      for (int c = 0; c < 3; ++c)
+        v[c] = hn::Sub(hn::Set(d, light.position[c]), o[c]);
+      const V inverse_length = hn::Div(hn::Set(d, 1.0f), hn::Sqrt(dot3_scalar_order(v, v)));
+      V to_end[3]; // offset_ray_origin(light position, -dir) - o: the segment ends off the light
+      for (int c = 0; c < 3; ++c) {
+        dir[c] = hn::Mul(v[c], inverse_length);
+        to_end[c] = hn::Sub(offset_ray_coordinate(hn::Set(d, light.position[c]), hn::Neg(dir[c])), o[c]);
+      }
+      far = dot3_scalar_order(to_end, dir);
+    }
+    for (int c = 0; c < 3; ++c)
+      hn::StoreU(dir[c], d, direction[c] + j);
+    hn::StoreU(far, d, tfar + j);
+  }
+}
+
 const char *ShadeBlockTarget() { return hwy::TargetName(HWY_TARGET); }
 
 } // namespace dsr::kernel::HWY_NAMESPACE
@@ -249,6 +314,18 @@ namespace dsr::kernel {
 HWY_EXPORT(ShadeBlock);
 HWY_EXPORT(MarkReached);
 HWY_EXPORT(ShadeBlockTarget);
+HWY_EXPORT(ShadowRays);
+HWY_EXPORT(RayOrigins);
+
+void ray_origins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
+                 float *tnear) {
+  HWY_DYNAMIC_DISPATCH(RayOrigins)(count, position, ng, origin, tnear);
+}
+
+void shadow_rays(const float *const origin[3], size_t first, const KernelLight &light, float *const direction[3],
+                 float *tfar) {
+  HWY_DYNAMIC_DISPATCH(ShadowRays)(origin, first, light, direction, tfar);
+}
 
 uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
                      MaterialMix mix, const float *visibility, size_t stride) {

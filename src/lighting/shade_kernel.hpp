@@ -56,6 +56,20 @@ uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const 
 void mark_reached(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
                   float *reached, size_t stride);
 
+// Shadow ray origins of `count` samples (planes padded to kMaxLanes, vector-aligned):
+// offset_ray_origin(position, ng) and tnear = |origin - position|, the scalar float operations in
+// the same order, so the same on every target and as a scalar loop would make them.
+void ray_origins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
+                 float *tnear);
+
+// The 16 shadow rays of one light from the origins origin[c][first .. first + 16): direction[c][j] and
+// tfar[j] toward a point or spot light, ending short of it by the light's own offset_ray_origin()
+// (DESIGN.md §5), or along -direction without end for a directional light. The scalar float
+// operations of glm::normalize, offset_ray_origin and glm::dot in the same order (no FMA), so the
+// rays are the same on every target and as a scalar loop would make them.
+void shadow_rays(const float *const origin[3], size_t first, const KernelLight &light, float *const direction[3],
+                 float *tfar);
+
 // The name of the Highway target shade_block() dispatches to on this CPU, e.g. "AVX3".
 const char *shade_block_target();
 

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include "dsr/ray_scene.hpp"
 #include "dsr/render.hpp"
@@ -275,6 +276,30 @@ TEST(Shadows, IdenticalForOneAndTwoThreadsAndWithoutPackets) {
     EXPECT_EQ(one.beauty.rgba[size_t(c)], two.beauty.rgba[size_t(c)]) << "channel " << c;
     EXPECT_EQ(single.beauty.rgba[size_t(c)], two.beauty.rgba[size_t(c)]) << "channel " << c;
   }
+}
+
+// Shadow rays are made by the SIMD kernel: the same rays, and so the same image, on AVX2 and
+// AVX-512 (each target this CPU supports).
+TEST(Shadows, IdenticalForEverySimdTarget) {
+  std::vector<int64_t> targets;
+  for (int64_t target : hwy::SupportedAndGeneratedTargets())
+    if (target <= HWY_AVX2) targets.push_back(target);
+  if (targets.size() < 2) GTEST_SKIP() << "this CPU supports one SIMD target only (" << shading_simd_target() << ")";
+  SceneBuilder b;
+  b.grid({0, 0, 0}, 8.0f, 8);
+  b.sphere({0, 1.5f, 0}, 0.5f, 48, 24);
+  const std::vector<Light> lights = {point_light({0, 4, 0}, 30.0f), point_light({-2, 2, 2}, 10.0f),
+                                     directional_light({1, -1, -0.5f})};
+  std::vector<RenderOutput> images;
+  for (int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    images.push_back(render_lit(b.scene, lights, {3, 5, 6}, {0, 0, 0}, true));
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  for (size_t k = 1; k < images.size(); ++k)
+    for (int c = 0; c < 4; ++c)
+      EXPECT_EQ(images[k].beauty.rgba[size_t(c)], images[0].beauty.rgba[size_t(c)])
+          << hwy::TargetName(targets[k]) << " and " << hwy::TargetName(targets[0]) << " differ in channel " << c;
 }
 
 } // namespace
