@@ -32,18 +32,18 @@ struct LightBounds {
   float cos_outer = 0.0f, sin_outer = 0.0f;
 };
 
+bool sphere_meets_box(const glm::vec3 &c, float r, const Box &b) {
+  const glm::vec3 nearest = glm::clamp(c, b.min, b.max);
+  const glm::vec3 d = c - nearest;
+  return glm::dot(d, d) <= r * r;
+}
+
 // Cone (apex, axis, half angle, length) against a sphere (Wronski 2016, "Cull that cone!").
 bool cone_meets_sphere(const LightBounds &l, const glm::vec3 &center, float radius) {
   const glm::vec3 v = center - l.center;
   const float v2 = glm::dot(v, v), along = glm::dot(v, l.axis);
   const float closest = l.cos_outer * std::sqrt(std::max(v2 - along * along, 0.0f)) - along * l.sin_outer;
   return !(closest > radius || along > radius + l.radius || along < -radius);
-}
-
-bool sphere_meets_box(const glm::vec3 &c, float r, const Box &b) {
-  const glm::vec3 nearest = glm::clamp(c, b.min, b.max);
-  const glm::vec3 d = c - nearest;
-  return glm::dot(d, d) <= r * r;
 }
 
 } // namespace
@@ -211,24 +211,17 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
         row_box.min = glm::min(row_box.min, tb.box.min);
         row_box.max = glm::max(row_box.max, tb.box.max);
       }
-      // Hits are written without a branch on the (unpredictable) test result: each is stored,
-      // and kept by advancing the count.
-      size_t count = 0;
       for (uint32_t i : row_lights[ty]) {
         const LightBounds &b = bounds[i];
         if (!b.everywhere && !sphere_meets_box(b.center, b.radius, row_box)) continue;
-        const int x0 = std::max(rects[i].x0, first), x1 = std::min(rects[i].x1, last);
-        if (x0 > x1) continue;
-        hits.resize(count + size_t(x1 - x0 + 1));
-        for (int tx = x0; tx <= x1; ++tx) {
+        for (int tx = std::max(rects[i].x0, first); tx <= std::min(rects[i].x1, last); ++tx) {
           const TileBox &tb = boxes[row + size_t(tx)];
-          bool reaches = tb.visible && (b.everywhere || sphere_meets_box(b.center, b.radius, tb.box));
-          if (reaches && b.spot && !b.everywhere) reaches = cone_meets_sphere(b, tb.center, tb.radius);
-          hits[count] = {uint32_t(tx), i};
-          count += reaches ? 1 : 0;
+          if (!tb.visible) continue;
+          const bool reaches = b.everywhere || (sphere_meets_box(b.center, b.radius, tb.box) &&
+                                                (!b.spot || cone_meets_sphere(b, tb.center, tb.radius)));
+          if (reaches) hits.emplace_back(uint32_t(tx), i);
         }
       }
-      hits.resize(count);
       std::vector<uint32_t> &offsets = row_offsets[ty];
       offsets.assign(size_t(grid.tiles_x) + 1, 0);
       for (const auto &[tx, light] : hits)
