@@ -210,6 +210,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   }
   const glm::mat4 camera_to_world = glm::inverse(camera.world_to_camera);
   const glm::vec3 eye(camera_to_world[3]);
+  const float eye_coordinates[3] = {eye.x, eye.y, eye.z};
   const glm::vec3 backward = glm::normalize(glm::vec3(camera_to_world[2]));
   const bool orthographic = camera.type == ProjectionType::Orthographic;
   const bool ambient = settings.ambient != glm::vec3(0.0f);
@@ -297,11 +298,9 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
                 continue;
               }
               const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
-              const glm::vec3 v = orthographic ? backward : glm::normalize(eye - p);
               for (int c = 0; c < 3; ++c) {
                 scratch.plane(c)[lit] = p[c];
                 scratch.plane(3 + c)[lit] = nrm[c];
-                scratch.plane(6 + c)[lit] = v[c];
                 scratch.plane(9 + c)[lit] = base[c];
               }
               if (shadows)
@@ -313,12 +312,19 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
               ++lit;
             }
       if (lit == 0) continue;
+      // The view vectors (planes 6-8): to the eye, or the camera's backward axis in orthographic.
+      const float *const position[3] = {scratch.plane(0), scratch.plane(1), scratch.plane(2)};
+      float *const to_eye[3] = {scratch.plane(6), scratch.plane(7), scratch.plane(8)};
+      if (orthographic)
+        for (int c = 0; c < 3; ++c)
+          std::fill_n(to_eye[c], lit, backward[c]);
+      else
+        kernel::view_vectors(lit, position, eye_coordinates, to_eye);
       const kernel::SampleBlock block = scratch.block(lit);
       const float *visibility = nullptr;
       if (shadows && list_size > 0) {
         // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
         // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
-        const float *const position[3] = {scratch.plane(0), scratch.plane(1), scratch.plane(2)};
         const float *const ng[3] = {scratch.plane(TileScratch::kRayNormal), scratch.plane(TileScratch::kRayNormal + 1),
                                     scratch.plane(TileScratch::kRayNormal + 2)};
         float *const origin[3] = {scratch.plane(TileScratch::kRayOrigin), scratch.plane(TileScratch::kRayOrigin + 1),

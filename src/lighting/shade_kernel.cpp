@@ -257,6 +257,18 @@ HWY_INLINE V dot3_scalar_order(const V a[3], const V b[3]) {
   return hn::Add(hn::Add(hn::Mul(a[0], b[0]), hn::Mul(a[1], b[1])), hn::Mul(a[2], b[2]));
 }
 
+void ViewVectors(size_t count, const float *const position[3], const float eye[3], float *const to_eye[3]) {
+  const D d;
+  for (size_t i = 0; i < count; i += hn::Lanes(d)) {
+    V v[3];
+    for (int c = 0; c < 3; ++c)
+      v[c] = hn::Sub(hn::Set(d, eye[c]), hn::Load(d, position[c] + i));
+    const V inverse_length = hn::Div(hn::Set(d, 1.0f), hn::Sqrt(dot3_scalar_order(v, v)));
+    for (int c = 0; c < 3; ++c)
+      hn::Store(hn::Mul(v[c], inverse_length), d, to_eye[c] + i);
+  }
+}
+
 void RayOrigins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
                 float *tnear) {
   const D d;
@@ -316,6 +328,11 @@ HWY_EXPORT(MarkReached);
 HWY_EXPORT(ShadeBlockTarget);
 HWY_EXPORT(ShadowRays);
 HWY_EXPORT(RayOrigins);
+HWY_EXPORT(ViewVectors);
+
+void view_vectors(size_t count, const float *const position[3], const float eye[3], float *const to_eye[3]) {
+  HWY_DYNAMIC_DISPATCH(ViewVectors)(count, position, eye, to_eye);
+}
 
 void ray_origins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
                  float *tnear) {

@@ -56,6 +56,10 @@ uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const 
 void mark_reached(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,
                   float *reached, size_t stride);
 
+// The unit vectors from `count` sample positions to the eye (planes padded to kMaxLanes,
+// vector-aligned): glm::normalize(eye - position) with its scalar float operations in order.
+void view_vectors(size_t count, const float *const position[3], const float eye[3], float *const to_eye[3]);
+
 // Shadow ray origins of `count` samples (planes padded to kMaxLanes, vector-aligned):
 // offset_ray_origin(position, ng) and tnear = |origin - position|, the scalar float operations in
 // the same order, so the same on every target and as a scalar loop would make them.
