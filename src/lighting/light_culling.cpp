@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -84,7 +85,6 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   };
   const TileRect everything{0, 0, grid.tiles_x - 1, grid.tiles_y - 1};
   const bool perspective = camera.type == ProjectionType::Perspective;
-  std::vector<std::vector<uint32_t>> row_lights(size_t(grid.tiles_y));
   std::vector<TileRect> rects(bounds.size(), everything);
   for (size_t i = 0; i < bounds.size(); ++i) {
     const LightBounds &b = bounds[i];
@@ -121,9 +121,17 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
               std::min(grid.tiles_x - 1, to_tile(px1, grid.tiles_x)),
               std::min(grid.tiles_y - 1, to_tile(py1, grid.tiles_y))};
     }
-    for (int ty = rect.y0; ty <= rect.y1; ++ty)
-      row_lights[size_t(ty)].push_back(uint32_t(i));
   }
+  // Each tile row's lights in light order (CSR by row).
+  std::vector<uint32_t> row_start(size_t(grid.tiles_y) + 1, 0);
+  for (const TileRect &rect : rects)
+    for (int ty = rect.y0; ty <= rect.y1; ++ty)
+      ++row_start[size_t(ty) + 1];
+  std::partial_sum(row_start.begin(), row_start.end(), row_start.begin());
+  std::vector<uint32_t> row_lights(row_start.back()), row_fill(row_start.begin(), row_start.end() - 1);
+  for (size_t i = 0; i < rects.size(); ++i)
+    for (int ty = rects[i].y0; ty <= rects[i].y1; ++ty)
+      row_lights[row_fill[size_t(ty)]++] = uint32_t(i);
   // Each tile's view-space box between its nearest and farthest visible depth.
   struct TileBox {
     bool visible = false;
@@ -211,7 +219,8 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
         row_box.min = glm::min(row_box.min, tb.box.min);
         row_box.max = glm::max(row_box.max, tb.box.max);
       }
-      for (uint32_t i : row_lights[ty]) {
+      for (uint32_t k = row_start[ty]; k < row_start[ty + 1]; ++k) {
+        const uint32_t i = row_lights[k];
         const LightBounds &b = bounds[i];
         if (!b.everywhere && !sphere_meets_box(b.center, b.radius, row_box)) continue;
         for (int tx = std::max(rects[i].x0, first); tx <= std::min(rects[i].x1, last); ++tx) {
