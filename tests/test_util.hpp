@@ -1,6 +1,7 @@
 // Helpers shared by dsr's tests: the shared scene folder, and scenes built in code.
 #pragma once
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -27,6 +28,16 @@ inline std::filesystem::path scenes_dir() {
                << " (set DSR_SCENES to the folder of third-party glTF scenes)"
 
 inline std::filesystem::path scene_file(const std::string &name) { return scenes_dir() / name / (name + ".gltf"); }
+
+// The committed inputs a fuzzer once failed on (fuzz/regression/KIND, see tools/fuzz.sh), in name order.
+inline std::vector<std::filesystem::path> fuzz_regression_inputs(const std::string &kind) {
+  std::vector<std::filesystem::path> files;
+  for (const auto &entry :
+       std::filesystem::directory_iterator(std::string(DSR_SOURCE_DIR) + "/fuzz/regression/" + kind))
+    files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
 
 inline std::filesystem::path temp_dir(const std::string &name) {
   const auto dir = std::filesystem::temp_directory_path() / ("dsr_test_" + name + "_" + std::to_string(::getpid()));

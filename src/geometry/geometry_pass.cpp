@@ -1,5 +1,4 @@
 #include "dsr/geometry_pass.hpp"
-#include "dsr/limits.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -14,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "dsr/error.hpp"
+#include "dsr/limits.hpp"
 #include "dsr/texture.hpp"
 #include "geometry/clip.hpp"
 #include "texture/surface_textures.hpp"
@@ -798,9 +798,7 @@ private:
 
   // The triangle's unit normal in world space, facing the viewer on back faces.
   glm::vec3 geometric_normal(const SurfaceSetup &s) const {
-    const Primitive &prim = *s.view->prim;
-    const glm::vec3 &a = prim.positions[s.tri[0]], &b = prim.positions[s.tri[1]], &c = prim.positions[s.tri[2]];
-    const glm::vec3 ng = safe_normalize(s.view->inst->normal_matrix * glm::cross(b - a, c - a));
+    const glm::vec3 ng = safe_normalize(face_normal(*s.view->prim, *s.view->inst, s.tri));
     return (s.record->flags & kBackFace) ? -ng : ng;
   }
 

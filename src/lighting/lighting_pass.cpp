@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -6,6 +7,7 @@
 
 #include <x86intrin.h>
 
+#include <glm/gtc/type_ptr.hpp>
 #include <hwy/aligned_allocator.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -57,6 +59,8 @@ struct TileScratch {
   }
 
   float *plane(int k) { return storage.get() + size_t(k) * capacity; }
+  // Planes k, k + 1, k + 2: the x, y, z of a vector.
+  std::array<float *, 3> planes3(int k) { return {plane(k), plane(k + 1), plane(k + 2)}; }
 
   kernel::SampleBlock block(size_t count) {
     kernel::SampleBlock b;
@@ -85,8 +89,9 @@ struct TileScratch {
   }
 };
 
-// Zeros one tile row of a plane. std::fill_n calls memset, whose call costs as much as the 64
-// bytes of a 16-pixel row; the loop of the default tile width compiles to one or two vector stores.
+// Zeros one tile row of a plane. std::fill_n calls memset for every 64-byte row of a 16-pixel
+// tile; the loop of the default tile width compiles to one or two vector stores (Igea, one light:
+// the stage 7.2-7.6 -> 5.8-6.8 ms CPU).
 void zero_row(float *row, size_t n) {
   if (n == 16)
     for (size_t k = 0; k < 16; ++k)
@@ -102,14 +107,13 @@ void zero_row(float *row, size_t n) {
 // close, and Embree traverses the same nodes for the whole packet. The origin is offset along the
 // geometric normal (facing the viewer), the segment starts one offset further and stops short of the
 // light by the light's offset (DESIGN.md §5). Time inside Embree is counted in time-stamp counter
-// ticks (`trace_ticks`): a steady_clock read costs 30-60 ns on the virtual machines dsr runs on, a
-// tenth of a sparse packet, the counter a quarter of that.
+// ticks (`shadow_trace_ticks`): a steady_clock read cost 28-58 ns on this project's virtual
+// machines, a counter read 16 ns, and two are made per packet.
 void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count,
                       const std::vector<kernel::KernelLight> &lights, const uint32_t *list, size_t list_size,
                       float *visibility, TileCounters &tc) {
   RayScene::OcclusionPacket packet;
-  const float *const origin[3] = {scratch.plane(TileScratch::kRayOrigin), scratch.plane(TileScratch::kRayOrigin + 1),
-                                  scratch.plane(TileScratch::kRayOrigin + 2)};
+  const std::array<float *, 3> origin = scratch.planes3(TileScratch::kRayOrigin);
   float *const direction[3] = {packet.direction[0], packet.direction[1], packet.direction[2]};
   const float *tnear = scratch.plane(TileScratch::kRayNear);
   for (size_t k = 0; k < list_size; ++k) {
@@ -127,7 +131,7 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
       for (int c = 0; c < 3; ++c)
         std::copy_n(origin[c] + first, 16, packet.origin[c]);
       std::copy_n(tnear + first, 16, packet.tnear);
-      kernel::shadow_rays(origin, first, lights[list[k]], direction, packet.tfar);
+      kernel::shadow_rays(origin.data(), first, lights[list[k]], direction, packet.tfar);
       const uint64_t start = __rdtsc();
       rays.occluded(packet, packets);
       tc.shadow_trace_ticks += __rdtsc() - start;
@@ -210,7 +214,6 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   }
   const glm::mat4 camera_to_world = glm::inverse(camera.world_to_camera);
   const glm::vec3 eye(camera_to_world[3]);
-  const float eye_coordinates[3] = {eye.x, eye.y, eye.z};
   const glm::vec3 backward = glm::normalize(glm::vec3(camera_to_world[2]));
   const bool orthographic = camera.type == ProjectionType::Orthographic;
   const bool ambient = settings.ambient != glm::vec3(0.0f);
@@ -313,23 +316,19 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
             }
       if (lit == 0) continue;
       // The view vectors (planes 6-8): to the eye, or the camera's backward axis in orthographic.
-      const float *const position[3] = {scratch.plane(0), scratch.plane(1), scratch.plane(2)};
-      float *const to_eye[3] = {scratch.plane(6), scratch.plane(7), scratch.plane(8)};
+      const std::array<float *, 3> position = scratch.planes3(0), to_eye = scratch.planes3(6);
       if (orthographic)
         for (int c = 0; c < 3; ++c)
-          std::fill_n(to_eye[c], lit, backward[c]);
+          std::fill_n(to_eye[size_t(c)], lit, backward[c]);
       else
-        kernel::view_vectors(lit, position, eye_coordinates, to_eye);
+        kernel::view_vectors(lit, position.data(), glm::value_ptr(eye), to_eye.data());
       const kernel::SampleBlock block = scratch.block(lit);
       const float *visibility = nullptr;
       if (shadows && list_size > 0) {
         // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
         // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
-        const float *const ng[3] = {scratch.plane(TileScratch::kRayNormal), scratch.plane(TileScratch::kRayNormal + 1),
-                                    scratch.plane(TileScratch::kRayNormal + 2)};
-        float *const origin[3] = {scratch.plane(TileScratch::kRayOrigin), scratch.plane(TileScratch::kRayOrigin + 1),
-                                  scratch.plane(TileScratch::kRayOrigin + 2)};
-        kernel::ray_origins(lit, position, ng, origin, scratch.plane(TileScratch::kRayNear));
+        kernel::ray_origins(lit, position.data(), scratch.planes3(TileScratch::kRayNormal).data(),
+                            scratch.planes3(TileScratch::kRayOrigin).data(), scratch.plane(TileScratch::kRayNear));
         float *v = scratch.visibility_for(list_size);
         if (exact)
           shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);

@@ -117,11 +117,9 @@ void primary_filter(const RTCFilterFunctionNArguments *args) {
     }
     if (m.material->double_sided) continue;
     const uint32_t tri = RTCHitN_primID(args->hit, args->N, i);
-    const uint32_t *t = m.prim->indices.data() + 3 * size_t(tri);
-    const glm::vec3 &a = m.prim->positions[t[0]], &b = m.prim->positions[t[1]], &c = m.prim->positions[t[2]];
     const unsigned geometry = RTCHitN_instID(args->hit, args->N, i, 0);
     const Instance &inst = m.scene->instances[(*m.instance_of_geometry)[geometry]];
-    const glm::vec3 n = inst.normal_matrix * glm::cross(b - a, c - a);
+    const glm::vec3 n = face_normal(*m.prim, inst, m.prim->indices.data() + 3 * size_t(tri));
     const unsigned lane = RTCRayN_id(args->ray, args->N, i);
     const glm::vec3 dir(context.direction[0][lane], context.direction[1][lane], context.direction[2][lane]);
     if (glm::dot(n, dir) >= 0.0f) args->valid[i] = 0;

@@ -19,6 +19,13 @@ inline glm::vec3 safe_normalize(const glm::vec3 &v) {
   return len2 > 0.0f && std::isfinite(len2) ? v / std::sqrt(len2) : glm::vec3(0.0f);
 }
 
+// The world-space normal of triangle `tri` of `prim` placed by `inst`, not normalized: the normal
+// matrix times the cross product of its counter-clockwise edges (glTF's front face).
+inline glm::vec3 face_normal(const Primitive &prim, const Instance &inst, const uint32_t *tri) {
+  const glm::vec3 &a = prim.positions[tri[0]], &b = prim.positions[tri[1]], &c = prim.positions[tri[2]];
+  return inst.normal_matrix * glm::cross(b - a, c - a);
+}
+
 // Barycentrics of a triangle's vertices at a sample, with their derivatives along window x and y
 // (zero where no screen exists, as for a ray hit: the texture is then sampled at level 0).
 struct Interpolant {

@@ -135,11 +135,10 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
           rb.barycentrics[i] = glm::vec3(1.0f - packet.u[j] - packet.v[j], packet.u[j], packet.v[j]);
           rb.direction[i] = dir;
           // The hit point from the ray itself; Ng with the geometry pass's formula, facing the ray.
-          const glm::vec3 &p0 = prim.positions[t[0]], &p1 = prim.positions[t[1]], &p2 = prim.positions[t[2]];
           const glm::vec3 origin(packet.origin[0][j], packet.origin[1][j], packet.origin[2][j]);
           rb.position[i] = glm::vec3(glm::dvec3(origin) + double(packet.t[j]) * glm::dvec3(dir));
           rb.depth[i] = -(camera.world_to_camera * glm::vec4(rb.position[i], 1.0f)).z;
-          const glm::vec3 ng = safe_normalize(inst.normal_matrix * glm::cross(p1 - p0, p2 - p0));
+          const glm::vec3 ng = safe_normalize(face_normal(prim, inst, t));
           rb.back_face[i] = glm::dot(ng, dir) > 0.0f;
           rb.ng[i] = rb.back_face[i] ? -ng : ng;
         }

@@ -247,30 +247,23 @@ TEST(Compare, CliExitsOneWhenAToleranceIsExceeded) {
   EXPECT_EQ(WEXITSTATUS(std::system((base + " --allow-pixels x > /dev/null 2>&1").c_str())), 2);
 }
 
-} // namespace
-} // namespace dsr
-
-namespace dsr {
-namespace {
-
 // Every input the EXR fuzzer once failed on (fuzz/regression/exr, see tools/fuzz.sh) now gives a
 // result or a dsr::Error, quickly and without a large allocation: its JSON report is written too
 // (invalid UTF-8 in a channel name once made it throw).
 TEST(Compare, FuzzRegressionInputsAreAnsweredNotCrashedOn) {
-  size_t files = 0;
-  for (const auto &entry : std::filesystem::directory_iterator(std::string(DSR_SOURCE_DIR) + "/fuzz/regression/exr")) {
-    SCOPED_TRACE(entry.path().string());
-    ++files;
+  const std::vector<std::filesystem::path> files = test::fuzz_regression_inputs("exr");
+  for (const auto &file : files) {
+    SCOPED_TRACE(file.string());
     CompareOptions options;
     options.max_memory = uint64_t(256) << 20;
     try {
-      const CompareReport report = compare_images(entry.path(), entry.path(), options);
+      const CompareReport report = compare_images(file, file, options);
       EXPECT_FALSE(report.to_json().empty());
     } catch (const Error &e) {
-      EXPECT_NE(std::string(e.what()).find(entry.path().filename().string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(file.filename().string()), std::string::npos) << e.what();
     }
   }
-  EXPECT_GE(files, 2u);
+  EXPECT_GE(files.size(), 2u);
 }
 
 } // namespace

@@ -206,31 +206,24 @@ TEST(BadInput, NodeCycleIsRefused) {
   expect_error(f.write_gltf(test::temp_dir("cycle"), "cycle"), {"nodes[0]", "reached twice"});
 }
 
-} // namespace
-} // namespace dsr
-
-namespace dsr {
-namespace {
-
 // fuzz/regression/gltf (tools/fuzz.sh replays it under the sanitizers too): every input loads or
 // gives a dsr::Error that names the file, and what loads renders.
 TEST(BadInput, FuzzRegressionInputsAreAnsweredNotCrashedOn) {
-  size_t files = 0;
-  for (const auto &entry : std::filesystem::directory_iterator(std::string(DSR_SOURCE_DIR) + "/fuzz/regression/gltf")) {
-    SCOPED_TRACE(entry.path().string());
-    ++files;
+  const std::vector<std::filesystem::path> files = test::fuzz_regression_inputs("gltf");
+  for (const auto &file : files) {
+    SCOPED_TRACE(file.string());
     try {
-      const Scene scene = load_gltf(entry.path());
+      const Scene scene = load_gltf(file);
       RenderSettings settings;
       settings.width = settings.height = 16;
       settings.lighting.shadows = false;
       RenderStats stats;
       render(scene, settings, stats);
     } catch (const Error &e) {
-      EXPECT_NE(std::string(e.what()).find(entry.path().filename().string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(file.filename().string()), std::string::npos) << e.what();
     }
   }
-  EXPECT_GE(files, 3u);
+  EXPECT_GE(files.size(), 3u);
 }
 
 } // namespace
