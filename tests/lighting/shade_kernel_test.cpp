@@ -1,15 +1,20 @@
 // The vectorized lighting loop against the scalar reference functions of shading.hpp, evaluated in
 // double precision, on a synthetic G-buffer of random and degenerate samples; and the same image
 // from every SIMD target the CPU supports.
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <random>
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <gtest/gtest.h>
+#include <hwy/aligned_allocator.h>
 #include <hwy/targets.h>
 
 #include "dsr/lighting_pass.hpp"
+#include "lighting/shade_kernel.hpp"
 
 namespace dsr {
 namespace {
@@ -192,6 +197,76 @@ TEST(ShadeKernelNumerics, EverySimdTargetGivesTheSameBytes) {
                             images[0].rgba[size_t(c)].size() * sizeof(float)),
                 0)
           << names[k] << " and " << names[0] << " differ in channel " << c;
+}
+
+// The kernel's ray and view-vector helpers are the scalar functions of shading.hpp and GLM, bit for
+// bit, on every SIMD target: random points (some within 1/32 of the origin, where the offset
+// switches to a fixed step), normals and lights, against offset_ray_origin, glm::normalize,
+// glm::length and glm::dot evaluated one sample at a time.
+TEST(ShadeKernelNumerics, RayHelpersEqualTheScalarFunctionsOnEveryTarget) {
+  constexpr size_t kCount = 256;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  using Planes = std::array<hwy::AlignedFreeUniquePtr<float[]>, 3>;
+  Planes position, ng, origin, to_eye, point_dir, sun_dir;
+  for (Planes *planes : {&position, &ng, &origin, &to_eye, &point_dir, &sun_dir})
+    for (auto &plane : *planes)
+      plane = hwy::AllocateAligned<float>(kCount);
+  auto tnear = hwy::AllocateAligned<float>(kCount), point_far = hwy::AllocateAligned<float>(kCount),
+       sun_far = hwy::AllocateAligned<float>(kCount);
+  std::vector<glm::vec3> p(kCount), n(kCount);
+  for (size_t i = 0; i < kCount; ++i) {
+    const float scale = i % 4 == 0 ? 0.03f : i % 4 == 1 ? 1.0f : 1000.0f;
+    p[i] = glm::vec3(u(rng), u(rng), u(rng)) * scale;
+    n[i] = direction(rng);
+    for (int c = 0; c < 3; ++c) {
+      position[size_t(c)][i] = p[i][c];
+      ng[size_t(c)][i] = n[i][c];
+    }
+  }
+  const auto ptrs = [](Planes &planes) {
+    return std::array<float *, 3>{planes[0].get(), planes[1].get(), planes[2].get()};
+  };
+  const glm::vec3 eye(0.3f, -2.0f, 5.0f);
+  Light point;
+  point.position = {0.01f, -3.5f, 120.0f};
+  Light sun;
+  sun.type = LightType::Directional;
+  sun.direction = glm::normalize(glm::vec3(0.2f, -1.0f, 0.4f));
+  const kernel::KernelLight point_light = kernel::make_kernel_light(to_punctual<float>(point)),
+                            sun_light = kernel::make_kernel_light(to_punctual<float>(sun));
+  const auto bits = [](float v) { return std::bit_cast<uint32_t>(v); };
+  std::vector<int64_t> targets;
+  for (int64_t target : hwy::SupportedAndGeneratedTargets())
+    if (target <= HWY_AVX2) targets.push_back(target);
+  for (int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    SCOPED_TRACE(hwy::TargetName(target));
+    kernel::ray_origins(kCount, ptrs(position).data(), ptrs(ng).data(), ptrs(origin).data(), tnear.get());
+    kernel::view_vectors(kCount, ptrs(position).data(), glm::value_ptr(eye), ptrs(to_eye).data());
+    for (size_t first = 0; first < kCount; first += 16) {
+      const std::array<float *, 3> to_point = ptrs(point_dir), to_sun = ptrs(sun_dir);
+      float *const point_out[3] = {to_point[0] + first, to_point[1] + first, to_point[2] + first};
+      float *const sun_out[3] = {to_sun[0] + first, to_sun[1] + first, to_sun[2] + first};
+      kernel::shadow_rays(ptrs(origin).data(), first, point_light, point_out, point_far.get() + first);
+      kernel::shadow_rays(ptrs(origin).data(), first, sun_light, sun_out, sun_far.get() + first);
+    }
+    for (size_t i = 0; i < kCount; ++i) {
+      const glm::vec3 o = offset_ray_origin(p[i], n[i]), v = glm::normalize(eye - p[i]);
+      const glm::vec3 to_point = glm::normalize(point.position - o);
+      const float far = glm::dot(offset_ray_origin(point.position, -to_point) - o, to_point);
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(bits(origin[size_t(c)][i]), bits(o[c])) << "origin " << i;
+        ASSERT_EQ(bits(to_eye[size_t(c)][i]), bits(v[c])) << "view vector " << i;
+        ASSERT_EQ(bits(point_dir[size_t(c)][i]), bits(to_point[c])) << "point light direction " << i;
+        ASSERT_EQ(bits(sun_dir[size_t(c)][i]), bits(-sun.direction[c])) << "directional " << i;
+      }
+      ASSERT_EQ(bits(tnear[i]), bits(glm::length(o - p[i]))) << "tnear " << i;
+      ASSERT_EQ(bits(point_far[i]), bits(far)) << "point light tfar " << i;
+      ASSERT_TRUE(std::isinf(sun_far[i]));
+    }
+  }
+  hwy::SetSupportedTargetsForTest(0);
 }
 
 } // namespace
