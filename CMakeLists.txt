@@ -69,6 +69,7 @@ add_library(dsr
   src/lighting/light_culling.cpp
   src/lighting/lighting_pass.cpp
   src/lighting/shade_kernel.cpp
+  src/lighting/cull_kernel.cpp
   src/raytrace/ray_scene.cpp
   src/validate/validate.cpp
   src/compare/compare.cpp

@@ -80,6 +80,11 @@ struct GBuffer {
   // uint planes: id.prim, id.inst, id.mat, and the coverage counter.
   std::array<std::vector<uint32_t>, 3> id;
   std::vector<uint32_t> coverage;
+  // Which squares of covered_tile_size pixels (row-major, the geometry pass's tiles) hold a covered
+  // pixel (1); a square marked 0 is sky throughout, so a reader of depth can pass over it. Empty
+  // when not known (allocate() empties it; the geometry pass fills it).
+  int covered_tile_size = 0;
+  std::vector<uint8_t> covered_tiles;
 
   size_t pixel_count() const { return size_t(width) * size_t(height); }
   float *plane(Layer l, int channel) { return planes[size_t(l)][size_t(channel)].data(); }

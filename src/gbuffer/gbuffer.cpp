@@ -57,6 +57,8 @@ void GBuffer::allocate(int w, int h, LayerSet requested, bool reversed) {
   layers = requested;
   layers.insert(Layer::Id);
   reversed_z = reversed;
+  covered_tile_size = 0;
+  covered_tiles.clear();
   const size_t n = pixel_count();
   auto size_plane = [n](auto &plane, bool wanted) {
     if (!wanted) {

@@ -259,6 +259,7 @@ public:
   void rasterize(GBuffer &gb, GeometryCounters &counters) {
     gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
     gb.sky_cleared = sky_layers_ | (layers_ & LayerSet{Layer::Id, Layer::Coverage});
+    mark_no_tile_covered(gb);
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     for_each_tile_parallel([&](int t) { render_tile(t, gb, tile_counters[size_t(t)]); });
     collect_counters(tile_counters, counters);
@@ -285,6 +286,7 @@ public:
                               std::vector<float> &alpha, GeometryCounters &counters) const {
     gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
     gb.sky_cleared = sky_layers_ | LayerSet{Layer::Id};
+    mark_no_tile_covered(gb);
     alpha.resize(gb.pixel_count());
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     for_each_tile_parallel([&](int t) {
@@ -300,9 +302,14 @@ public:
           depth[p] = f.z;
           winner[p] = f.ref;
         }
-      resolve_tile(rect, depth.data(), winner.data(), tile.visited, gb, alpha.data(), tile_counters[size_t(t)]);
+      resolve_tile(t, rect, depth.data(), winner.data(), tile.visited, gb, alpha.data(), tile_counters[size_t(t)]);
     });
     collect_counters(tile_counters, counters);
+  }
+
+  void mark_no_tile_covered(GBuffer &gb) const {
+    gb.covered_tile_size = view_.tile;
+    gb.covered_tiles.assign(size_t(view_.tile_count()), 0);
   }
 
   // Selects, transforms, clips, snaps and bins the pass's triangles (once per pass).
@@ -665,7 +672,7 @@ private:
           winner[local] = ref;
         });
     counters.raster_ns += elapsed_ns(start);
-    resolve_tile(rect, depth.data(), winner.data(), visited, gb, nullptr, counters);
+    resolve_tile(tile, rect, depth.data(), winner.data(), visited, gb, nullptr, counters);
   }
 
   // The fragments of all tiles, counted while they are made (a block at a time), so that no tile
@@ -737,10 +744,11 @@ private:
   // Writes the G-buffer pixels of one tile from the surface each pixel sees (winner, an index
   // into `visited`, or kNoRecord for sky) at window depth `depth`; `alpha` (optional) gets the
   // base-colour alpha. Each pixel is written once: runs of sky pixels get the clear values.
-  void resolve_tile(const TileRect &rect, const float *depth, const uint32_t *winner, const VisitedRecords &visited,
-                    GBuffer &gb, float *alpha, GeometryCounters &counters) const {
+  void resolve_tile(int tile, const TileRect &rect, const float *depth, const uint32_t *winner,
+                    const VisitedRecords &visited, GBuffer &gb, float *alpha, GeometryCounters &counters) const {
     const auto start = std::chrono::steady_clock::now();
     const int tw = rect.width();
+    const uint64_t covered_before = counters.pixels_covered;
     SurfaceSetup surface;
     for (int py = rect.y0; py <= rect.y1; ++py) {
       const size_t row = size_t(py) * size_t(view_.width);
@@ -764,6 +772,7 @@ private:
         ++px;
       }
     }
+    gb.covered_tiles[size_t(tile)] = counters.pixels_covered > covered_before ? 1 : 0;
     counters.resolve_ns += elapsed_ns(start);
   }
 

@@ -1,12 +1,15 @@
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
-#include <numeric>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <glm/gtc/type_ptr.hpp>
+
 #include "dsr/lighting_pass.hpp"
+#include "lighting/cull_kernel.hpp"
 
 namespace dsr {
 
@@ -33,12 +36,6 @@ struct LightBounds {
   float cos_outer = 0.0f, sin_outer = 0.0f;
 };
 
-bool sphere_meets_box(const glm::vec3 &c, float r, const Box &b) {
-  const glm::vec3 nearest = glm::clamp(c, b.min, b.max);
-  const glm::vec3 d = c - nearest;
-  return glm::dot(d, d) <= r * r;
-}
-
 // Cone (apex, axis, half angle, length) against a sphere (Wronski 2016, "Cull that cone!").
 bool cone_meets_sphere(const LightBounds &l, const glm::vec3 &center, float radius) {
   const glm::vec3 v = center - l.center;
@@ -46,6 +43,41 @@ bool cone_meets_sphere(const LightBounds &l, const glm::vec3 &center, float radi
   const float closest = l.cos_outer * std::sqrt(std::max(v2 - along * along, 0.0f)) - along * l.sin_outer;
   return !(closest > radius || along > radius + l.radius || along < -radius);
 }
+
+// Light spheres for the culling kernel, owning their planes.
+struct SphereStorage {
+  std::array<std::vector<float>, 6> planes; // center x, y, z, radius², first tile, last tile
+  std::vector<uint32_t> light;
+
+  // At least n entries; new ones are padding (first tile +infinity: they reach no tile).
+  void resize(size_t n) {
+    if (light.size() >= n) return;
+    for (std::vector<float> &plane : planes)
+      plane.resize(n, std::numeric_limits<float>::infinity());
+    light.resize(n, 0);
+  }
+  // Entries [first, last) become padding.
+  void pad(size_t first, size_t last) {
+    std::fill(planes[4].begin() + ptrdiff_t(first), planes[4].begin() + ptrdiff_t(last),
+              std::numeric_limits<float>::infinity());
+  }
+  void set(size_t k, const LightBounds &b, int tile_first, int tile_last, uint32_t index) {
+    planes[0][k] = b.center.x;
+    planes[1][k] = b.center.y;
+    planes[2][k] = b.center.z;
+    planes[3][k] = b.everywhere ? std::numeric_limits<float>::infinity() : b.radius * b.radius;
+    planes[4][k] = float(tile_first);
+    planes[5][k] = float(tile_last);
+    light[k] = index;
+  }
+  kernel::Spheres at(size_t first) {
+    return {{planes[0].data() + first, planes[1].data() + first, planes[2].data() + first},
+            planes[3].data() + first,
+            planes[4].data() + first,
+            planes[5].data() + first,
+            light.data() + first};
+  }
+};
 
 } // namespace
 
@@ -122,16 +154,26 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
               std::min(grid.tiles_y - 1, to_tile(py1, grid.tiles_y))};
     }
   }
-  // Each tile row's lights in light order (CSR by row).
-  std::vector<uint32_t> row_start(size_t(grid.tiles_y) + 1, 0);
+  // Each tile row's light spheres in light order (CSR by row), each row padded to whole vectors.
+  const auto whole_vectors = [](size_t n) {
+    return (n + kernel::kCullLanes - 1) / kernel::kCullLanes * kernel::kCullLanes;
+  };
+  std::vector<size_t> row_start(size_t(grid.tiles_y) + 1, 0);
   for (const TileRect &rect : rects)
     for (int ty = rect.y0; ty <= rect.y1; ++ty)
       ++row_start[size_t(ty) + 1];
-  std::partial_sum(row_start.begin(), row_start.end(), row_start.begin());
-  std::vector<uint32_t> row_lights(row_start.back()), row_fill(row_start.begin(), row_start.end() - 1);
-  for (size_t i = 0; i < rects.size(); ++i)
+  for (size_t ty = 0; ty < size_t(grid.tiles_y); ++ty)
+    row_start[ty + 1] = row_start[ty] + whole_vectors(row_start[ty + 1]);
+  SphereStorage row_spheres;
+  row_spheres.resize(row_start.back());
+  std::vector<size_t> row_fill(row_start.begin(), row_start.end() - 1);
+  bool cones = false;
+  for (size_t i = 0; i < rects.size(); ++i) {
+    const LightBounds &b = bounds[i];
+    cones = cones || (b.spot && !b.everywhere);
     for (int ty = rects[i].y0; ty <= rects[i].y1; ++ty)
-      row_lights[row_fill[size_t(ty)]++] = uint32_t(i);
+      row_spheres.set(row_fill[size_t(ty)]++, b, rects[i].x0, rects[i].x1, uint32_t(i));
+  }
   // Each tile's view-space box between its nearest and farthest visible depth.
   struct TileBox {
     bool visible = false;
@@ -141,6 +183,32 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   };
   std::vector<TileBox> boxes(tiles);
   const float *view_depth = gb.plane(Layer::Z, 0);
+  // The column runs of each row of the geometry pass's squares that hold a covered pixel: only
+  // those are read (elsewhere every pixel is sky). A row of squares mostly covered, and every row
+  // without the pass's marks, is read whole, and runs less than kReadThrough squares apart are
+  // read as one: on the atrium (90% of its squares covered) skipping every gap made the depth
+  // read slower (1.0 -> 1.4-1.7 ms at 1080p), on Igea (13% covered) reading runs made it faster.
+  constexpr int kReadThrough = 8;
+  const bool marked = !gb.covered_tiles.empty();
+  const int square = marked ? gb.covered_tile_size : std::max(gb.height, 1);
+  const int squares_x = marked ? (gb.width + square - 1) / square : 1;
+  std::vector<std::vector<std::pair<int, int>>> covered_runs(size_t((gb.height + square - 1) / square));
+  for (size_t sy = 0; sy < covered_runs.size(); ++sy) {
+    std::vector<std::pair<int, int>> &runs = covered_runs[sy];
+    const uint8_t *marks = marked ? gb.covered_tiles.data() + sy * size_t(squares_x) : nullptr;
+    if (!marked || 2 * std::count(marks, marks + squares_x, 1) > squares_x) {
+      runs.emplace_back(0, gb.width);
+      continue;
+    }
+    for (int sx = 0; sx < squares_x; ++sx) {
+      if (!marks[sx]) continue;
+      const int x0 = sx * square, x1 = std::min(x0 + square, gb.width);
+      if (!runs.empty() && runs.back().second >= x0 - kReadThrough * square)
+        runs.back().second = x1;
+      else
+        runs.emplace_back(x0, x1);
+    }
+  }
   tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(grid.tiles_y), 1), [&](const tbb::blocked_range<size_t> &r) {
     std::vector<float> zmin(size_t(grid.tiles_x)), zmax(size_t(grid.tiles_x));
     std::vector<float> column_min(size_t(gb.width)), column_max(size_t(gb.width));
@@ -155,11 +223,12 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
       for (int y = y0; y < y1; ++y) {
         const float *__restrict row = view_depth + size_t(y) * size_t(gb.width);
         float *__restrict lo = column_min.data(), *__restrict hi = column_max.data();
-        for (int x = 0; x < gb.width; ++x) {
-          const float z = row[x];
-          lo[x] = z < lo[x] ? z : lo[x];
-          hi[x] = z > hi[x] && z < kInf ? z : hi[x];
-        }
+        for (const auto &[x0, x1] : covered_runs[size_t(y / square)])
+          for (int x = x0; x < x1; ++x) {
+            const float z = row[x];
+            lo[x] = z < lo[x] ? z : lo[x];
+            hi[x] = z > hi[x] && z < kInf ? z : hi[x];
+          }
       }
       for (int tx = 0; tx < grid.tiles_x; ++tx) {
         float lo = kInf, hi = -kInf;
@@ -199,13 +268,13 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
       }
     }
   });
-  // Per tile row: each light tests only the tiles of its rectangle, lights in order, so every
-  // tile's list comes out in light order; a stable sort by tile then makes the row's CSR lists.
+  // Per tile row: the row's spheres that meet the box around its visible tiles are its
+  // candidates, in light order; each visible tile then tests all of them at once (the kernel keeps
+  // those whose rectangle holds the tile), so its list comes out in light order.
   std::vector<std::vector<uint32_t>> row_offsets(size_t(grid.tiles_y)), row_lists(size_t(grid.tiles_y));
   tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(grid.tiles_y), 1), [&](const tbb::blocked_range<size_t> &r) {
-    std::vector<std::pair<uint32_t, uint32_t>> hits; // (tile x, light)
+    SphereStorage candidates;
     for (size_t ty = r.begin(); ty != r.end(); ++ty) {
-      hits.clear();
       const size_t row = ty * size_t(grid.tiles_x);
       // The row's visible tiles, as a span and one box around theirs: a light that misses the
       // row's box misses each of its tiles.
@@ -219,29 +288,41 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
         row_box.min = glm::min(row_box.min, tb.box.min);
         row_box.max = glm::max(row_box.max, tb.box.max);
       }
-      for (uint32_t k = row_start[ty]; k < row_start[ty + 1]; ++k) {
-        const uint32_t i = row_lights[k];
-        const LightBounds &b = bounds[i];
-        if (!b.everywhere && !sphere_meets_box(b.center, b.radius, row_box)) continue;
-        for (int tx = std::max(rects[i].x0, first); tx <= std::min(rects[i].x1, last); ++tx) {
-          const TileBox &tb = boxes[row + size_t(tx)];
-          if (!tb.visible) continue;
-          const bool reaches = b.everywhere || (sphere_meets_box(b.center, b.radius, tb.box) &&
-                                                (!b.spot || cone_meets_sphere(b, tb.center, tb.radius)));
-          if (reaches) hits.emplace_back(uint32_t(tx), i);
-        }
-      }
       std::vector<uint32_t> &offsets = row_offsets[ty];
       offsets.assign(size_t(grid.tiles_x) + 1, 0);
-      for (const auto &[tx, light] : hits)
-        ++offsets[tx + 1];
-      for (size_t tx = 0; tx < size_t(grid.tiles_x); ++tx)
-        offsets[tx + 1] += offsets[tx];
+      if (last < 0 || row_start[ty + 1] == row_start[ty]) continue; // nothing visible, or no light
+      const size_t row_count = row_start[ty + 1] - row_start[ty];
+      candidates.resize(row_count);
+      const size_t kept =
+          kernel::filter_spheres(row_spheres.at(row_start[ty]), row_count, float(first), float(last),
+                                 glm::value_ptr(row_box.min), glm::value_ptr(row_box.max), candidates.at(0));
+      if (kept == 0) continue;
+      const size_t count = whole_vectors(kept);
+      candidates.pad(kept, count);
       std::vector<uint32_t> &list = row_lists[ty];
-      list.resize(hits.size());
-      std::vector<uint32_t> cursor(offsets.begin(), offsets.end() - 1);
-      for (const auto &[tx, light] : hits)
-        list[cursor[tx]++] = light;
+      size_t listed = 0;
+      for (int tx = first; tx <= last; ++tx) {
+        const TileBox &tb = boxes[row + size_t(tx)];
+        if (tb.visible) {
+          if (list.size() < listed + count) list.resize(std::max(2 * list.size(), listed + count));
+          uint32_t *out = list.data() + listed;
+          const size_t met = kernel::lights_meeting_box(candidates.at(0), count, float(tx), glm::value_ptr(tb.box.min),
+                                                        glm::value_ptr(tb.box.max), out);
+          // Spot lights keep only the tiles their cone meets (in place, order kept).
+          const uint32_t *end =
+              cones ? std::remove_if(out, out + met,
+                                     [&](uint32_t i) {
+                                       const LightBounds &b = bounds[i];
+                                       return b.spot && !b.everywhere && !cone_meets_sphere(b, tb.center, tb.radius);
+                                     })
+                    : out + met;
+          listed += size_t(end - out);
+        }
+        offsets[size_t(tx) + 1] = uint32_t(listed);
+      }
+      for (size_t tx = size_t(last) + 2; tx <= size_t(grid.tiles_x); ++tx)
+        offsets[tx] = uint32_t(listed);
+      list.resize(listed);
     }
   });
   grid.visible.resize(tiles);

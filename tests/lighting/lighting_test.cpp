@@ -4,9 +4,12 @@
 #include <fstream>
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <hwy/targets.h>
 
+#include "dsr/camera.hpp"
 #include "dsr/error.hpp"
 
+#include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
@@ -328,6 +331,97 @@ TEST(Lighting, IdenticalForOneAndTwoThreads) {
   const RenderOutput a = render_with(scene, lights, true, 1), b = render_with(scene, lights, true, 2);
   for (int c = 0; c < 4; ++c)
     EXPECT_EQ(a.beauty.rgba[size_t(c)], b.beauty.rgba[size_t(c)]);
+}
+
+// The camera and the G-buffer of the layers lighting reads, as render() makes them.
+struct LitGBuffer {
+  Camera camera;
+  GBuffer gbuffer;
+};
+
+LitGBuffer lit_gbuffer(const Scene &scene, const RenderSettings &s) {
+  LitGBuffer lit{make_camera(scene, s.camera, s.width, s.height), {}};
+  lit.gbuffer = test::rasterize(scene, lit.camera, s, gbuffer_layers_needed(scene, lighting_inputs(s.lighting)));
+  return lit;
+}
+
+void expect_same_grid(const LightGrid &a, const LightGrid &b, const std::string &what) {
+  EXPECT_EQ(a.visible, b.visible) << what;
+  EXPECT_EQ(a.offsets, b.offsets) << what;
+  EXPECT_EQ(a.lights, b.lights) << what;
+}
+
+// The geometry pass marks the squares of the image that hold a covered pixel, and culling reads
+// the depth of those only: the marks are exact, and culling makes the same lists with them as
+// without them (it then reads every pixel).
+TEST(LightCulling, GeometryPassMarksExactlyTheSquaresWithACoveredPixel) {
+  DSR_REQUIRE_SCENES();
+  const Scene scene = helmet();
+  const RenderSettings s = test::settings(256, 192);
+  const LitGBuffer lit = lit_gbuffer(scene, s);
+  const GBuffer &gb = lit.gbuffer;
+  const int square = gb.covered_tile_size;
+  ASSERT_EQ(square, s.raster_tile);
+  const int squares_x = (gb.width + square - 1) / square, squares_y = (gb.height + square - 1) / square;
+  ASSERT_EQ(gb.covered_tiles.size(), size_t(squares_x * squares_y));
+  int marked = 0;
+  for (int sy = 0; sy < squares_y; ++sy)
+    for (int sx = 0; sx < squares_x; ++sx) {
+      bool covered = false;
+      for (int y = sy * square; y < std::min((sy + 1) * square, gb.height); ++y)
+        for (int x = sx * square; x < std::min((sx + 1) * square, gb.width); ++x)
+          covered = covered || gb.covered(size_t(y) * size_t(gb.width) + size_t(x));
+      EXPECT_EQ(gb.covered_tiles[size_t(sy * squares_x + sx)], covered ? 1 : 0) << "square " << sx << ", " << sy;
+      marked += covered ? 1 : 0;
+    }
+  // Both kinds of square occur, so that the comparison below means something.
+  EXPECT_GT(marked, 0);
+  EXPECT_LT(marked, squares_x * squares_y);
+  const std::vector<Light> lights = light_field(scene, 256, true);
+  GBuffer unmarked = gb;
+  unmarked.covered_tiles.clear();
+  const LightGrid with_marks = cull_lights(gb, lit.camera, lights, s.lighting);
+  expect_same_grid(with_marks, cull_lights(unmarked, lit.camera, lights, s.lighting), "with and without marks");
+  EXPECT_GT(with_marks.lights.size(), 100u);
+}
+
+// The light-tile tests run in the SIMD culling kernel: the same lists on AVX2 and AVX-512 (each
+// target this CPU supports), every list in light order.
+TEST(LightCulling, SameListsInLightOrderOnEverySimdTarget) {
+  std::vector<int64_t> targets;
+  for (int64_t target : hwy::SupportedAndGeneratedTargets())
+    if (target <= HWY_AVX2) targets.push_back(target);
+  const auto file = test::temp_dir("atrium_simd") / "atrium.gltf";
+  gen::write_atrium(file, 3, 0.2);
+  const Scene scene = load_gltf(file);
+  std::vector<Light> lights = light_field(scene, 256, true); // points and spots
+  Light sun;
+  sun.type = LightType::Directional;
+  sun.direction = glm::normalize(glm::vec3(0.3f, -1.0f, 0.2f));
+  lights.insert(lights.begin() + 7, sun); // reaches every tile
+  RenderSettings s = test::settings(192, 108);
+  s.camera.gltf_camera = "0";
+  const LitGBuffer lit = lit_gbuffer(scene, s);
+  std::vector<LightGrid> grids;
+  for (int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    grids.push_back(cull_lights(lit.gbuffer, lit.camera, lights, s.lighting));
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  for (size_t k = 1; k < grids.size(); ++k)
+    expect_same_grid(grids[k], grids[0],
+                     std::string(hwy::TargetName(targets[k])) + " and " + hwy::TargetName(targets[0]));
+  const LightGrid &grid = grids[0];
+  size_t with_sun = 0;
+  for (size_t t = 0; t + 1 < grid.offsets.size(); ++t) {
+    const auto first = grid.lights.begin() + grid.offsets[t], last = grid.lights.begin() + grid.offsets[t + 1];
+    EXPECT_TRUE(std::adjacent_find(first, last, std::greater_equal<>()) == last)
+        << "tile " << t << " out of light order";
+    with_sun += std::find(first, last, 7u) != last ? 1 : 0;
+  }
+  EXPECT_EQ(with_sun, size_t(std::count(grid.visible.begin(), grid.visible.end(), 1)));
+  EXPECT_GT(grid.lights.size(), 2 * with_sun); // the point and spot lights are culled, not listed everywhere
+  if (targets.size() < 2) GTEST_SKIP() << "this CPU supports one SIMD target only (" << shading_simd_target() << ")";
 }
 
 } // namespace
