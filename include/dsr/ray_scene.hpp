@@ -38,18 +38,25 @@ public:
   // without transmissive BLEND; multiplied in increasing order of alpha, so that it does not
   // depend on Embree's traversal order). Traced as
   // one rtcOccluded16 packet, or (`packet` false) as one rtcOccluded1 call per valid lane: the
-  // same answers, for measuring which is faster.
+  // same answers, for measuring which is faster. Returns the time-stamp counter ticks spent in
+  // those Embree calls alone (its traversal and dsr's filter functions; not the packet's
+  // conversion to Embree's layout and back, nor the floating-point mode switch around them).
   // 64-byte aligned, as Embree requires of 16-wide packets and their valid masks.
+  // The rays are laid out as Embree's RTCRay16 (ray_scene.cpp checks each offset), so that
+  // rtcOccluded16 reads them in place; occluded() sets time, mask, id and flags, and Embree
+  // overwrites tfar.
   struct alignas(64) OcclusionPacket {
-    int32_t valid[16];
     float origin[3][16];
-    float direction[3][16];
     float tnear[16];
+    float direction[3][16];
+    float time[16];
     float tfar[16];
+    uint32_t mask[16], id[16], flags[16];
+    int32_t valid[16];
     uint8_t occluded[16];
     float transmittance[16];
   };
-  void occluded(OcclusionPacket &packet, bool as_packet = true) const;
+  uint64_t occluded(OcclusionPacket &packet, bool as_packet = true) const;
 
   // The nearest hit of up to 16 rays as the rasterizer would see it (alpha test; back faces of
   // single-sided materials ignored); instance = kNoHit (id.inst) where a ray hits nothing.

@@ -132,15 +132,15 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
         std::copy_n(origin[c] + first, 16, packet.origin[c]);
       std::copy_n(tnear + first, 16, packet.tnear);
       kernel::shadow_rays(origin.data(), first, lights[list[k]], direction, packet.tfar);
-      const uint64_t start = __rdtsc();
-      rays.occluded(packet, packets);
-      tc.shadow_trace_ticks += __rdtsc() - start;
+      tc.shadow_trace_ticks += rays.occluded(packet, packets);
       tc.shadow_rays += uint64_t(std::popcount(reached));
+      // Unreached lanes hold 0 and are not occluded: v * transmittance keeps them 0.
+      uint32_t occluded = 0;
       for (uint32_t j = 0; j < 16; ++j) {
-        if (!packet.valid[j]) continue;
-        if (packet.occluded[j]) ++tc.shadow_rays_occluded;
-        v[first + j] = packet.occluded[j] ? 0.0f : packet.transmittance[j];
+        occluded += packet.occluded[j];
+        v[first + j] = packet.occluded[j] ? 0.0f : v[first + j] * packet.transmittance[j];
       }
+      tc.shadow_rays_occluded += occluded;
     }
   }
 }

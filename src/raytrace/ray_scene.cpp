@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cstddef>
 #include <mutex>
 #include <string>
 #include <vector>
 
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
+#include <x86intrin.h>
 #include <xmmintrin.h>
 
 #include "dsr/error.hpp"
@@ -259,9 +261,25 @@ RayScene::~RayScene() = default;
 
 bool RayScene::transmissive_blend() const { return impl_->transmissive_blend; }
 
-void RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
+// OcclusionPacket begins with an RTCRay16, field for field.
+static_assert(offsetof(RayScene::OcclusionPacket, origin) == offsetof(RTCRay16, org_x) &&
+              offsetof(RayScene::OcclusionPacket, origin[1]) == offsetof(RTCRay16, org_y) &&
+              offsetof(RayScene::OcclusionPacket, origin[2]) == offsetof(RTCRay16, org_z) &&
+              offsetof(RayScene::OcclusionPacket, tnear) == offsetof(RTCRay16, tnear) &&
+              offsetof(RayScene::OcclusionPacket, direction) == offsetof(RTCRay16, dir_x) &&
+              offsetof(RayScene::OcclusionPacket, direction[1]) == offsetof(RTCRay16, dir_y) &&
+              offsetof(RayScene::OcclusionPacket, direction[2]) == offsetof(RTCRay16, dir_z) &&
+              offsetof(RayScene::OcclusionPacket, time) == offsetof(RTCRay16, time) &&
+              offsetof(RayScene::OcclusionPacket, tfar) == offsetof(RTCRay16, tfar) &&
+              offsetof(RayScene::OcclusionPacket, mask) == offsetof(RTCRay16, mask) &&
+              offsetof(RayScene::OcclusionPacket, id) == offsetof(RTCRay16, id) &&
+              offsetof(RayScene::OcclusionPacket, flags) == offsetof(RTCRay16, flags) &&
+              offsetof(RayScene::OcclusionPacket, valid) == sizeof(RTCRay16) && alignof(RTCRay16) <= 64);
+
+uint64_t RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
   OcclusionContext context;
   rtcInitIntersectContext(&context.base);
+  uint64_t ticks = 0;
   if (!as_packet) {
     FlushDenormals ftz;
     for (int i = 0; i < 16; ++i) {
@@ -270,36 +288,33 @@ void RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
       if (!p.valid[i]) continue;
       RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
                  p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
+      const uint64_t start = __rdtsc();
       rtcOccluded1(impl_->top, &context.base, &ray);
+      ticks += __rdtsc() - start;
       p.occluded[i] = ray.tfar < 0.0f && std::isinf(ray.tfar) ? 1 : 0;
       if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
     }
-    return;
+    return ticks;
   }
-  RTCRay16 ray;
   for (int i = 0; i < 16; ++i) {
-    ray.org_x[i] = p.origin[0][i];
-    ray.org_y[i] = p.origin[1][i];
-    ray.org_z[i] = p.origin[2][i];
-    ray.dir_x[i] = p.direction[0][i];
-    ray.dir_y[i] = p.direction[1][i];
-    ray.dir_z[i] = p.direction[2][i];
-    ray.tnear[i] = p.tnear[i];
-    ray.tfar[i] = p.tfar[i];
-    ray.time[i] = 0.0f;
-    ray.mask[i] = 0xFFFFFFFFu;
-    ray.id[i] = unsigned(i);
-    ray.flags[i] = 0;
+    p.time[i] = 0.0f;
+    p.mask[i] = 0xFFFFFFFFu;
+    p.id[i] = unsigned(i);
+    p.flags[i] = 0;
   }
+  RTCRay16 &ray = *reinterpret_cast<RTCRay16 *>(&p);
   {
     FlushDenormals ftz;
+    const uint64_t start = __rdtsc();
     rtcOccluded16(p.valid, impl_->top, &context.base, &ray);
+    ticks = __rdtsc() - start;
   }
   // Embree sets tfar to -inf for an occluded ray.
   for (int i = 0; i < 16; ++i) {
     p.occluded[i] = p.valid[i] && ray.tfar[i] < 0.0f && std::isinf(ray.tfar[i]) ? 1 : 0;
     p.transmittance[i] = !p.occluded[i] && context.count[size_t(i)] > 0 ? transmittance_of(context, i) : 1.0f;
   }
+  return ticks;
 }
 
 void RayScene::intersect(HitPacket &p) const {
