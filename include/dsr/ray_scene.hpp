@@ -39,11 +39,11 @@ public:
   // depend on Embree's traversal order). Traced as
   // one rtcOccluded16 packet, or (`packet` false) as one rtcOccluded1 call per valid lane: the
   // same answers, for measuring which is faster. Returns the time-stamp counter ticks spent in
-  // those Embree calls alone (its traversal and dsr's filter functions; not the packet's
-  // conversion to Embree's layout and back, nor the floating-point mode switch around them).
-  // 64-byte aligned, as Embree requires of 16-wide packets and their valid masks.
-  // The rays are laid out as Embree's RTCRay16 (ray_scene.cpp checks each offset), so that
-  // rtcOccluded16 reads them in place; occluded() sets time, mask, id and flags, and Embree
+  // those Embree calls alone (its traversal and dsr's filter functions; not the reading of the
+  // results, nor the floating-point mode switch around the calls).
+  // The packet is 64-byte aligned, as Embree requires of 16-wide packets and their valid masks,
+  // and its rays are laid out as Embree's RTCRay16 (ray_scene.cpp checks each offset), so that
+  // rtcOccluded16 reads them in place: occluded() sets time, mask, id and flags, and Embree
   // overwrites tfar.
   struct alignas(64) OcclusionPacket {
     float origin[3][16];
