@@ -209,9 +209,13 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
         runs.emplace_back(x0, x1);
     }
   }
+  std::vector<std::vector<uint32_t>> row_offsets(size_t(grid.tiles_y)), row_lists(size_t(grid.tiles_y));
+  // Per tile row (one pass: a row's lists need only its own tiles' boxes): the depth bounds and
+  // view-space boxes of its tiles, then its lists.
   tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(grid.tiles_y), 1), [&](const tbb::blocked_range<size_t> &r) {
     std::vector<float> zmin(size_t(grid.tiles_x)), zmax(size_t(grid.tiles_x));
     std::vector<float> column_min(size_t(gb.width)), column_max(size_t(gb.width));
+    SphereStorage candidates;
     for (size_t ty = r.begin(); ty != r.end(); ++ty) {
       const int y0 = int(ty) * grid.tile, y1 = std::min(y0 + grid.tile, gb.height);
       // Whole image rows, in memory order, into per-column bounds (element-wise, so it
@@ -266,18 +270,11 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
         tile.center = 0.5f * (tile.box.min + tile.box.max);
         tile.radius = 0.5f * glm::length(tile.box.max - tile.box.min);
       }
-    }
-  });
-  // Per tile row: the row's spheres that meet the box around its visible tiles are its
-  // candidates, in light order; each visible tile then tests all of them at once (the kernel keeps
-  // those whose rectangle holds the tile), so its list comes out in light order.
-  std::vector<std::vector<uint32_t>> row_offsets(size_t(grid.tiles_y)), row_lists(size_t(grid.tiles_y));
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(grid.tiles_y), 1), [&](const tbb::blocked_range<size_t> &r) {
-    SphereStorage candidates;
-    for (size_t ty = r.begin(); ty != r.end(); ++ty) {
-      const size_t row = ty * size_t(grid.tiles_x);
       // The row's visible tiles, as a span and one box around theirs: a light that misses the
-      // row's box misses each of its tiles.
+      // row's box misses each of its tiles. The row's spheres that meet that box are its
+      // candidates, in light order; each visible tile then tests all of them at once (the kernel
+      // keeps those whose rectangle holds the tile), so its list comes out in light order.
+      const size_t row = ty * size_t(grid.tiles_x);
       int first = grid.tiles_x, last = -1;
       Box row_box;
       for (int tx = 0; tx < grid.tiles_x; ++tx) {
