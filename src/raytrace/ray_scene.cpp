@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cstddef>
+#include <limits>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -309,11 +310,15 @@ uint64_t RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
     rtcOccluded16(p.valid, impl_->top, &context.base, &ray);
     ticks = __rdtsc() - start;
   }
-  // Embree sets tfar to -inf for an occluded ray.
+  // Embree sets tfar to -inf for an occluded ray (branch-free: one vector pass over the lanes).
+  int crossed = 0;
   for (int i = 0; i < 16; ++i) {
-    p.occluded[i] = p.valid[i] && ray.tfar[i] < 0.0f && std::isinf(ray.tfar[i]) ? 1 : 0;
-    p.transmittance[i] = !p.occluded[i] && context.count[size_t(i)] > 0 ? transmittance_of(context, i) : 1.0f;
+    p.occluded[i] = uint8_t((p.valid[i] != 0) & (ray.tfar[i] == -std::numeric_limits<float>::infinity()));
+    p.transmittance[i] = 1.0f;
+    crossed |= context.count[size_t(i)];
   }
+  for (int i = 0; crossed && i < 16; ++i)
+    if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
   return ticks;
 }
 
