@@ -218,9 +218,9 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
     SphereStorage candidates;
     for (size_t ty = r.begin(); ty != r.end(); ++ty) {
       const int y0 = int(ty) * grid.tile, y1 = std::min(y0 + grid.tile, gb.height);
-      // Whole image rows, in memory order, into per-column bounds (element-wise, so it
-      // vectorizes), then each tile's columns. Sky pixels hold depth +infinity (the clear value):
-      // they lower no bound and raise none.
+      // The image rows' covered runs, in memory order, into per-column bounds (element-wise, so
+      // it vectorizes), then each tile's columns. Sky pixels hold depth +infinity (the clear
+      // value): they lower no bound and raise none.
       constexpr float kInf = std::numeric_limits<float>::infinity();
       std::fill(column_min.begin(), column_min.end(), kInf);
       std::fill(column_max.begin(), column_max.end(), -kInf);
