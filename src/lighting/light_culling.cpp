@@ -186,8 +186,8 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   // The column runs of each row of the geometry pass's squares that hold a covered pixel: only
   // those are read (elsewhere every pixel is sky). A row of squares mostly covered, and every row
   // without the pass's marks, is read whole, and runs less than kReadThrough squares apart are
-  // read as one: on the atrium (90% of its squares covered) skipping every gap made the depth
-  // read slower (1.0 -> 1.4-1.7 ms at 1080p), on Igea (13% covered) reading runs made it faster.
+  // read as one: on the atrium at 1080p (90% of its squares covered) reading its runs took
+  // 1.5-1.8 ms against 1.0-1.5 ms for whole rows (cold cache); on Igea (13%) the runs were faster.
   constexpr int kReadThrough = 8;
   const bool marked = !gb.covered_tiles.empty();
   const int square = marked ? gb.covered_tile_size : std::max(gb.height, 1);

@@ -134,7 +134,7 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
       kernel::shadow_rays(origin.data(), first, lights[list[k]], direction, packet.tfar);
       tc.shadow_trace_ticks += rays.occluded(packet, packets);
       tc.shadow_rays += uint64_t(std::popcount(reached));
-      // Unreached lanes hold 0 and are not occluded: v * transmittance keeps them 0.
+      // Lanes not cast come back not occluded with transmittance 1: v * 1 leaves them as they were.
       uint32_t occluded = 0;
       for (uint32_t j = 0; j < 16; ++j) {
         occluded += packet.occluded[j];

@@ -142,6 +142,9 @@ private:
   unsigned saved_;
 };
 
+// Embree sets tfar to -inf for an occluded ray.
+uint8_t occluded_mark(float tfar) { return tfar == -std::numeric_limits<float>::infinity() ? 1 : 0; }
+
 } // namespace
 
 struct RayScene::Impl {
@@ -292,7 +295,7 @@ uint64_t RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
       const uint64_t start = __rdtsc();
       rtcOccluded1(impl_->top, &context.base, &ray);
       ticks += __rdtsc() - start;
-      p.occluded[i] = ray.tfar < 0.0f && std::isinf(ray.tfar) ? 1 : 0;
+      p.occluded[i] = occluded_mark(ray.tfar);
       if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
     }
     return ticks;
@@ -310,10 +313,10 @@ uint64_t RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
     rtcOccluded16(p.valid, impl_->top, &context.base, &ray);
     ticks = __rdtsc() - start;
   }
-  // Embree sets tfar to -inf for an occluded ray (branch-free: one vector pass over the lanes).
+  // Branch-free: one vector pass over the lanes.
   int crossed = 0;
   for (int i = 0; i < 16; ++i) {
-    p.occluded[i] = uint8_t((p.valid[i] != 0) & (ray.tfar[i] == -std::numeric_limits<float>::infinity()));
+    p.occluded[i] = uint8_t((p.valid[i] != 0) & occluded_mark(ray.tfar[i]));
     p.transmittance[i] = 1.0f;
     crossed |= context.count[size_t(i)];
   }
