@@ -47,19 +47,23 @@ HWY_INLINE M meets(const Spheres &s, size_t i, const Query &q) {
   return hn::And(overlaps, hn::Le(distance2, hn::LoadU(d, s.radius2 + i)));
 }
 
-size_t FilterSpheres(const Spheres &in, size_t count, float tiles_first, float tiles_last, const float box_min[3],
-                     const float box_max[3], const Spheres &out) {
+size_t FilterSpheres(const Spheres &in, size_t count, float rows_first, float rows_last, float tiles_first,
+                     float tiles_last, const float box_min[3], const float box_max[3], const Spheres &out) {
   const D d;
   const DU du;
   const Query q = make_query(tiles_first, tiles_last, box_min, box_max);
+  const V first_row = hn::Set(d, rows_first), last_row = hn::Set(d, rows_last);
   size_t written = 0;
   for (size_t i = 0; i < count; i += hn::Lanes(d)) {
-    const M m = meets(in, i, q);
+    const V row_first = hn::LoadU(d, in.row_first + i), row_last = hn::LoadU(d, in.row_last + i);
+    const M m = hn::And(hn::And(hn::Le(row_first, last_row), hn::Le(first_row, row_last)), meets(in, i, q));
     for (int c = 0; c < 3; ++c)
       hn::CompressStore(hn::LoadU(d, in.center[c] + i), m, d, out.center[c] + written);
     hn::CompressStore(hn::LoadU(d, in.radius2 + i), m, d, out.radius2 + written);
     hn::CompressStore(hn::LoadU(d, in.tile_first + i), m, d, out.tile_first + written);
     hn::CompressStore(hn::LoadU(d, in.tile_last + i), m, d, out.tile_last + written);
+    hn::CompressStore(row_first, m, d, out.row_first + written);
+    hn::CompressStore(row_last, m, d, out.row_last + written);
     written += hn::CompressStore(hn::LoadU(du, in.light + i), hn::RebindMask(du, m), du, out.light + written);
   }
   return written;
@@ -85,9 +89,10 @@ namespace dsr::kernel {
 HWY_EXPORT(FilterSpheres);
 HWY_EXPORT(LightsMeetingBox);
 
-size_t filter_spheres(const Spheres &in, size_t count, float tiles_first, float tiles_last, const float box_min[3],
-                      const float box_max[3], const Spheres &out) {
-  return HWY_DYNAMIC_DISPATCH(FilterSpheres)(in, count, tiles_first, tiles_last, box_min, box_max, out);
+size_t filter_spheres(const Spheres &in, size_t count, float rows_first, float rows_last, float tiles_first,
+                      float tiles_last, const float box_min[3], const float box_max[3], const Spheres &out) {
+  return HWY_DYNAMIC_DISPATCH(FilterSpheres)(in, count, rows_first, rows_last, tiles_first, tiles_last, box_min,
+                                             box_max, out);
 }
 
 size_t lights_meeting_box(const Spheres &in, size_t count, float tile, const float box_min[3], const float box_max[3],
