@@ -306,9 +306,6 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
                 scratch.plane(3 + c)[lit] = nrm[c];
                 scratch.plane(9 + c)[lit] = base[c];
               }
-              if (shadows)
-                for (int c = 0; c < 3; ++c)
-                  scratch.plane(TileScratch::kRayNormal + c)[lit] = gb.plane(Layer::Ng, c)[i];
               scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
               scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
               scratch.pixel[lit] = uint32_t(i);
@@ -325,16 +322,29 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       const kernel::SampleBlock block = scratch.block(lit);
       const float *visibility = nullptr;
       if (shadows && list_size > 0) {
-        // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
-        // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
-        kernel::ray_origins(lit, position.data(), scratch.planes3(TileScratch::kRayNormal).data(),
-                            scratch.planes3(TileScratch::kRayOrigin).data(), scratch.plane(TileScratch::kRayNear));
         float *v = scratch.visibility_for(list_size);
         if (exact)
           shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
         else
           kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-        cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, kernel_lights, list, list_size, v, tc);
+        // Rays, and the geometric normals they start from, only for a tile that some light reaches.
+        bool reached = false;
+        for (size_t k = 0; k < list_size && !reached; ++k)
+          reached =
+              std::any_of(v + k * scratch.capacity, v + k * scratch.capacity + lit, [](float r) { return r > 0.0f; });
+        if (reached) {
+          const std::array<float *, 3> ng = scratch.planes3(TileScratch::kRayNormal);
+          for (int c = 0; c < 3; ++c) {
+            const float *plane = gb.plane(Layer::Ng, c);
+            for (size_t k = 0; k < lit; ++k)
+              ng[size_t(c)][k] = plane[scratch.pixel[k]];
+          }
+          // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
+          // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
+          kernel::ray_origins(lit, position.data(), ng.data(), scratch.planes3(TileScratch::kRayOrigin).data(),
+                              scratch.plane(TileScratch::kRayNear));
+          cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, kernel_lights, list, list_size, v, tc);
+        }
         visibility = v;
       }
       tc.nonfinite += exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, visibility,
