@@ -80,11 +80,12 @@ struct GBuffer {
   // uint planes: id.prim, id.inst, id.mat, and the coverage counter.
   std::array<std::vector<uint32_t>, 3> id;
   std::vector<uint32_t> coverage;
-  // Which squares of covered_tile_size pixels (row-major, the geometry pass's tiles) hold a covered
-  // pixel (1); a square marked 0 is sky throughout, so a reader of depth can pass over it. Empty
-  // when not known (allocate() empties it; the geometry pass fills it).
-  int covered_tile_size = 0;
-  std::vector<uint8_t> covered_tiles;
+  // The least and greatest Z of the covered pixels of each block of depth_block x depth_block
+  // pixels (row-major; +infinity and -infinity for a block of sky): what light culling needs of Z,
+  // as the depth-tile metadata a GPU keeps beside its depth buffer. Empty when not known:
+  // allocate() empties them; the geometry pass fills them when Z is one of its layers.
+  int depth_block = 0;
+  std::vector<float> depth_block_min, depth_block_max;
 
   size_t pixel_count() const { return size_t(width) * size_t(height); }
   float *plane(Layer l, int channel) { return planes[size_t(l)][size_t(channel)].data(); }

@@ -57,8 +57,9 @@ void GBuffer::allocate(int w, int h, LayerSet requested, bool reversed) {
   layers = requested;
   layers.insert(Layer::Id);
   reversed_z = reversed;
-  covered_tile_size = 0;
-  covered_tiles.clear();
+  depth_block = 0;
+  depth_block_min.clear();
+  depth_block_max.clear();
   const size_t n = pixel_count();
   auto size_plane = [n](auto &plane, bool wanted) {
     if (!wanted) {

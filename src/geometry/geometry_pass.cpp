@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -259,7 +260,7 @@ public:
   void rasterize(GBuffer &gb, GeometryCounters &counters) {
     gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
     gb.sky_cleared = sky_layers_ | (layers_ & LayerSet{Layer::Id, Layer::Coverage});
-    mark_no_tile_covered(gb);
+    clear_depth_blocks(gb);
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     for_each_tile_parallel([&](int t) { render_tile(t, gb, tile_counters[size_t(t)]); });
     collect_counters(tile_counters, counters);
@@ -286,7 +287,7 @@ public:
                               std::vector<float> &alpha, GeometryCounters &counters) const {
     gb.allocate(view_.width, view_.height, layers_, camera_.reversed_z);
     gb.sky_cleared = sky_layers_ | LayerSet{Layer::Id};
-    mark_no_tile_covered(gb);
+    clear_depth_blocks(gb);
     alpha.resize(gb.pixel_count());
     std::vector<GeometryCounters> tile_counters(size_t(view_.tile_count()));
     for_each_tile_parallel([&](int t) {
@@ -302,14 +303,20 @@ public:
           depth[p] = f.z;
           winner[p] = f.ref;
         }
-      resolve_tile(t, rect, depth.data(), winner.data(), tile.visited, gb, alpha.data(), tile_counters[size_t(t)]);
+      resolve_tile(rect, depth.data(), winner.data(), tile.visited, gb, alpha.data(), tile_counters[size_t(t)]);
     });
     collect_counters(tile_counters, counters);
   }
 
-  void mark_no_tile_covered(GBuffer &gb) const {
-    gb.covered_tile_size = view_.tile;
-    gb.covered_tiles.assign(size_t(view_.tile_count()), 0);
+  // Blocks of 8 pixels, or 4 for raster tiles of 4 (mod 8): each block lies in one tile, so only
+  // its tile's thread writes it. Tiles of other sizes record no bounds.
+  void clear_depth_blocks(GBuffer &gb) const {
+    const int block = std::gcd(view_.tile, 8);
+    if (!layers_.contains(Layer::Z) || block < 4) return;
+    gb.depth_block = block;
+    const size_t blocks = size_t((view_.width + block - 1) / block) * size_t((view_.height + block - 1) / block);
+    gb.depth_block_min.assign(blocks, std::numeric_limits<float>::infinity());
+    gb.depth_block_max.assign(blocks, -std::numeric_limits<float>::infinity());
   }
 
   // Selects, transforms, clips, snaps and bins the pass's triangles (once per pass).
@@ -672,7 +679,7 @@ private:
           winner[local] = ref;
         });
     counters.raster_ns += elapsed_ns(start);
-    resolve_tile(tile, rect, depth.data(), winner.data(), visited, gb, nullptr, counters);
+    resolve_tile(rect, depth.data(), winner.data(), visited, gb, nullptr, counters);
   }
 
   // The fragments of all tiles, counted while they are made (a block at a time), so that no tile
@@ -744,11 +751,10 @@ private:
   // Writes the G-buffer pixels of one tile from the surface each pixel sees (winner, an index
   // into `visited`, or kNoRecord for sky) at window depth `depth`; `alpha` (optional) gets the
   // base-colour alpha. Each pixel is written once: runs of sky pixels get the clear values.
-  void resolve_tile(int tile, const TileRect &rect, const float *depth, const uint32_t *winner,
-                    const VisitedRecords &visited, GBuffer &gb, float *alpha, GeometryCounters &counters) const {
+  void resolve_tile(const TileRect &rect, const float *depth, const uint32_t *winner, const VisitedRecords &visited,
+                    GBuffer &gb, float *alpha, GeometryCounters &counters) const {
     const auto start = std::chrono::steady_clock::now();
     const int tw = rect.width();
-    const uint64_t covered_before = counters.pixels_covered;
     SurfaceSetup surface;
     for (int py = rect.y0; py <= rect.y1; ++py) {
       const size_t row = size_t(py) * size_t(view_.width);
@@ -772,7 +778,6 @@ private:
         ++px;
       }
     }
-    gb.covered_tiles[size_t(tile)] = counters.pixels_covered > covered_before ? 1 : 0;
     counters.resolve_ns += elapsed_ns(start);
   }
 
@@ -853,7 +858,15 @@ private:
                counters);
       if (layers_.contains(Layer::Z)) {
         const float z_view = (camera_.world_to_camera * glm::vec4(p_world, 1.0f)).z;
-        gb.plane(Layer::Z, 0)[pixel] = finite_or_zero(-z_view, counters);
+        const float z = finite_or_zero(-z_view, counters);
+        gb.plane(Layer::Z, 0)[pixel] = z;
+        if (gb.depth_block > 0) { // blocks of 4 or 8: shifts, not divisions, for every pixel
+          const int shift = std::countr_zero(unsigned(gb.depth_block));
+          const size_t blocks_x = size_t((view_.width + gb.depth_block - 1) >> shift);
+          const size_t b = size_t(py >> shift) * blocks_x + size_t(px >> shift);
+          gb.depth_block_min[b] = std::min(gb.depth_block_min[b], z);
+          gb.depth_block_max[b] = std::max(gb.depth_block_max[b], z);
+        }
       }
     }
     if (layers_.contains(Layer::N)) {

@@ -184,32 +184,11 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   };
   std::vector<TileBox> boxes(tiles);
   const float *view_depth = gb.plane(Layer::Z, 0);
-  // The column runs of each row of the geometry pass's squares that hold a covered pixel: only
-  // those are read (elsewhere every pixel is sky). A row of squares mostly covered, and every row
-  // without the pass's marks, is read whole, and runs less than kReadThrough squares apart are
-  // read as one: on the atrium at 1080p (90% of its squares covered) reading its runs took
-  // 1.5-1.8 ms against 1.0-1.5 ms for whole rows (cold cache); on Igea (13%) the runs were faster.
-  constexpr int kReadThrough = 8;
-  const bool marked = !gb.covered_tiles.empty();
-  const int square = marked ? gb.covered_tile_size : std::max(gb.height, 1);
-  const int squares_x = marked ? (gb.width + square - 1) / square : 1;
-  std::vector<std::vector<std::pair<int, int>>> covered_runs(size_t((gb.height + square - 1) / square));
-  for (size_t sy = 0; sy < covered_runs.size(); ++sy) {
-    std::vector<std::pair<int, int>> &runs = covered_runs[sy];
-    const uint8_t *marks = marked ? gb.covered_tiles.data() + sy * size_t(squares_x) : nullptr;
-    if (!marked || 2 * std::count(marks, marks + squares_x, 1) > squares_x) {
-      runs.emplace_back(0, gb.width);
-      continue;
-    }
-    for (int sx = 0; sx < squares_x; ++sx) {
-      if (!marks[sx]) continue;
-      const int x0 = sx * square, x1 = std::min(x0 + square, gb.width);
-      if (!runs.empty() && runs.back().second >= x0 - kReadThrough * square)
-        runs.back().second = x1;
-      else
-        runs.emplace_back(x0, x1);
-    }
-  }
+  // The geometry pass's depth bounds per block of pixels, when a tile is whole blocks; otherwise
+  // every pixel of Z is read.
+  const int block = gb.depth_block;
+  const bool use_blocks = block > 0 && grid.tile % block == 0;
+  const size_t blocks_x = use_blocks ? size_t((gb.width + block - 1) / block) : 0;
   // Bands of kBandRows tile rows: the depth bounds and view-space boxes of a band's tiles, then
   // (in a second pass, after the lights) its spheres and each row's lists.
   constexpr size_t kBandRows = 4;
@@ -225,30 +204,46 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
       const auto [band_first, band_last] = band_rows(band);
       for (size_t ty = band_first; ty <= band_last; ++ty) {
         const int y0 = int(ty) * grid.tile, y1 = std::min(y0 + grid.tile, gb.height);
-        // The image rows' covered runs, in memory order, into per-column bounds (element-wise, so
-        // it vectorizes), then each tile's columns. Sky pixels hold depth +infinity (the clear
-        // value): they lower no bound and raise none.
         constexpr float kInf = std::numeric_limits<float>::infinity();
-        std::fill(column_min.begin(), column_min.end(), kInf);
-        std::fill(column_max.begin(), column_max.end(), -kInf);
-        for (int y = y0; y < y1; ++y) {
-          const float *__restrict row = view_depth + size_t(y) * size_t(gb.width);
-          float *__restrict lo = column_min.data(), *__restrict hi = column_max.data();
-          for (const auto &[x0, x1] : covered_runs[size_t(y / square)])
-            for (int x = x0; x < x1; ++x) {
+        if (use_blocks) {
+          // Each tile's blocks (those past the image's edge do not exist).
+          const size_t by0 = size_t(y0 / block), by1 = size_t((y1 + block - 1) / block);
+          for (int tx = 0; tx < grid.tiles_x; ++tx) {
+            const size_t bx0 = size_t(tx * grid.tile / block),
+                         bx1 = size_t((std::min((tx + 1) * grid.tile, gb.width) + block - 1) / block);
+            float lo = kInf, hi = -kInf;
+            for (size_t by = by0; by < by1; ++by)
+              for (size_t bx = bx0; bx < bx1; ++bx) {
+                lo = std::min(lo, gb.depth_block_min[by * blocks_x + bx]);
+                hi = std::max(hi, gb.depth_block_max[by * blocks_x + bx]);
+              }
+            zmin[size_t(tx)] = lo;
+            zmax[size_t(tx)] = hi;
+          }
+        } else {
+          // The image rows in memory order into per-column bounds (element-wise, so it
+          // vectorizes), then each tile's columns. Sky pixels hold depth +infinity (the clear
+          // value): they lower no bound and raise none.
+          std::fill(column_min.begin(), column_min.end(), kInf);
+          std::fill(column_max.begin(), column_max.end(), -kInf);
+          for (int y = y0; y < y1; ++y) {
+            const float *__restrict row = view_depth + size_t(y) * size_t(gb.width);
+            float *__restrict lo = column_min.data(), *__restrict hi = column_max.data();
+            for (int x = 0; x < gb.width; ++x) {
               const float z = row[x];
               lo[x] = z < lo[x] ? z : lo[x];
               hi[x] = z > hi[x] && z < kInf ? z : hi[x];
             }
-        }
-        for (int tx = 0; tx < grid.tiles_x; ++tx) {
-          float lo = kInf, hi = -kInf;
-          for (int x = tx * grid.tile; x < std::min((tx + 1) * grid.tile, gb.width); ++x) {
-            lo = std::min(lo, column_min[size_t(x)]);
-            hi = std::max(hi, column_max[size_t(x)]);
           }
-          zmin[size_t(tx)] = lo;
-          zmax[size_t(tx)] = hi;
+          for (int tx = 0; tx < grid.tiles_x; ++tx) {
+            float lo = kInf, hi = -kInf;
+            for (int x = tx * grid.tile; x < std::min((tx + 1) * grid.tile, gb.width); ++x) {
+              lo = std::min(lo, column_min[size_t(x)]);
+              hi = std::max(hi, column_max[size_t(x)]);
+            }
+            zmin[size_t(tx)] = lo;
+            zmax[size_t(tx)] = hi;
+          }
         }
         for (int tx = 0; tx < grid.tiles_x; ++tx) {
           if (!(zmin[size_t(tx)] <= zmax[size_t(tx)])) continue; // nothing visible: nothing to shade

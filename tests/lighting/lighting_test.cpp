@@ -351,38 +351,56 @@ void expect_same_grid(const LightGrid &a, const LightGrid &b, const std::string 
   EXPECT_EQ(a.lights, b.lights) << what;
 }
 
-// The geometry pass marks the squares of the image that hold a covered pixel, and culling reads
-// the depth of those only: the marks are exact, and culling makes the same lists with them as
-// without them (it then reads every pixel).
-TEST(LightCulling, GeometryPassMarksExactlyTheSquaresWithACoveredPixel) {
+// The geometry pass records the least and greatest Z of the covered pixels of each block of
+// pixels, and culling reads those instead of Z: the bounds are exact, and culling makes the same
+// lists with them as without them (it then reads every pixel of Z). The image's size leaves partial
+// tiles and blocks at its edges, which the atrium's walls cover.
+TEST(LightCulling, GeometryPassRecordsTheDepthBoundsOfEachBlock) {
   DSR_REQUIRE_SCENES();
-  const Scene scene = helmet();
-  const RenderSettings s = test::settings(256, 192);
-  const LitGBuffer lit = lit_gbuffer(scene, s);
-  const GBuffer &gb = lit.gbuffer;
-  const int square = gb.covered_tile_size;
-  ASSERT_EQ(square, s.raster_tile);
-  const int squares_x = (gb.width + square - 1) / square, squares_y = (gb.height + square - 1) / square;
-  ASSERT_EQ(gb.covered_tiles.size(), size_t(squares_x * squares_y));
-  int marked = 0;
-  for (int sy = 0; sy < squares_y; ++sy)
-    for (int sx = 0; sx < squares_x; ++sx) {
-      bool covered = false;
-      for (int y = sy * square; y < std::min((sy + 1) * square, gb.height); ++y)
-        for (int x = sx * square; x < std::min((sx + 1) * square, gb.width); ++x)
-          covered = covered || gb.covered(size_t(y) * size_t(gb.width) + size_t(x));
-      EXPECT_EQ(gb.covered_tiles[size_t(sy * squares_x + sx)], covered ? 1 : 0) << "square " << sx << ", " << sy;
-      marked += covered ? 1 : 0;
-    }
-  // Both kinds of square occur, so that the comparison below means something.
-  EXPECT_GT(marked, 0);
-  EXPECT_LT(marked, squares_x * squares_y);
-  const std::vector<Light> lights = light_field(scene, 256, true);
-  GBuffer unmarked = gb;
-  unmarked.covered_tiles.clear();
-  const LightGrid with_marks = cull_lights(gb, lit.camera, lights, s.lighting);
-  expect_same_grid(with_marks, cull_lights(unmarked, lit.camera, lights, s.lighting), "with and without marks");
-  EXPECT_GT(with_marks.lights.size(), 100u);
+  const auto atrium_file = test::temp_dir("atrium_bounds") / "atrium.gltf";
+  gen::write_atrium(atrium_file, 3, 0.2);
+  RenderSettings s = test::settings(250, 190);
+  RenderSettings atrium_settings = s;
+  atrium_settings.camera.gltf_camera = "0";
+  int sky = 0, blocks_in_all = 0;
+  for (const auto &[scene, settings] :
+       {std::pair(helmet(), s), std::pair(load_gltf(atrium_file), atrium_settings)}) {
+    const LitGBuffer lit = lit_gbuffer(scene, settings);
+    const GBuffer &gb = lit.gbuffer;
+    const int block = gb.depth_block;
+    ASSERT_EQ(block, 8); // raster tiles of 32
+    const int blocks_x = (gb.width + block - 1) / block, blocks_y = (gb.height + block - 1) / block;
+    ASSERT_EQ(gb.depth_block_min.size(), size_t(blocks_x * blocks_y));
+    ASSERT_EQ(gb.depth_block_max.size(), size_t(blocks_x * blocks_y));
+    for (int by = 0; by < blocks_y; ++by)
+      for (int bx = 0; bx < blocks_x; ++bx) {
+        float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+        for (int y = by * block; y < std::min((by + 1) * block, gb.height); ++y)
+          for (int x = bx * block; x < std::min((bx + 1) * block, gb.width); ++x) {
+            const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
+            if (!gb.covered(i)) continue;
+            lo = std::min(lo, gb.plane(Layer::Z, 0)[i]);
+            hi = std::max(hi, gb.plane(Layer::Z, 0)[i]);
+          }
+        const size_t b = size_t(by * blocks_x + bx);
+        EXPECT_EQ(gb.depth_block_min[b], lo) << scene.file << ", block " << bx << ", " << by;
+        EXPECT_EQ(gb.depth_block_max[b], hi) << scene.file << ", block " << bx << ", " << by;
+        sky += lo > hi ? 1 : 0;
+      }
+    blocks_in_all += blocks_x * blocks_y;
+    const std::vector<Light> lights = light_field(scene, 256, true);
+    GBuffer without = gb;
+    without.depth_block = 0;
+    without.depth_block_min.clear();
+    without.depth_block_max.clear();
+    const LightGrid with_bounds = cull_lights(gb, lit.camera, lights, settings.lighting);
+    expect_same_grid(with_bounds, cull_lights(without, lit.camera, lights, settings.lighting),
+                     scene.file + ": with and without bounds");
+    EXPECT_GT(with_bounds.lights.size(), 100u) << scene.file;
+  }
+  // Both kinds of block occur, so that the comparisons mean something.
+  EXPECT_GT(sky, 0);
+  EXPECT_LT(sky, blocks_in_all);
 }
 
 // The light-tile tests run in the SIMD culling kernel: the same lists on AVX2 and AVX-512 (each
