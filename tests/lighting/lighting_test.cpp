@@ -363,8 +363,7 @@ TEST(LightCulling, GeometryPassRecordsTheDepthBoundsOfEachBlock) {
   RenderSettings atrium_settings = s;
   atrium_settings.camera.gltf_camera = "0";
   int sky = 0, blocks_in_all = 0;
-  for (const auto &[scene, settings] :
-       {std::pair(helmet(), s), std::pair(load_gltf(atrium_file), atrium_settings)}) {
+  for (const auto &[scene, settings] : {std::pair(helmet(), s), std::pair(load_gltf(atrium_file), atrium_settings)}) {
     const LitGBuffer lit = lit_gbuffer(scene, settings);
     const GBuffer &gb = lit.gbuffer;
     const int block = gb.depth_block;
