@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <span>
 
 #include "dsr/scene.hpp"
 
@@ -32,15 +33,17 @@ public:
 
   bool transmissive_blend() const;
 
-  // Up to 16 occlusion rays (structure of arrays, lanes with valid[i] == 0 are ignored): sets
+  // Packets of up to 16 occlusion rays (structure of arrays, lanes with valid[i] == 0 are
+  // ignored), traced one after the other: sets, in each packet,
   // occluded[i] to 1 when something opaque lies on the segment [tnear, tfar] of ray i, else 0,
   // and transmittance[i] to the product of (1 - alpha) over the BLEND surfaces it crosses (1
   // without transmissive BLEND; multiplied in increasing order of alpha, so that it does not
   // depend on Embree's traversal order). Traced as
-  // one rtcOccluded16 packet, or (`packet` false) as one rtcOccluded1 call per valid lane: the
-  // same answers, for measuring which is faster. Returns the time-stamp counter ticks spent in
+  // one rtcOccluded16 packet each, or (`as_packet` false) as one rtcOccluded1 call per valid lane:
+  // the same answers, for measuring which is faster. Returns the time-stamp counter ticks spent in
   // those Embree calls alone (its traversal and dsr's filter functions; not the reading of the
-  // results, nor the floating-point mode switch around the calls).
+  // results, nor the floating-point mode switch around the calls): the calls of a batch run back
+  // to back between two counter reads.
   // The packet is 64-byte aligned, as Embree requires of 16-wide packets and their valid masks,
   // and its rays are laid out as Embree's RTCRay16 (ray_scene.cpp checks each offset), so that
   // rtcOccluded16 reads them in place: occluded() sets time, mask, id and flags, and Embree
@@ -56,7 +59,7 @@ public:
     uint8_t occluded[16];
     float transmittance[16];
   };
-  uint64_t occluded(OcclusionPacket &packet, bool as_packet = true) const;
+  uint64_t occluded(std::span<OcclusionPacket> packets, bool as_packet = true) const;
 
   // The nearest hit of up to 16 rays as the rasterizer would see it (alpha test; back faces of
   // single-sided materials ignored); instance = kNoHit (id.inst) where a ray hits nothing.

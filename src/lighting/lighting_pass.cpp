@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <span>
 
 #include <x86intrin.h>
 
@@ -49,6 +50,8 @@ struct TileScratch {
   std::vector<uint32_t> pixel;
   hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
   size_t visibility_lights = 0;
+  std::vector<RayScene::OcclusionPacket> packets; // one light's shadow packets over the tile
+  std::vector<uint32_t> packet_first;             // the first sample of each
 
   float *visibility_for(size_t lights) {
     if (lights > visibility_lights) {
@@ -106,18 +109,23 @@ void zero_row(float *row, size_t n) {
 // so a packet of 16 consecutive samples is one block when the block is fully lit: its origins are
 // close, and Embree traverses the same nodes for the whole packet. The origin is offset along the
 // geometric normal (facing the viewer), the segment starts one offset further and stops short of the
-// light by the light's offset (DESIGN.md §5). Time inside Embree is counted in time-stamp counter
-// ticks (`shadow_trace_ticks`): a steady_clock read cost 28-58 ns on this project's virtual
-// machines, a counter read 16 ns, and two are made per packet.
+// light by the light's offset (DESIGN.md §5). A light's packets over the tile are traced in one
+// call, back to back. Time inside Embree is counted in time-stamp counter ticks
+// (`shadow_trace_ticks`): a steady_clock read cost 28-58 ns on this project's virtual machines, a
+// counter read 16 ns, and two are made per light and tile.
 void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count,
                       const std::vector<kernel::KernelLight> &lights, const uint32_t *list, size_t list_size,
                       float *visibility, TileCounters &tc) {
-  RayScene::OcclusionPacket packet;
   const std::array<float *, 3> origin = scratch.planes3(TileScratch::kRayOrigin);
-  float *const direction[3] = {packet.direction[0], packet.direction[1], packet.direction[2]};
   const float *tnear = scratch.plane(TileScratch::kRayNear);
+  std::vector<RayScene::OcclusionPacket> &batch = scratch.packets;
+  std::vector<uint32_t> &batch_first = scratch.packet_first;
+  batch.resize((count + 15) / 16);
+  batch_first.resize(batch.size());
   for (size_t k = 0; k < list_size; ++k) {
     float *v = visibility + k * scratch.capacity;
+    // The light's packets over the tile, then one call for all of them.
+    size_t made = 0;
     for (size_t first = 0; first < count; first += 16) {
       // The lanes the light reaches; for a light behind the surface there are none.
       uint32_t reached = 0;
@@ -126,22 +134,30 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
       if (count - first < 16) reached &= (1u << (count - first)) - 1u; // padding lanes
       if (reached == 0) continue;
       // All 16 lanes are made (planes are padded to 16), the unreached ones are not cast.
+      RayScene::OcclusionPacket &packet = batch[made];
+      batch_first[made++] = uint32_t(first);
       for (uint32_t j = 0; j < 16; ++j)
         packet.valid[j] = (reached >> j & 1u) ? -1 : 0;
       for (int c = 0; c < 3; ++c)
         std::copy_n(origin[c] + first, 16, packet.origin[c]);
       std::copy_n(tnear + first, 16, packet.tnear);
+      float *const direction[3] = {packet.direction[0], packet.direction[1], packet.direction[2]};
       kernel::shadow_rays(origin.data(), first, lights[list[k]], direction, packet.tfar);
-      tc.shadow_trace_ticks += rays.occluded(packet, packets);
       tc.shadow_rays += uint64_t(std::popcount(reached));
-      // Lanes not cast come back not occluded with transmittance 1: v * 1 leaves them as they were.
-      uint32_t occluded = 0;
+    }
+    if (made == 0) continue;
+    tc.shadow_trace_ticks += rays.occluded(std::span(batch.data(), made), packets);
+    // Lanes not cast come back not occluded with transmittance 1: v * 1 leaves them as they were.
+    uint32_t occluded = 0;
+    for (size_t p = 0; p < made; ++p) {
+      const RayScene::OcclusionPacket &packet = batch[p];
+      float *pair = v + batch_first[p];
       for (uint32_t j = 0; j < 16; ++j) {
         occluded += packet.occluded[j];
-        v[first + j] = packet.occluded[j] ? 0.0f : v[first + j] * packet.transmittance[j];
+        pair[j] = packet.occluded[j] ? 0.0f : pair[j] * packet.transmittance[j];
       }
-      tc.shadow_rays_occluded += occluded;
     }
+    tc.shadow_rays_occluded += occluded;
   }
 }
 

@@ -280,48 +280,63 @@ static_assert(offsetof(RayScene::OcclusionPacket, origin) == offsetof(RTCRay16, 
               offsetof(RayScene::OcclusionPacket, flags) == offsetof(RTCRay16, flags) &&
               offsetof(RayScene::OcclusionPacket, valid) == sizeof(RTCRay16) && alignof(RTCRay16) <= 64);
 
-uint64_t RayScene::occluded(OcclusionPacket &p, bool as_packet) const {
-  OcclusionContext context;
-  rtcInitIntersectContext(&context.base);
+uint64_t RayScene::occluded(std::span<OcclusionPacket> packets, bool as_packet) const {
+  // One context per packet: the transmittance filter keeps each lane's crossings in it. Kept per
+  // thread, since a context holds 16 lanes of crossing lists (12 KB).
+  thread_local std::vector<OcclusionContext> contexts;
+  if (contexts.size() < packets.size()) contexts.resize(packets.size());
+  for (size_t k = 0; k < packets.size(); ++k) {
+    rtcInitIntersectContext(&contexts[k].base);
+    contexts[k].count.fill(0);
+  }
   uint64_t ticks = 0;
   if (!as_packet) {
     FlushDenormals ftz;
-    for (int i = 0; i < 16; ++i) {
-      p.occluded[i] = 0;
-      p.transmittance[i] = 1.0f;
-      if (!p.valid[i]) continue;
-      RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
-                 p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
-      const uint64_t start = __rdtsc();
-      rtcOccluded1(impl_->top, &context.base, &ray);
-      ticks += __rdtsc() - start;
-      p.occluded[i] = occluded_mark(ray.tfar);
-      if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
+    for (size_t k = 0; k < packets.size(); ++k) {
+      OcclusionPacket &p = packets[k];
+      OcclusionContext &context = contexts[k];
+      for (int i = 0; i < 16; ++i) {
+        p.occluded[i] = 0;
+        p.transmittance[i] = 1.0f;
+        if (!p.valid[i]) continue;
+        RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
+                   p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
+        const uint64_t start = __rdtsc();
+        rtcOccluded1(impl_->top, &context.base, &ray);
+        ticks += __rdtsc() - start;
+        p.occluded[i] = occluded_mark(ray.tfar);
+        if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
+      }
     }
     return ticks;
   }
-  for (int i = 0; i < 16; ++i) {
-    p.time[i] = 0.0f;
-    p.mask[i] = 0xFFFFFFFFu;
-    p.id[i] = unsigned(i);
-    p.flags[i] = 0;
-  }
-  RTCRay16 &ray = *reinterpret_cast<RTCRay16 *>(&p);
+  for (OcclusionPacket &p : packets)
+    for (int i = 0; i < 16; ++i) {
+      p.time[i] = 0.0f;
+      p.mask[i] = 0xFFFFFFFFu;
+      p.id[i] = unsigned(i);
+      p.flags[i] = 0;
+    }
   {
     FlushDenormals ftz;
     const uint64_t start = __rdtsc();
-    rtcOccluded16(p.valid, impl_->top, &context.base, &ray);
+    for (size_t k = 0; k < packets.size(); ++k)
+      rtcOccluded16(packets[k].valid, impl_->top, &contexts[k].base, reinterpret_cast<RTCRay16 *>(&packets[k]));
     ticks = __rdtsc() - start;
   }
-  // Branch-free: one vector pass over the lanes.
-  int crossed = 0;
-  for (int i = 0; i < 16; ++i) {
-    p.occluded[i] = uint8_t((p.valid[i] != 0) & occluded_mark(ray.tfar[i]));
-    p.transmittance[i] = 1.0f;
-    crossed |= context.count[size_t(i)];
+  for (size_t k = 0; k < packets.size(); ++k) {
+    OcclusionPacket &p = packets[k];
+    OcclusionContext &context = contexts[k];
+    // Branch-free: one vector pass over the lanes.
+    int crossed = 0;
+    for (int i = 0; i < 16; ++i) {
+      p.occluded[i] = uint8_t((p.valid[i] != 0) & occluded_mark(p.tfar[i]));
+      p.transmittance[i] = 1.0f;
+      crossed |= context.count[size_t(i)];
+    }
+    for (int i = 0; crossed && i < 16; ++i)
+      if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
   }
-  for (int i = 0; crossed && i < 16; ++i)
-    if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
   return ticks;
 }
 
