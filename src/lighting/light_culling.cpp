@@ -111,12 +111,44 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   struct TileRect {
     int x0, y0, x1, y1;
   };
+  // The light's rectangle of tiles (empty when it lies wholly behind the cut).
+  const bool perspective = camera.type == ProjectionType::Perspective;
+  const auto screen_rect = [&](const LightBounds &b) -> TileRect {
+    const glm::vec3 box_min = b.center - b.radius;
+    glm::vec3 box_max = b.center + b.radius;
+    if (perspective) {
+      const float cut = -0.5f * camera.znear;
+      if (box_min.z > cut) return {0, 0, -1, -1};
+      box_max.z = std::min(box_max.z, cut);
+    }
+    glm::vec2 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+    for (int corner = 0; corner < 8; ++corner) {
+      const glm::vec3 p((corner & 1) ? box_max.x : box_min.x, (corner & 2) ? box_max.y : box_min.y,
+                        (corner & 4) ? box_max.z : box_min.z);
+      const glm::vec4 c = camera.projection * glm::vec4(p, 1.0f);
+      const glm::vec2 ndc = glm::vec2(c) / c.w;
+      lo = glm::min(lo, ndc);
+      hi = glm::max(hi, ndc);
+    }
+    // NDC to pixels (y down), widened by a pixel for rounding, then to tiles.
+    const float px0 = (lo.x + 1.0f) * 0.5f * float(gb.width) - 1.0f,
+                px1 = (hi.x + 1.0f) * 0.5f * float(gb.width) + 1.0f;
+    const float py0 = (1.0f - hi.y) * 0.5f * float(gb.height) - 1.0f,
+                py1 = (1.0f - lo.y) * 0.5f * float(gb.height) + 1.0f;
+    const auto to_tile = [&](float v, int count) {
+      return int(std::clamp(std::floor(v / float(grid.tile)), -1.0f, float(count)));
+    };
+    return {std::max(0, to_tile(px0, grid.tiles_x)), std::max(0, to_tile(py0, grid.tiles_y)),
+            std::min(grid.tiles_x - 1, to_tile(px1, grid.tiles_x)),
+            std::min(grid.tiles_y - 1, to_tile(py1, grid.tiles_y))};
+  };
   std::vector<LightBounds> bounds(lights.size());
-  std::vector<TileRect> rects;
   const size_t sphere_count = whole_vectors(lights.size());
   SphereStorage spheres;
   bool cones = false;
   const auto prepare_lights = [&] {
+    const TileRect everything{0, 0, grid.tiles_x - 1, grid.tiles_y - 1};
+    spheres.resize(sphere_count);
     for (size_t i = 0; i < lights.size(); ++i) {
       const Light &l = lights[i];
       LightBounds &b = bounds[i];
@@ -129,50 +161,8 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
         b.cos_outer = std::cos(l.outer_cone_angle);
         b.sin_outer = std::sin(l.outer_cone_angle);
       }
-    }
-    const TileRect everything{0, 0, grid.tiles_x - 1, grid.tiles_y - 1};
-    const bool perspective = camera.type == ProjectionType::Perspective;
-    rects.assign(bounds.size(), everything);
-    for (size_t i = 0; i < bounds.size(); ++i) {
-      const LightBounds &b = bounds[i];
-      TileRect &rect = rects[i];
-      if (!b.everywhere) {
-        const glm::vec3 box_min = b.center - b.radius;
-        glm::vec3 box_max = b.center + b.radius;
-        if (perspective) {
-          const float cut = -0.5f * camera.znear;
-          if (box_min.z > cut) {
-            rect = {0, 0, -1, -1};
-            continue;
-          }
-          box_max.z = std::min(box_max.z, cut);
-        }
-        glm::vec2 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
-        for (int corner = 0; corner < 8; ++corner) {
-          const glm::vec3 p((corner & 1) ? box_max.x : box_min.x, (corner & 2) ? box_max.y : box_min.y,
-                            (corner & 4) ? box_max.z : box_min.z);
-          const glm::vec4 c = camera.projection * glm::vec4(p, 1.0f);
-          const glm::vec2 ndc = glm::vec2(c) / c.w;
-          lo = glm::min(lo, ndc);
-          hi = glm::max(hi, ndc);
-        }
-        // NDC to pixels (y down), widened by a pixel for rounding, then to tiles.
-        const float px0 = (lo.x + 1.0f) * 0.5f * float(gb.width) - 1.0f,
-                    px1 = (hi.x + 1.0f) * 0.5f * float(gb.width) + 1.0f;
-        const float py0 = (1.0f - hi.y) * 0.5f * float(gb.height) - 1.0f,
-                    py1 = (1.0f - lo.y) * 0.5f * float(gb.height) + 1.0f;
-        const auto to_tile = [&](float v, int count) {
-          return int(std::clamp(std::floor(v / float(grid.tile)), -1.0f, float(count)));
-        };
-        rect = {std::max(0, to_tile(px0, grid.tiles_x)), std::max(0, to_tile(py0, grid.tiles_y)),
-                std::min(grid.tiles_x - 1, to_tile(px1, grid.tiles_x)),
-                std::min(grid.tiles_y - 1, to_tile(py1, grid.tiles_y))};
-      }
-    }
-    spheres.resize(sphere_count);
-    for (size_t i = 0; i < rects.size(); ++i) {
-      cones = cones || (bounds[i].spot && !bounds[i].everywhere);
-      spheres.set(i, bounds[i], rects[i], uint32_t(i));
+      cones = cones || (b.spot && !b.everywhere);
+      spheres.set(i, b, b.everywhere ? everything : screen_rect(b), uint32_t(i));
     }
   };
   // Each tile's view-space box between its nearest and farthest visible depth.

@@ -113,11 +113,27 @@ void zero_row(float *row, size_t n) {
 // call, back to back. Time inside Embree is counted in time-stamp counter ticks
 // (`shadow_trace_ticks`): a steady_clock read cost 28-58 ns on this project's virtual machines, a
 // counter read 16 ns, and two are made per light and tile.
-void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, size_t count,
+void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, TileScratch &scratch, size_t count,
                       const std::vector<kernel::KernelLight> &lights, const uint32_t *list, size_t list_size,
                       float *visibility, TileCounters &tc) {
   const std::array<float *, 3> origin = scratch.planes3(TileScratch::kRayOrigin);
   const float *tnear = scratch.plane(TileScratch::kRayNear);
+  // The samples' ray origins, made for the first packet that needs them: a tile no light reaches
+  // reads no geometric normal.
+  bool origins_made = false;
+  const auto make_origins = [&] {
+    const std::array<float *, 3> ng = scratch.planes3(TileScratch::kRayNormal);
+    for (int c = 0; c < 3; ++c) {
+      const float *plane = gb.plane(Layer::Ng, c);
+      for (size_t k = 0; k < count; ++k)
+        ng[size_t(c)][k] = plane[scratch.pixel[k]];
+    }
+    // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
+    // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
+    kernel::ray_origins(count, scratch.planes3(0).data(), ng.data(), origin.data(),
+                        scratch.plane(TileScratch::kRayNear));
+    origins_made = true;
+  };
   std::vector<RayScene::OcclusionPacket> &batch = scratch.packets;
   std::vector<uint32_t> &batch_first = scratch.packet_first;
   batch.resize((count + 15) / 16);
@@ -133,6 +149,7 @@ void cast_shadow_rays(const RayScene &rays, bool packets, TileScratch &scratch, 
         reached |= uint32_t(v[first + j] > 0.0f) << j;
       if (count - first < 16) reached &= (1u << (count - first)) - 1u; // padding lanes
       if (reached == 0) continue;
+      if (!origins_made) make_origins();
       // All 16 lanes are made (planes are padded to 16), the unreached ones are not cast.
       RayScene::OcclusionPacket &packet = batch[made];
       batch_first[made++] = uint32_t(first);
@@ -343,24 +360,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
           shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
         else
           kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-        // Rays, and the geometric normals they start from, only for a tile that some light reaches.
-        bool reached = false;
-        for (size_t k = 0; k < list_size && !reached; ++k)
-          reached =
-              std::any_of(v + k * scratch.capacity, v + k * scratch.capacity + lit, [](float r) { return r > 0.0f; });
-        if (reached) {
-          const std::array<float *, 3> ng = scratch.planes3(TileScratch::kRayNormal);
-          for (int c = 0; c < 3; ++c) {
-            const float *plane = gb.plane(Layer::Ng, c);
-            for (size_t k = 0; k < lit; ++k)
-              ng[size_t(c)][k] = plane[scratch.pixel[k]];
-          }
-          // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
-          // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
-          kernel::ray_origins(lit, position.data(), ng.data(), scratch.planes3(TileScratch::kRayOrigin).data(),
-                              scratch.plane(TileScratch::kRayNear));
-          cast_shadow_rays(*shadows, settings.shadow_packets, scratch, lit, kernel_lights, list, list_size, v, tc);
-        }
+        cast_shadow_rays(*shadows, settings.shadow_packets, gb, scratch, lit, kernel_lights, list, list_size, v, tc);
         visibility = v;
       }
       tc.nonfinite += exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, visibility,

@@ -290,39 +290,33 @@ uint64_t RayScene::occluded(std::span<OcclusionPacket> packets, bool as_packet) 
     contexts[k].count.fill(0);
   }
   uint64_t ticks = 0;
-  if (!as_packet) {
-    FlushDenormals ftz;
-    for (size_t k = 0; k < packets.size(); ++k) {
-      OcclusionPacket &p = packets[k];
-      OcclusionContext &context = contexts[k];
+  if (as_packet) {
+    for (OcclusionPacket &p : packets)
       for (int i = 0; i < 16; ++i) {
-        p.occluded[i] = 0;
-        p.transmittance[i] = 1.0f;
-        if (!p.valid[i]) continue;
-        RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
-                   p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
-        const uint64_t start = __rdtsc();
-        rtcOccluded1(impl_->top, &context.base, &ray);
-        ticks += __rdtsc() - start;
-        p.occluded[i] = occluded_mark(ray.tfar);
-        if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
+        p.time[i] = 0.0f;
+        p.mask[i] = 0xFFFFFFFFu;
+        p.id[i] = unsigned(i);
+        p.flags[i] = 0;
       }
-    }
-    return ticks;
-  }
-  for (OcclusionPacket &p : packets)
-    for (int i = 0; i < 16; ++i) {
-      p.time[i] = 0.0f;
-      p.mask[i] = 0xFFFFFFFFu;
-      p.id[i] = unsigned(i);
-      p.flags[i] = 0;
-    }
-  {
     FlushDenormals ftz;
     const uint64_t start = __rdtsc();
     for (size_t k = 0; k < packets.size(); ++k)
       rtcOccluded16(packets[k].valid, impl_->top, &contexts[k].base, reinterpret_cast<RTCRay16 *>(&packets[k]));
     ticks = __rdtsc() - start;
+  } else {
+    FlushDenormals ftz;
+    for (size_t k = 0; k < packets.size(); ++k) {
+      OcclusionPacket &p = packets[k];
+      for (int i = 0; i < 16; ++i) {
+        if (!p.valid[i]) continue;
+        RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
+                   p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
+        const uint64_t start = __rdtsc();
+        rtcOccluded1(impl_->top, &contexts[k].base, &ray);
+        ticks += __rdtsc() - start;
+        p.tfar[i] = ray.tfar; // as rtcOccluded16 leaves it
+      }
+    }
   }
   for (size_t k = 0; k < packets.size(); ++k) {
     OcclusionPacket &p = packets[k];
