@@ -237,6 +237,10 @@ public:
         span_.y0 > span_.y1)
       throw Error("render settings", "sample positions must lie inside the pixel (0..255 in 1/256 pixel)");
     set_sample(sample_x_, sample_y_);
+    for (int x = 0; x < view_.width; ++x)
+      tile_column_.push_back(uint16_t(x / view_.tile));
+    for (int y = 0; y < view_.height; ++y)
+      tile_row_.push_back(uint16_t(y / view_.tile));
     for (size_t l = 0; l < kLayerCount; ++l)
       if (sky_layers_.contains(Layer(l)) && !layer_info(Layer(l)).is_uint)
         for (int c = 0; c < layer_info(Layer(l)).channel_count; ++c)
@@ -520,8 +524,8 @@ private:
   }
 
   template <typename F> void for_each_tile(const TriangleRecord &r, F f) const {
-    for (int ty = r.py0 / view_.tile; ty <= r.py1 / view_.tile; ++ty)
-      for (int tx = r.px0 / view_.tile; tx <= r.px1 / view_.tile; ++tx)
+    for (int ty = tile_row_[size_t(r.py0)]; ty <= tile_row_[size_t(r.py1)]; ++ty)
+      for (int tx = tile_column_[size_t(r.px0)]; tx <= tile_column_[size_t(r.px1)]; ++tx)
         f(uint32_t(ty * view_.tiles_x + tx));
   }
 
@@ -927,6 +931,9 @@ private:
   int sample_x_, sample_y_; // the sample's offset in each pixel, 1/256 pixel
   SampleSpan span_;         // every offset the binned triangles serve
   Viewport view_;
+  // Pixel column / row -> tile column / row: binning divides by the tile size twice per triangle
+  // otherwise (MetalRoughSpheres: 4 ms of a 41 ms setup).
+  std::vector<uint16_t> tile_column_, tile_row_;
   GuardBand guard_;
   glm::mat4 world_to_clip_;
   glm::mat4 camera_to_world_; // inverted in double
