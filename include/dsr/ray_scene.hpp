@@ -46,20 +46,23 @@ public:
   // to back between two counter reads.
   // The packet is 64-byte aligned, as Embree requires of 16-wide packets and their valid masks,
   // and its rays are laid out as Embree's RTCRay16 (ray_scene.cpp checks each offset), so that
-  // rtcOccluded16 reads them in place: occluded() sets time, mask, id and flags, and Embree
-  // overwrites tfar.
+  // rtcOccluded16 reads them in place. Embree overwrites tfar and nothing else, so time, mask, id
+  // and flags keep the values they are made with, and a packet can be traced again (another
+  // light's directions and segments from the same origins) without resetting them.
   struct alignas(64) OcclusionPacket {
     float origin[3][16];
     float tnear[16];
     float direction[3][16];
-    float time[16];
+    float time[16] = {};
     float tfar[16];
-    uint32_t mask[16], id[16], flags[16];
+    uint32_t mask[16] = {~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u};
+    uint32_t id[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+    uint32_t flags[16] = {};
     int32_t valid[16];
     uint8_t occluded[16];
     float transmittance[16];
   };
-  uint64_t occluded(std::span<OcclusionPacket> packets, bool as_packet = true) const;
+  uint64_t occluded(std::span<OcclusionPacket *const> packets, bool as_packet = true) const;
 
   // The nearest hit of up to 16 rays as the rasterizer would see it (alpha test; back faces of
   // single-sided materials ignored); instance = kNoHit (id.inst) where a ray hits nothing.

@@ -41,17 +41,19 @@ struct TileCounters {
 
 // One tile's lit samples as the kernel reads them, reused from tile to tile by each thread.
 struct TileScratch {
-  // Shadow rays: origin (3 planes, offset off the surface), tnear, and the geometric normal they
-  // are made from, one per sample.
-  static constexpr int kInputs = 14, kOutputs = 6, kRayOrigin = kInputs + kOutputs, kRayNear = kRayOrigin + 3,
-                       kRayNormal = kRayNear + 1, kPlanes = kRayNormal + 3;
+  // Shadow rays: the geometric normal their origins are made from, one per sample.
+  static constexpr int kInputs = 14, kOutputs = 6, kRayNormal = kInputs + kOutputs, kPlanes = kRayNormal + 3;
   size_t capacity = 0;
   hwy::AlignedFreeUniquePtr<float[]> storage; // kPlanes planes of `capacity` floats, vector-aligned
   std::vector<uint32_t> pixel;
+  // Per pixel of the tile [x0, x1) x [y0, y1), row by row: its sample, or sky, or unlit.
+  static constexpr uint32_t kSky = 0xFFFFFFFFu, kUnlit = 0xFFFFFFFEu;
+  std::vector<uint32_t> sample_of;
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
   size_t visibility_lights = 0;
-  std::vector<RayScene::OcclusionPacket> packets; // one light's shadow packets over the tile
-  std::vector<uint32_t> packet_first;             // the first sample of each
+  std::vector<RayScene::OcclusionPacket> packets; // the tile's shadow packets, 16 samples each
+  std::vector<RayScene::OcclusionPacket *> cast;  // those a light casts rays in
 
   float *visibility_for(size_t lights) {
     if (lights > visibility_lights) {
@@ -89,6 +91,7 @@ struct TileScratch {
     storage = hwy::AllocateAligned<float>(floats);
     std::fill_n(storage.get(), floats, 0.0f); // padding lanes hold finite values
     pixel.resize(capacity);
+    sample_of.resize(capacity);
   }
 };
 
@@ -116,33 +119,39 @@ void zero_row(float *row, size_t n) {
 void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, TileScratch &scratch, size_t count,
                       const std::vector<kernel::KernelLight> &lights, const uint32_t *list, size_t list_size,
                       float *visibility, TileCounters &tc) {
-  const std::array<float *, 3> origin = scratch.planes3(TileScratch::kRayOrigin);
-  const float *tnear = scratch.plane(TileScratch::kRayNear);
+  // Packet p holds samples 16p to 16p + 15 for every light: its origins are made once, and each
+  // light sets the directions, segments and lanes it casts.
+  std::vector<RayScene::OcclusionPacket> &packet = scratch.packets;
+  packet.resize((count + 15) / 16);
   // The samples' ray origins, made for the first packet that needs them: a tile no light reaches
   // reads no geometric normal.
   bool origins_made = false;
   const auto make_origins = [&] {
     const std::array<float *, 3> ng = scratch.planes3(TileScratch::kRayNormal);
-    for (int c = 0; c < 3; ++c) {
-      const float *plane = gb.plane(Layer::Ng, c);
-      for (size_t k = 0; k < count; ++k)
-        ng[size_t(c)][k] = plane[scratch.pixel[k]];
-    }
+    const uint32_t *sample = scratch.sample_of.data();
+    for (int y = scratch.y0; y < scratch.y1; ++y) // in memory order, as the other planes were read
+      for (int x = scratch.x0; x < scratch.x1; ++x, ++sample)
+        if (*sample < count)
+          for (int c = 0; c < 3; ++c)
+            ng[size_t(c)][*sample] = gb.plane(Layer::Ng, c)[size_t(y) * size_t(gb.width) + size_t(x)];
     // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
     // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
-    kernel::ray_origins(count, scratch.planes3(0).data(), ng.data(), origin.data(),
-                        scratch.plane(TileScratch::kRayNear));
+    for (size_t p = 0; p < packet.size(); ++p) {
+      const size_t first = 16 * p;
+      const float *position[3] = {scratch.plane(0) + first, scratch.plane(1) + first, scratch.plane(2) + first};
+      const float *normal[3] = {ng[0] + first, ng[1] + first, ng[2] + first};
+      float *origin[3] = {packet[p].origin[0], packet[p].origin[1], packet[p].origin[2]};
+      kernel::ray_origins(16, position, normal, origin, packet[p].tnear);
+    }
     origins_made = true;
   };
-  std::vector<RayScene::OcclusionPacket> &batch = scratch.packets;
-  std::vector<uint32_t> &batch_first = scratch.packet_first;
-  batch.resize((count + 15) / 16);
-  batch_first.resize(batch.size());
+  std::vector<RayScene::OcclusionPacket *> &cast = scratch.cast;
   for (size_t k = 0; k < list_size; ++k) {
     float *v = visibility + k * scratch.capacity;
     // The light's packets over the tile, then one call for all of them.
-    size_t made = 0;
-    for (size_t first = 0; first < count; first += 16) {
+    cast.clear();
+    for (size_t p = 0; p < packet.size(); ++p) {
+      const size_t first = 16 * p;
       // The lanes the light reaches; for a light behind the surface there are none.
       uint32_t reached = 0;
       for (uint32_t j = 0; j < 16; ++j)
@@ -151,27 +160,23 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
       if (reached == 0) continue;
       if (!origins_made) make_origins();
       // All 16 lanes are made (planes are padded to 16), the unreached ones are not cast.
-      RayScene::OcclusionPacket &packet = batch[made];
-      batch_first[made++] = uint32_t(first);
       for (uint32_t j = 0; j < 16; ++j)
-        packet.valid[j] = (reached >> j & 1u) ? -1 : 0;
-      for (int c = 0; c < 3; ++c)
-        std::copy_n(origin[c] + first, 16, packet.origin[c]);
-      std::copy_n(tnear + first, 16, packet.tnear);
-      float *const direction[3] = {packet.direction[0], packet.direction[1], packet.direction[2]};
-      kernel::shadow_rays(origin.data(), first, lights[list[k]], direction, packet.tfar);
+        packet[p].valid[j] = (reached >> j & 1u) ? -1 : 0;
+      const float *origin[3] = {packet[p].origin[0], packet[p].origin[1], packet[p].origin[2]};
+      float *const direction[3] = {packet[p].direction[0], packet[p].direction[1], packet[p].direction[2]};
+      kernel::shadow_rays(origin, 0, lights[list[k]], direction, packet[p].tfar);
+      cast.push_back(&packet[p]);
       tc.shadow_rays += uint64_t(std::popcount(reached));
     }
-    if (made == 0) continue;
-    tc.shadow_trace_ticks += rays.occluded(std::span(batch.data(), made), packets);
+    if (cast.empty()) continue;
+    tc.shadow_trace_ticks += rays.occluded(cast, packets);
     // Lanes not cast come back not occluded with transmittance 1: v * 1 leaves them as they were.
     uint32_t occluded = 0;
-    for (size_t p = 0; p < made; ++p) {
-      const RayScene::OcclusionPacket &packet = batch[p];
-      float *pair = v + batch_first[p];
+    for (const RayScene::OcclusionPacket *traced : cast) {
+      float *pair = v + 16 * size_t(traced - packet.data());
       for (uint32_t j = 0; j < 16; ++j) {
-        occluded += packet.occluded[j];
-        pair[j] = packet.occluded[j] ? 0.0f : pair[j] * packet.transmittance[j];
+        occluded += traced->occluded[j];
+        pair[j] = traced->occluded[j] ? 0.0f : pair[j] * traced->transmittance[j];
       }
     }
     tc.shadow_rays_occluded += occluded;
@@ -316,34 +321,50 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
             __builtin_prefetch(&plane[i], 1);
         }
       }
-      // With shadows in 4x4 pixel block order, the order of shadow packets (cast_shadow_rays);
-      // otherwise row by row (one block), which reads each plane's rows in memory order.
+      // The samples' order: with shadows 4x4 pixel blocks, the order of shadow packets
+      // (cast_shadow_rays); otherwise row by row (one block). It is decided on the ids alone; the
+      // other planes are then read in memory order, each row's cache lines once, whatever the
+      // order (read block by block, a tile's lines of every plane had to stay in L1 for four
+      // blocks in turn).
+      const int tw = x1 - x0;
+      scratch.x0 = x0, scratch.y0 = y0, scratch.x1 = x1, scratch.y1 = y1;
       for (int by = y0; by < y1; by += block)
         for (int bx = x0; bx < x1; bx += block)
           for (int y = by; y < std::min(by + block, y1); ++y)
             for (int x = bx; x < std::min(bx + block, x1); ++x) {
               const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-              if (!gb.covered(i)) {
-                write(i, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 0u);
-                continue;
-              }
-              ++tc.pixels;
-              const glm::vec3 base = read3(gb, Layer::Albedo, i);
-              if (any_unlit && scene.material(gb.id[2][i]).unlit) { // KHR_materials_unlit: the base color is the result
-                write(i, base, glm::vec3(0.0f), 1.0f, 0u);
-                continue;
-              }
-              const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
-              for (int c = 0; c < 3; ++c) {
-                scratch.plane(c)[lit] = p[c];
-                scratch.plane(3 + c)[lit] = nrm[c];
-                scratch.plane(9 + c)[lit] = base[c];
-              }
-              scratch.plane(12)[lit] = gb.plane(Layer::Metallic, 0)[i];
-              scratch.plane(13)[lit] = gb.plane(Layer::Roughness, 0)[i];
-              scratch.pixel[lit] = uint32_t(i);
-              ++lit;
+              uint32_t &sample = scratch.sample_of[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
+              if (!gb.covered(i))
+                sample = TileScratch::kSky;
+              else if (any_unlit && scene.material(gb.id[2][i]).unlit)
+                sample = TileScratch::kUnlit;
+              else
+                sample = uint32_t(lit++);
             }
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
+          const uint32_t k = scratch.sample_of[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
+          if (k == TileScratch::kSky) {
+            write(i, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 0u);
+            continue;
+          }
+          ++tc.pixels;
+          const glm::vec3 base = read3(gb, Layer::Albedo, i);
+          if (k == TileScratch::kUnlit) { // KHR_materials_unlit: the base color is the result
+            write(i, base, glm::vec3(0.0f), 1.0f, 0u);
+            continue;
+          }
+          const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
+          for (int c = 0; c < 3; ++c) {
+            scratch.plane(c)[k] = p[c];
+            scratch.plane(3 + c)[k] = nrm[c];
+            scratch.plane(9 + c)[k] = base[c];
+          }
+          scratch.plane(12)[k] = gb.plane(Layer::Metallic, 0)[i];
+          scratch.plane(13)[k] = gb.plane(Layer::Roughness, 0)[i];
+          scratch.pixel[k] = uint32_t(i);
+        }
       if (lit == 0) continue;
       // The view vectors (planes 6-8): to the eye, or the camera's backward axis in orthographic.
       const std::array<float *, 3> position = scratch.planes3(0), to_eye = scratch.planes3(6);

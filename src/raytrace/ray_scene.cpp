@@ -280,7 +280,7 @@ static_assert(offsetof(RayScene::OcclusionPacket, origin) == offsetof(RTCRay16, 
               offsetof(RayScene::OcclusionPacket, flags) == offsetof(RTCRay16, flags) &&
               offsetof(RayScene::OcclusionPacket, valid) == sizeof(RTCRay16) && alignof(RTCRay16) <= 64);
 
-uint64_t RayScene::occluded(std::span<OcclusionPacket> packets, bool as_packet) const {
+uint64_t RayScene::occluded(std::span<OcclusionPacket *const> packets, bool as_packet) const {
   // One context per packet: the transmittance filter keeps each lane's crossings in it. Kept per
   // thread, since a context holds 16 lanes of crossing lists (12 KB).
   thread_local std::vector<OcclusionContext> contexts;
@@ -291,22 +291,15 @@ uint64_t RayScene::occluded(std::span<OcclusionPacket> packets, bool as_packet) 
   }
   uint64_t ticks = 0;
   if (as_packet) {
-    for (OcclusionPacket &p : packets)
-      for (int i = 0; i < 16; ++i) {
-        p.time[i] = 0.0f;
-        p.mask[i] = 0xFFFFFFFFu;
-        p.id[i] = unsigned(i);
-        p.flags[i] = 0;
-      }
     FlushDenormals ftz;
     const uint64_t start = __rdtsc();
     for (size_t k = 0; k < packets.size(); ++k)
-      rtcOccluded16(packets[k].valid, impl_->top, &contexts[k].base, reinterpret_cast<RTCRay16 *>(&packets[k]));
+      rtcOccluded16(packets[k]->valid, impl_->top, &contexts[k].base, reinterpret_cast<RTCRay16 *>(packets[k]));
     ticks = __rdtsc() - start;
   } else {
     FlushDenormals ftz;
     for (size_t k = 0; k < packets.size(); ++k) {
-      OcclusionPacket &p = packets[k];
+      OcclusionPacket &p = *packets[k];
       for (int i = 0; i < 16; ++i) {
         if (!p.valid[i]) continue;
         RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
@@ -319,7 +312,7 @@ uint64_t RayScene::occluded(std::span<OcclusionPacket> packets, bool as_packet) 
     }
   }
   for (size_t k = 0; k < packets.size(); ++k) {
-    OcclusionPacket &p = packets[k];
+    OcclusionPacket &p = *packets[k];
     OcclusionContext &context = contexts[k];
     // Branch-free: one vector pass over the lanes.
     int crossed = 0;
