@@ -128,12 +128,13 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
   bool origins_made = false;
   const auto make_origins = [&] {
     const std::array<float *, 3> ng = scratch.planes3(TileScratch::kRayNormal);
+    const float *const ng_plane[3] = {gb.plane(Layer::Ng, 0), gb.plane(Layer::Ng, 1), gb.plane(Layer::Ng, 2)};
     const uint32_t *sample = scratch.sample_of.data();
     for (int y = scratch.y0; y < scratch.y1; ++y) // in memory order, as the other planes were read
       for (int x = scratch.x0; x < scratch.x1; ++x, ++sample)
         if (*sample < count)
           for (int c = 0; c < 3; ++c)
-            ng[size_t(c)][*sample] = gb.plane(Layer::Ng, c)[size_t(y) * size_t(gb.width) + size_t(x)];
+            ng[size_t(c)][*sample] = ng_plane[c][size_t(y) * size_t(gb.width) + size_t(x)];
     // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
     // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
     for (size_t p = 0; p < packet.size(); ++p) {

@@ -278,6 +278,52 @@ TEST(Shadows, IdenticalForOneAndTwoThreadsAndWithoutPackets) {
   }
 }
 
+// The shading stage makes a tile's packets once and traces them again for each light, with new
+// directions and segments from the same origins: that relies on Embree writing tfar alone, so that
+// a traced packet keeps the time, mask, id and flags it was made with and answers a second
+// query as a new packet does.
+TEST(Shadows, APacketTracedAgainAnswersAsANewOne) {
+  SceneBuilder b;
+  b.box({-1, -1, -1}, {1, 1, 1});
+  RaySceneStats stats;
+  const RayScene rays(b.scene, stats);
+  // Rays from x = -3 toward +x: lanes 0-7 at heights inside the box, 8-15 above it.
+  const auto aim = [](RayScene::OcclusionPacket &p, float dx, float dy) {
+    for (int i = 0; i < 16; ++i) {
+      p.origin[0][i] = -3.0f;
+      p.origin[1][i] = i < 8 ? 0.1f * float(i) - 0.2f : 1.2f + 0.05f * float(i - 8);
+      p.origin[2][i] = 0.0f;
+      p.tnear[i] = 0.0f;
+      const glm::vec3 d = glm::normalize(glm::vec3(dx, dy, 0.0f));
+      p.direction[0][i] = d.x;
+      p.direction[1][i] = d.y;
+      p.direction[2][i] = d.z;
+      p.tfar[i] = 10.0f;
+      p.valid[i] = -1;
+    }
+  };
+  RayScene::OcclusionPacket reused, fresh;
+  aim(reused, 1.0f, 0.0f);
+  RayScene::OcclusionPacket *first[] = {&reused};
+  rays.occluded(first);
+  for (int i = 0; i < 16; ++i)
+    EXPECT_EQ(reused.occluded[i], i < 8 ? 1 : 0) << "lane " << i;
+  // Aimed down, every lane meets the box's face x = -1 (at heights -0.8 to 0.95).
+  aim(reused, 1.0f, -0.3f);
+  aim(fresh, 1.0f, -0.3f);
+  RayScene::OcclusionPacket *second[] = {&reused, &fresh};
+  rays.occluded(second);
+  const RayScene::OcclusionPacket made{};
+  for (int i = 0; i < 16; ++i) {
+    EXPECT_EQ(fresh.occluded[i], 1) << "lane " << i;
+    EXPECT_EQ(reused.occluded[i], 1) << "lane " << i;
+    EXPECT_EQ(reused.time[i], made.time[i]);
+    EXPECT_EQ(reused.mask[i], made.mask[i]);
+    EXPECT_EQ(reused.id[i], made.id[i]);
+    EXPECT_EQ(reused.flags[i], made.flags[i]);
+  }
+}
+
 // Shadow rays are made by the SIMD kernel: the same rays, and so the same image, on AVX2 and
 // AVX-512 (each target this CPU supports).
 TEST(Shadows, IdenticalForEverySimdTarget) {
