@@ -5,7 +5,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
 
 #include <glm/gtc/type_ptr.hpp>
 
@@ -101,13 +100,12 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   const auto whole_vectors = [](size_t n) {
     return (n + kernel::kCullLanes - 1) / kernel::kCullLanes * kernel::kCullLanes;
   };
-  // The lights, in one task beside the tiles' depth bounds: each light's view-space bounds and its
-  // conservative rectangle of tiles, from its view-space bounding box projected to the screen. In
-  // perspective only the part of the box in front of the eye can reach a visible point: the box is
-  // cut at half the near distance (visible points lie beyond the near plane, up to rounding), and
-  // a light wholly behind that plane reaches no tile. Then every light's sphere and rectangle, in
-  // light order, padded to whole vectors: each band of tile rows picks those that may reach it
-  // (kernel::filter_spheres), and each tile tests only those.
+  // Each light's view-space bounds and its conservative rectangle of tiles, from its view-space
+  // bounding box projected to the screen. In perspective only the part of the box in front of the
+  // eye can reach a visible point: the box is cut at half the near distance (visible points lie
+  // beyond the near plane, up to rounding), and a light wholly behind that plane reaches no tile.
+  // Then every light's sphere and rectangle, in light order, padded to whole vectors: each band of
+  // tile rows picks those that may reach it (kernel::filter_spheres), and each tile tests only those.
   struct TileRect {
     int x0, y0, x1, y1;
   };
@@ -146,25 +144,23 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   const size_t sphere_count = whole_vectors(lights.size());
   SphereStorage spheres;
   bool cones = false;
-  const auto prepare_lights = [&] {
-    const TileRect everything{0, 0, grid.tiles_x - 1, grid.tiles_y - 1};
-    spheres.resize(sphere_count);
-    for (size_t i = 0; i < lights.size(); ++i) {
-      const Light &l = lights[i];
-      LightBounds &b = bounds[i];
-      b.radius = light_cull_radius(l, settings.light_threshold);
-      b.everywhere = !settings.tiled_culling || std::isinf(b.radius);
-      b.center = glm::vec3(camera.world_to_camera * glm::vec4(l.position, 1.0f));
-      if (l.type == LightType::Spot) {
-        b.spot = true;
-        b.axis = glm::normalize(glm::vec3(camera.world_to_camera * glm::vec4(l.direction, 0.0f)));
-        b.cos_outer = std::cos(l.outer_cone_angle);
-        b.sin_outer = std::sin(l.outer_cone_angle);
-      }
-      cones = cones || (b.spot && !b.everywhere);
-      spheres.set(i, b, b.everywhere ? everything : screen_rect(b), uint32_t(i));
+  const TileRect everything{0, 0, grid.tiles_x - 1, grid.tiles_y - 1};
+  spheres.resize(sphere_count);
+  for (size_t i = 0; i < lights.size(); ++i) {
+    const Light &l = lights[i];
+    LightBounds &b = bounds[i];
+    b.radius = light_cull_radius(l, settings.light_threshold);
+    b.everywhere = !settings.tiled_culling || std::isinf(b.radius);
+    b.center = glm::vec3(camera.world_to_camera * glm::vec4(l.position, 1.0f));
+    if (l.type == LightType::Spot) {
+      b.spot = true;
+      b.axis = glm::normalize(glm::vec3(camera.world_to_camera * glm::vec4(l.direction, 0.0f)));
+      b.cos_outer = std::cos(l.outer_cone_angle);
+      b.sin_outer = std::sin(l.outer_cone_angle);
     }
-  };
+    cones = cones || (b.spot && !b.everywhere);
+    spheres.set(i, b, b.everywhere ? everything : screen_rect(b), uint32_t(i));
+  }
   // Each tile's view-space box between its nearest and farthest visible depth.
   struct TileBox {
     bool visible = false;
@@ -180,7 +176,7 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
   const bool use_blocks = block > 0 && grid.tile % block == 0;
   const size_t blocks_x = use_blocks ? size_t((gb.width + block - 1) / block) : 0;
   // Bands of kBandRows tile rows: the depth bounds and view-space boxes of a band's tiles, then
-  // (in a second pass, after the lights) its spheres and each row's lists.
+  // (in a second pass) its spheres and each row's lists.
   constexpr size_t kBandRows = 4;
   const size_t bands = (size_t(grid.tiles_y) + kBandRows - 1) / kBandRows;
   const auto band_rows = [&](size_t band) {
@@ -265,8 +261,7 @@ LightGrid cull_lights(const GBuffer &gb, const Camera &camera, const std::vector
       }
     }
   };
-  tbb::parallel_invoke(prepare_lights,
-                       [&] { tbb::parallel_for(tbb::blocked_range<size_t>(0, bands, 1), find_tile_boxes); });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, bands, 1), find_tile_boxes);
   std::vector<std::vector<uint32_t>> row_offsets(size_t(grid.tiles_y)), row_lists(size_t(grid.tiles_y));
   // The visible tiles of tile rows [row_first, row_last], as a span of columns and one box around
   // theirs: a light that misses the box misses each of the tiles.

@@ -302,8 +302,8 @@ uint64_t RayScene::occluded(std::span<OcclusionPacket *const> packets, bool as_p
       OcclusionPacket &p = *packets[k];
       for (int i = 0; i < 16; ++i) {
         if (!p.valid[i]) continue;
-        RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i],  p.direction[0][i], p.direction[1][i],
-                   p.direction[2][i], 0.0f,           p.tfar[i],      0xFFFFFFFFu, unsigned(i),       0};
+        RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i], p.direction[0][i], p.direction[1][i],
+                   p.direction[2][i], p.time[i],      p.tfar[i],      p.mask[i],  p.id[i],           p.flags[i]};
         const uint64_t start = __rdtsc();
         rtcOccluded1(impl_->top, &contexts[k].base, &ray);
         ticks += __rdtsc() - start;
