@@ -54,6 +54,7 @@ struct TileScratch {
   size_t visibility_lights = 0;
   std::vector<RayScene::OcclusionPacket> packets; // the tile's shadow packets, 16 samples each
   std::vector<RayScene::OcclusionPacket *> cast;  // those a light casts rays in
+  std::vector<uint32_t> lanes;                    // per packet, the lanes a light casts in
 
   float *visibility_for(size_t lights) {
     if (lights > visibility_lights) {
@@ -106,6 +107,23 @@ void zero_row(float *row, size_t n) {
     std::fill_n(row, n, 0.0f);
 }
 
+// Prefetches tile t's rows of every plane the tile loop reads or writes: one cache line per row
+// per plane, rows a whole image row apart, a pattern the hardware prefetcher misses. Inlined by
+// force: GCC takes a function of prefetches alone for one without effects and drops its calls.
+[[gnu::always_inline]] inline void prefetch_tile(const GBuffer &gb, const std::vector<const float *> &prefetched,
+                                                 ShadedImage &out, const LightGrid &grid, size_t t) {
+  const size_t next_x = (t % size_t(grid.tiles_x)) * size_t(grid.tile);
+  const size_t next_y = (t / size_t(grid.tiles_x)) * size_t(grid.tile);
+  for (size_t y = next_y; y < std::min(next_y + size_t(grid.tile), size_t(gb.height)); ++y) {
+    const size_t i = y * size_t(gb.width) + next_x;
+    __builtin_prefetch(&gb.id[1][i]);
+    for (const float *plane : prefetched)
+      __builtin_prefetch(plane + i);
+    for (auto &plane : out.rgba)
+      __builtin_prefetch(&plane[i], 1);
+  }
+}
+
 // Casts one occlusion ray for each sample-light pair marked in `visibility` (1: the light reaches
 // the sample before shadowing) and sets the pair's visibility (0 occluded, else the transmittance).
 // The samples are in 4x4 pixel block order (blocks row by row, pixels row by row inside a block),
@@ -123,7 +141,15 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
   // light sets the directions, segments and lanes it casts.
   std::vector<RayScene::OcclusionPacket> &packet = scratch.packets;
   packet.resize((count + 15) / 16);
-  // The samples' ray origins, made for the first packet that needs them: a tile no light reaches
+  scratch.lanes.resize(packet.size());
+  RayScene::OcclusionPacket &first = packet[0];
+  const kernel::RayPackets layout{{first.origin[0], first.origin[1], first.origin[2]},
+                                  first.tnear,
+                                  {first.direction[0], first.direction[1], first.direction[2]},
+                                  first.tfar,
+                                  first.valid,
+                                  sizeof(RayScene::OcclusionPacket) / sizeof(float)};
+  // The samples' ray origins, made for the first light that needs them: a tile no light reaches
   // reads no geometric normal.
   bool origins_made = false;
   const auto make_origins = [&] {
@@ -137,39 +163,23 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
             ng[size_t(c)][*sample] = ng_plane[c][size_t(y) * size_t(gb.width) + size_t(x)];
     // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
     // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
-    for (size_t p = 0; p < packet.size(); ++p) {
-      const size_t first = 16 * p;
-      const float *position[3] = {scratch.plane(0) + first, scratch.plane(1) + first, scratch.plane(2) + first};
-      const float *normal[3] = {ng[0] + first, ng[1] + first, ng[2] + first};
-      float *origin[3] = {packet[p].origin[0], packet[p].origin[1], packet[p].origin[2]};
-      kernel::ray_origins(16, position, normal, origin, packet[p].tnear);
-    }
+    const std::array<float *, 3> position = scratch.planes3(0);
+    kernel::ray_origins(count, position.data(), ng.data(), layout);
     origins_made = true;
   };
   std::vector<RayScene::OcclusionPacket *> &cast = scratch.cast;
   for (size_t k = 0; k < list_size; ++k) {
     float *v = visibility + k * scratch.capacity;
-    // The light's packets over the tile, then one call for all of them.
+    // The lanes the light reaches (for a light behind the surface there are none), then one call
+    // for all of the light's packets over the tile.
+    const size_t lanes = kernel::cast_lanes(count, v, layout, scratch.lanes.data());
+    if (lanes == 0) continue;
+    if (!origins_made) make_origins();
+    kernel::shadow_rays(count, lights[list[k]], scratch.lanes.data(), layout);
+    tc.shadow_rays += lanes;
     cast.clear();
-    for (size_t p = 0; p < packet.size(); ++p) {
-      const size_t first = 16 * p;
-      // The lanes the light reaches; for a light behind the surface there are none.
-      uint32_t reached = 0;
-      for (uint32_t j = 0; j < 16; ++j)
-        reached |= uint32_t(v[first + j] > 0.0f) << j;
-      if (count - first < 16) reached &= (1u << (count - first)) - 1u; // padding lanes
-      if (reached == 0) continue;
-      if (!origins_made) make_origins();
-      // All 16 lanes are made (planes are padded to 16), the unreached ones are not cast.
-      for (uint32_t j = 0; j < 16; ++j)
-        packet[p].valid[j] = (reached >> j & 1u) ? -1 : 0;
-      const float *origin[3] = {packet[p].origin[0], packet[p].origin[1], packet[p].origin[2]};
-      float *const direction[3] = {packet[p].direction[0], packet[p].direction[1], packet[p].direction[2]};
-      kernel::shadow_rays(origin, 0, lights[list[k]], direction, packet[p].tfar);
-      cast.push_back(&packet[p]);
-      tc.shadow_rays += uint64_t(std::popcount(reached));
-    }
-    if (cast.empty()) continue;
+    for (size_t p = 0; p < packet.size(); ++p)
+      if (scratch.lanes[p]) cast.push_back(&packet[p]);
     tc.shadow_trace_ticks += rays.occluded(cast, packets);
     // Lanes not cast come back not occluded with transmittance 1: v * 1 leaves them as they were.
     uint32_t occluded = 0;
@@ -308,20 +318,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       }
       // Sky and unlit pixels are written here; lit ones are gathered for the kernel.
       size_t lit = 0;
-      // The next tile's rows of every plane read or written here: one cache line per row per
-      // plane, rows a whole image row apart, a pattern the hardware prefetcher misses.
-      if (t + 1 < tiles) {
-        const size_t next_x = ((t + 1) % size_t(grid.tiles_x)) * size_t(grid.tile);
-        const size_t next_y = ((t + 1) / size_t(grid.tiles_x)) * size_t(grid.tile);
-        for (size_t y = next_y; y < std::min(next_y + size_t(grid.tile), size_t(gb.height)); ++y) {
-          const size_t i = y * size_t(gb.width) + next_x;
-          __builtin_prefetch(&gb.id[1][i]);
-          for (const float *plane : prefetched)
-            __builtin_prefetch(plane + i);
-          for (auto &plane : out.rgba)
-            __builtin_prefetch(&plane[i], 1);
-        }
-      }
+      if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
       // The samples' order: with shadows 4x4 pixel blocks, the order of shadow packets
       // (cast_shadow_rays); otherwise row by row (one block). It is decided on the ids alone; the
       // other planes are then read in memory order, each row's cache lines once, whatever the
@@ -383,6 +380,9 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
         else
           kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
         cast_shadow_rays(*shadows, settings.shadow_packets, gb, scratch, lit, kernel_lights, list, list_size, v, tc);
+        // Again: Embree's traversal has evicted part of the next tile's lines by now (atrium, one
+        // light: the shadow part of the stage 1.24 -> 1.19 times Embree's time).
+        if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
         visibility = v;
       }
       tc.nonfinite += exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, visibility,

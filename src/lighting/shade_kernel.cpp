@@ -3,6 +3,7 @@
 #define HWY_TARGET_INCLUDE "lighting/shade_kernel.cpp"
 #include <hwy/foreach_target.h> // IWYU pragma: keep
 
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -269,47 +270,70 @@ void ViewVectors(size_t count, const float *const position[3], const float eye[3
   }
 }
 
-void RayOrigins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
-                float *tnear) {
+void RayOrigins(size_t count, const float *const position[3], const float *const ng[3], const RayPackets &rays) {
   const D d;
   for (size_t i = 0; i < count; i += hn::Lanes(d)) {
+    const size_t lane = i / 16 * rays.stride + i % 16;
     V offset[3];
     for (int c = 0; c < 3; ++c) {
       const V p = hn::Load(d, position[c] + i);
       const V o = offset_ray_coordinate(p, hn::Load(d, ng[c] + i));
-      hn::Store(o, d, origin[c] + i);
+      hn::Store(o, d, rays.origin[c] + lane);
       offset[c] = hn::Sub(o, p);
     }
-    hn::Store(hn::Sqrt(dot3_scalar_order(offset, offset)), d, tnear + i);
+    hn::Store(hn::Sqrt(dot3_scalar_order(offset, offset)), d, rays.tnear + lane);
   }
 }
 
-void ShadowRays(const float *const origin[3], size_t first, const KernelLight &light, float *const direction[3],
-                float *tfar) {
+size_t CastLanes(size_t count, const float *reached, const RayPackets &rays, uint32_t *lanes) {
   const D d;
-  for (size_t j = 0; j < 16; j += hn::Lanes(d)) {
-    V o[3], dir[3];
-    for (int c = 0; c < 3; ++c)
-      o[c] = hn::LoadU(d, origin[c] + first + j);
-    V far = hn::Set(d, std::numeric_limits<float>::infinity());
-    if (light.type == PunctualType::Directional) {
-      for (int c = 0; c < 3; ++c)
-        dir[c] = hn::Set(d, light.to_light[c]);
-    } else {
-      V v[3];
-      for (int c = 0; c < 3; ++c)
-        v[c] = hn::Sub(hn::Set(d, light.position[c]), o[c]);
-      const V inverse_length = hn::Div(hn::Set(d, 1.0f), hn::Sqrt(dot3_scalar_order(v, v)));
-      V to_end[3]; // offset_ray_origin(light position, -dir) - o: the segment ends off the light
-      for (int c = 0; c < 3; ++c) {
-        dir[c] = hn::Mul(v[c], inverse_length);
-        to_end[c] = hn::Sub(offset_ray_coordinate(hn::Set(d, light.position[c]), hn::Neg(dir[c])), o[c]);
-      }
-      far = dot3_scalar_order(to_end, dir);
+  const hn::RebindToSigned<D> di;
+  size_t cast = 0;
+  for (size_t first = 0; first < count; first += 16) {
+    uint32_t bits = 0;
+    for (size_t j = 0; j < 16; j += hn::Lanes(d)) {
+      const auto in_block = hn::FirstN(d, count > first + j ? count - first - j : 0);
+      const auto m = hn::And(hn::Gt(hn::Load(d, reached + first + j), hn::Zero(d)), in_block);
+      hn::Store(hn::VecFromMask(di, hn::RebindMask(di, m)), di, rays.valid + first / 16 * rays.stride + j);
+      uint64_t word = 0; // at most 16 lanes: 2 bytes
+      hn::StoreMaskBits(d, m, reinterpret_cast<uint8_t *>(&word));
+      bits |= uint32_t(word) << j;
     }
-    for (int c = 0; c < 3; ++c)
-      hn::StoreU(dir[c], d, direction[c] + j);
-    hn::StoreU(far, d, tfar + j);
+    lanes[first / 16] = bits;
+    cast += size_t(std::popcount(bits));
+  }
+  return cast;
+}
+
+void ShadowRays(size_t count, const KernelLight &light, const uint32_t *lanes, const RayPackets &rays) {
+  const D d;
+  for (size_t first = 0; first < count; first += 16) {
+    if (lanes[first / 16] == 0) continue;
+    for (size_t j = 0; j < 16; j += hn::Lanes(d)) {
+      const size_t lane = first / 16 * rays.stride + j;
+      V o[3], dir[3];
+      for (int c = 0; c < 3; ++c)
+        o[c] = hn::Load(d, rays.origin[c] + lane);
+      V far = hn::Set(d, std::numeric_limits<float>::infinity());
+      if (light.type == PunctualType::Directional) {
+        for (int c = 0; c < 3; ++c)
+          dir[c] = hn::Set(d, light.to_light[c]);
+      } else {
+        V v[3];
+        for (int c = 0; c < 3; ++c)
+          v[c] = hn::Sub(hn::Set(d, light.position[c]), o[c]);
+        const V inverse_length = hn::Div(hn::Set(d, 1.0f), hn::Sqrt(dot3_scalar_order(v, v)));
+        V to_end[3]; // offset_ray_origin(light position, -dir) - o: the segment ends off the light
+        for (int c = 0; c < 3; ++c) {
+          dir[c] = hn::Mul(v[c], inverse_length);
+          to_end[c] = hn::Sub(offset_ray_coordinate(hn::Set(d, light.position[c]), hn::Neg(dir[c])), o[c]);
+        }
+        far = dot3_scalar_order(to_end, dir);
+      }
+      for (int c = 0; c < 3; ++c)
+        hn::Store(dir[c], d, rays.direction[c] + lane);
+      hn::Store(far, d, rays.tfar + lane);
+    }
   }
 }
 
@@ -328,20 +352,23 @@ HWY_EXPORT(MarkReached);
 HWY_EXPORT(ShadeBlockTarget);
 HWY_EXPORT(ShadowRays);
 HWY_EXPORT(RayOrigins);
+HWY_EXPORT(CastLanes);
 HWY_EXPORT(ViewVectors);
 
 void view_vectors(size_t count, const float *const position[3], const float eye[3], float *const to_eye[3]) {
   HWY_DYNAMIC_DISPATCH(ViewVectors)(count, position, eye, to_eye);
 }
 
-void ray_origins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
-                 float *tnear) {
-  HWY_DYNAMIC_DISPATCH(RayOrigins)(count, position, ng, origin, tnear);
+void ray_origins(size_t count, const float *const position[3], const float *const ng[3], const RayPackets &rays) {
+  HWY_DYNAMIC_DISPATCH(RayOrigins)(count, position, ng, rays);
 }
 
-void shadow_rays(const float *const origin[3], size_t first, const KernelLight &light, float *const direction[3],
-                 float *tfar) {
-  HWY_DYNAMIC_DISPATCH(ShadowRays)(origin, first, light, direction, tfar);
+size_t cast_lanes(size_t count, const float *reached, const RayPackets &rays, uint32_t *lanes) {
+  return HWY_DYNAMIC_DISPATCH(CastLanes)(count, reached, rays, lanes);
+}
+
+void shadow_rays(size_t count, const KernelLight &light, const uint32_t *lanes, const RayPackets &rays) {
+  HWY_DYNAMIC_DISPATCH(ShadowRays)(count, light, lanes, rays);
 }
 
 uint64_t shade_block(const SampleBlock &block, const KernelLight *lights, const uint32_t *list, size_t list_size,

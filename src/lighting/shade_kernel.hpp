@@ -60,19 +60,33 @@ void mark_reached(const SampleBlock &block, const KernelLight *lights, const uin
 // vector-aligned): glm::normalize(eye - position) with its scalar float operations in order.
 void view_vectors(size_t count, const float *const position[3], const float eye[3], float *const to_eye[3]);
 
-// Shadow ray origins of `count` samples (planes padded to kMaxLanes, vector-aligned):
-// offset_ray_origin(position, ng) and tnear = |origin - position|, the scalar float operations in
-// the same order, so the same on every target and as a scalar loop would make them.
-void ray_origins(size_t count, const float *const position[3], const float *const ng[3], float *const origin[3],
-                 float *tnear);
+// Shadow rays in packets of 16 lanes, as Embree's RTCRay16 lays them out: lane j of packet p of a
+// field f is f[p * stride + j], sample 16 p + j of the tile. stride = 16: plain planes.
+struct RayPackets {
+  float *origin[3];
+  float *tnear;
+  float *direction[3];
+  float *tfar;
+  int32_t *valid;
+  size_t stride; // in 4-byte elements, a multiple of 16; the fields vector-aligned
+};
 
-// The 16 shadow rays of one light from the origins origin[c][first .. first + 16): direction[c][j] and
-// tfar[j] toward a point or spot light, ending short of it by the light's own offset_ray_origin()
-// (DESIGN.md §5), or along -direction without end for a directional light. The scalar float
-// operations of glm::normalize, offset_ray_origin and glm::dot in the same order (no FMA), so the
-// rays are the same on every target and as a scalar loop would make them.
-void shadow_rays(const float *const origin[3], size_t first, const KernelLight &light, float *const direction[3],
-                 float *tfar);
+// The shadow ray origins of `count` samples (planes padded to kMaxLanes, vector-aligned), all
+// packets in one call: offset_ray_origin(position, ng) and tnear = |origin - position|, the scalar
+// float operations in the same order, so the same on every target and as a scalar loop would make them.
+void ray_origins(size_t count, const float *const position[3], const float *const ng[3], const RayPackets &rays);
+
+// The lanes one light casts in: those of the `count` samples whose reached[i] > 0
+// (mark_reached()); valid = -1 there, 0 elsewhere (padding lanes past `count` too), and bit j of
+// lanes[p] set for lane j of packet p. Returns how many lanes are set.
+size_t cast_lanes(size_t count, const float *reached, const RayPackets &rays, uint32_t *lanes);
+
+// The rays of one light in the lanes cast_lanes() set (packets without any are left as they are):
+// direction and tfar toward a point or spot light, ending short of it by the light's own
+// offset_ray_origin() (DESIGN.md §5), or along -direction without end for a directional light. The
+// scalar float operations of glm::normalize, offset_ray_origin and glm::dot in the same order (no
+// FMA), so the rays are the same on every target and as a scalar loop would make them.
+void shadow_rays(size_t count, const KernelLight &light, const uint32_t *lanes, const RayPackets &rays);
 
 // The name of the Highway target shade_block() dispatches to on this CPU, e.g. "AVX3".
 const char *shade_block_target();

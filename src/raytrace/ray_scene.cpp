@@ -49,15 +49,21 @@ void occlusion_filter(const RTCFilterFunctionNArguments *args) {
 
 // Shadow rays through transmissive BLEND surfaces collect each crossed surface's alpha per ray
 // (deduplicated by instance and triangle) and go on; an alpha of 1 occludes.
-struct OcclusionContext {
-  RTCIntersectContext base; // first: Embree passes &base to the filter
-  static constexpr int kMaxCrossings = 64;
+struct Crossings {
+  static constexpr int kMax = 64;
   struct Crossing {
     unsigned instance, triangle;
     float alpha;
   };
-  std::array<std::array<Crossing, kMaxCrossings>, 16> crossings;
+  std::array<std::array<Crossing, kMax>, 16> lists; // per lane
+};
+
+// A packet's context, without the lists: a light's contexts over a tile, reset for every call,
+// then lie side by side in a few cache lines rather than 12 KB apart.
+struct OcclusionContext {
+  RTCIntersectContext base; // first: Embree passes &base to the filter
   std::array<int, 16> count{};
+  Crossings *crossings = nullptr;
 };
 
 void transmittance_filter(const RTCFilterFunctionNArguments *args) {
@@ -74,9 +80,9 @@ void transmittance_filter(const RTCFilterFunctionNArguments *args) {
     const unsigned instance = RTCHitN_instID(args->hit, args->N, i, 0);
     int &count = context.count[lane];
     // More crossings than the list holds: treated as opaque (never silently lit).
-    if (alpha >= 1.0f || count == OcclusionContext::kMaxCrossings) continue;
+    if (alpha >= 1.0f || count == Crossings::kMax) continue;
     args->valid[i] = 0;
-    auto &list = context.crossings[lane];
+    auto &list = context.crossings->lists[lane];
     if (std::none_of(list.begin(), list.begin() + count,
                      [&](const auto &c) { return c.instance == instance && c.triangle == tri; }))
       list[size_t(count++)] = {instance, tri, alpha};
@@ -90,7 +96,7 @@ void reject_filter(const RTCFilterFunctionNArguments *args) {
 }
 
 float transmittance_of(OcclusionContext &context, int lane) {
-  auto &list = context.crossings[size_t(lane)];
+  auto &list = context.crossings->lists[size_t(lane)];
   const int n = context.count[size_t(lane)];
   std::sort(list.begin(), list.begin() + n, [](const auto &a, const auto &b) { return a.alpha < b.alpha; });
   float t = 1.0f;
@@ -282,9 +288,15 @@ static_assert(offsetof(RayScene::OcclusionPacket, origin) == offsetof(RTCRay16, 
 
 uint64_t RayScene::occluded(std::span<OcclusionPacket *const> packets, bool as_packet) const {
   // One context per packet: the transmittance filter keeps each lane's crossings in it. Kept per
-  // thread, since a context holds 16 lanes of crossing lists (12 KB).
+  // thread, with their crossing lists.
   thread_local std::vector<OcclusionContext> contexts;
-  if (contexts.size() < packets.size()) contexts.resize(packets.size());
+  thread_local std::vector<Crossings> crossings;
+  if (contexts.size() < packets.size()) {
+    contexts.resize(packets.size());
+    crossings.resize(packets.size());
+    for (size_t k = 0; k < packets.size(); ++k)
+      contexts[k].crossings = &crossings[k];
+  }
   for (size_t k = 0; k < packets.size(); ++k) {
     rtcInitIntersectContext(&contexts[k].base);
     contexts[k].count.fill(0);

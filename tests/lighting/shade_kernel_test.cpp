@@ -5,7 +5,11 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -202,20 +206,22 @@ TEST(ShadeKernelNumerics, EverySimdTargetGivesTheSameBytes) {
 // The kernel's ray and view-vector helpers are the scalar functions of shading.hpp and GLM, bit for
 // bit, on every SIMD target: random points (some within 1/32 of the origin, where the offset
 // switches to a fixed step), normals and lights, against offset_ray_origin, glm::normalize,
-// glm::length and glm::dot evaluated one sample at a time.
+// glm::length and glm::dot evaluated one sample at a time. The rays are made in packets laid out
+// as Embree's RTCRay16 (fields of 16 lanes side by side), for a count that is not a multiple of
+// 16, with lanes the light does not reach, some packets without any, and padding lanes marked
+// reached: exactly the reached lanes are cast, and packets without any are not written.
 TEST(ShadeKernelNumerics, RayHelpersEqualTheScalarFunctionsOnEveryTarget) {
-  constexpr size_t kCount = 256;
+  constexpr size_t kCount = 250, kPadded = 256, kPackets = kPadded / 16;
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   using Planes = std::array<hwy::AlignedFreeUniquePtr<float[]>, 3>;
-  Planes position, ng, origin, to_eye, point_dir, sun_dir;
-  for (Planes *planes : {&position, &ng, &origin, &to_eye, &point_dir, &sun_dir})
+  Planes position, ng, to_eye;
+  for (Planes *planes : {&position, &ng, &to_eye})
     for (auto &plane : *planes)
-      plane = hwy::AllocateAligned<float>(kCount);
-  auto tnear = hwy::AllocateAligned<float>(kCount), point_far = hwy::AllocateAligned<float>(kCount),
-       sun_far = hwy::AllocateAligned<float>(kCount);
-  std::vector<glm::vec3> p(kCount), n(kCount);
-  for (size_t i = 0; i < kCount; ++i) {
+      plane = hwy::AllocateAligned<float>(kPadded);
+  auto reached = hwy::AllocateAligned<float>(kPadded);
+  std::vector<glm::vec3> p(kPadded), n(kPadded);
+  for (size_t i = 0; i < kPadded; ++i) {
     const float scale = i % 4 == 0 ? 0.03f : i % 4 == 1 ? 1.0f : 1000.0f;
     p[i] = glm::vec3(u(rng), u(rng), u(rng)) * scale;
     n[i] = direction(rng);
@@ -223,10 +229,21 @@ TEST(ShadeKernelNumerics, RayHelpersEqualTheScalarFunctionsOnEveryTarget) {
       position[size_t(c)][i] = p[i][c];
       ng[size_t(c)][i] = n[i][c];
     }
+    reached[i] = (i / 16 == 2 || i / 16 == 9 || i % 5 == 0) ? 0.0f : 1.0f;
   }
   const auto ptrs = [](Planes &planes) {
     return std::array<float *, 3>{planes[0].get(), planes[1].get(), planes[2].get()};
   };
+  // Packets of origin[3], tnear, direction[3], tfar and valid, 16 lanes each.
+  constexpr size_t kStride = 9 * 16;
+  const auto packets = [&](hwy::AlignedFreeUniquePtr<float[]> &storage) {
+    storage = hwy::AllocateAligned<float>(kPackets * kStride);
+    std::fill_n(storage.get(), kPackets * kStride, std::numeric_limits<float>::quiet_NaN());
+    float *f = storage.get();
+    return kernel::RayPackets{
+        {f, f + 16, f + 32}, f + 48, {f + 64, f + 80, f + 96}, f + 112, reinterpret_cast<int32_t *>(f + 128), kStride};
+  };
+  const auto lane = [](size_t i) { return i / 16 * kStride + i % 16; };
   const glm::vec3 eye(0.3f, -2.0f, 5.0f);
   Light point;
   point.position = {0.01f, -3.5f, 120.0f};
@@ -242,28 +259,42 @@ TEST(ShadeKernelNumerics, RayHelpersEqualTheScalarFunctionsOnEveryTarget) {
   for (int64_t target : targets) {
     hwy::SetSupportedTargetsForTest(target);
     SCOPED_TRACE(hwy::TargetName(target));
-    kernel::ray_origins(kCount, ptrs(position).data(), ptrs(ng).data(), ptrs(origin).data(), tnear.get());
+    hwy::AlignedFreeUniquePtr<float[]> point_storage, sun_storage;
+    const kernel::RayPackets to_point = packets(point_storage), to_sun = packets(sun_storage);
+    uint32_t point_lanes[kPackets], sun_lanes[kPackets];
     kernel::view_vectors(kCount, ptrs(position).data(), glm::value_ptr(eye), ptrs(to_eye).data());
-    for (size_t first = 0; first < kCount; first += 16) {
-      const std::array<float *, 3> to_point = ptrs(point_dir), to_sun = ptrs(sun_dir);
-      float *const point_out[3] = {to_point[0] + first, to_point[1] + first, to_point[2] + first};
-      float *const sun_out[3] = {to_sun[0] + first, to_sun[1] + first, to_sun[2] + first};
-      kernel::shadow_rays(ptrs(origin).data(), first, point_light, point_out, point_far.get() + first);
-      kernel::shadow_rays(ptrs(origin).data(), first, sun_light, sun_out, sun_far.get() + first);
+    size_t expected_cast = 0;
+    for (size_t i = 0; i < kCount; ++i)
+      expected_cast += reached[i] > 0.0f;
+    for (const auto &[rays, light, lanes] :
+         {std::tuple(to_point, point_light, point_lanes), std::tuple(to_sun, sun_light, sun_lanes)}) {
+      kernel::ray_origins(kCount, ptrs(position).data(), ptrs(ng).data(), rays);
+      EXPECT_EQ(kernel::cast_lanes(kCount, reached.get(), rays, lanes), expected_cast);
+      kernel::shadow_rays(kCount, light, lanes, rays);
     }
-    for (size_t i = 0; i < kCount; ++i) {
-      const glm::vec3 o = offset_ray_origin(p[i], n[i]), v = glm::normalize(eye - p[i]);
-      const glm::vec3 to_point = glm::normalize(point.position - o);
-      const float far = glm::dot(offset_ray_origin(point.position, -to_point) - o, to_point);
-      for (int c = 0; c < 3; ++c) {
-        ASSERT_EQ(bits(origin[size_t(c)][i]), bits(o[c])) << "origin " << i;
-        ASSERT_EQ(bits(to_eye[size_t(c)][i]), bits(v[c])) << "view vector " << i;
-        ASSERT_EQ(bits(point_dir[size_t(c)][i]), bits(to_point[c])) << "point light direction " << i;
-        ASSERT_EQ(bits(sun_dir[size_t(c)][i]), bits(-sun.direction[c])) << "directional " << i;
+    for (size_t i = 0; i < kPadded; ++i) {
+      const bool cast = i < kCount && reached[i] > 0.0f;
+      for (const auto &[rays, lanes] : {std::pair(to_point, point_lanes), std::pair(to_sun, sun_lanes)}) {
+        ASSERT_EQ(rays.valid[lane(i)], cast ? -1 : 0) << "valid " << i;
+        ASSERT_EQ(lanes[i / 16] >> (i % 16) & 1u, cast ? 1u : 0u) << "lanes " << i;
+        if (i / 16 == 2 || i / 16 == 9) {
+          ASSERT_TRUE(std::isnan(rays.tfar[lane(i)])) << "a packet without lanes " << i;
+        }
       }
-      ASSERT_EQ(bits(tnear[i]), bits(glm::length(o - p[i]))) << "tnear " << i;
-      ASSERT_EQ(bits(point_far[i]), bits(far)) << "point light tfar " << i;
-      ASSERT_TRUE(std::isinf(sun_far[i]));
+      if (!cast) continue;
+      const glm::vec3 o = offset_ray_origin(p[i], n[i]), v = glm::normalize(eye - p[i]);
+      const glm::vec3 to_light = glm::normalize(point.position - o);
+      const float far = glm::dot(offset_ray_origin(point.position, -to_light) - o, to_light);
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(bits(to_point.origin[c][lane(i)]), bits(o[c])) << "origin " << i;
+        ASSERT_EQ(bits(to_sun.origin[c][lane(i)]), bits(o[c])) << "origin " << i;
+        ASSERT_EQ(bits(to_eye[size_t(c)][i]), bits(v[c])) << "view vector " << i;
+        ASSERT_EQ(bits(to_point.direction[c][lane(i)]), bits(to_light[c])) << "point light direction " << i;
+        ASSERT_EQ(bits(to_sun.direction[c][lane(i)]), bits(-sun.direction[c])) << "directional " << i;
+      }
+      ASSERT_EQ(bits(to_point.tnear[lane(i)]), bits(glm::length(o - p[i]))) << "tnear " << i;
+      ASSERT_EQ(bits(to_point.tfar[lane(i)]), bits(far)) << "point light tfar " << i;
+      ASSERT_TRUE(std::isinf(to_sun.tfar[lane(i)]));
     }
   }
   hwy::SetSupportedTargetsForTest(0);
