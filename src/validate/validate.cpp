@@ -124,7 +124,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   });
   const double ray_cpu0 = process_cpu_ms();
   // Timed: Embree's primary rays in packets of 16 along a row (4x4 blocks measured no faster),
-  // and the hits' ids, depth, P and Ng.
+  // the hits' ids, depth, P and Ng, and the misses' ids and depth.
   tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int> &rows) {
     RayScene::HitPacket packet;
     for (int y = rows.begin(); y != rows.end(); ++y) {
@@ -142,8 +142,13 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
         }
         rays.intersect(packet);
         for (int j = 0; j < 16; ++j) {
-          if (!packet.valid[j] || packet.instance[j] == kNoHit) continue;
+          if (!packet.valid[j]) continue;
           const size_t i = row + size_t(x0 + j);
+          if (packet.instance[j] == kNoHit) { // written, as the geometry pass writes its sky's Z and ids
+            rb.instance[i] = rb.triangle[i] = kNoHit;
+            rb.depth[i] = 0.0f;
+            continue;
+          }
           const Instance &inst = scene.instances[packet.instance[j]];
           const Primitive &prim = scene.primitives[size_t(inst.primitive)];
           const uint32_t *t = prim.indices.data() + 3 * size_t(packet.triangle[j]);
