@@ -172,11 +172,11 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
     float *v = visibility + k * scratch.capacity;
     // The lanes the light reaches (for a light behind the surface there are none), then one call
     // for all of the light's packets over the tile.
-    const size_t lanes = kernel::cast_lanes(count, v, layout, scratch.lanes.data());
-    if (lanes == 0) continue;
+    const size_t rays_cast = kernel::cast_lanes(count, v, layout, scratch.lanes.data());
+    if (rays_cast == 0) continue;
     if (!origins_made) make_origins();
     kernel::shadow_rays(count, lights[list[k]], scratch.lanes.data(), layout);
-    tc.shadow_rays += lanes;
+    tc.shadow_rays += rays_cast;
     cast.clear();
     for (size_t p = 0; p < packet.size(); ++p)
       if (scratch.lanes[p]) cast.push_back(&packet[p]);

@@ -281,18 +281,22 @@ TEST(ShadeKernelNumerics, RayHelpersEqualTheScalarFunctionsOnEveryTarget) {
           ASSERT_TRUE(std::isnan(rays.tfar[lane(i)])) << "a packet without lanes " << i;
         }
       }
-      if (!cast) continue;
+      if (i >= kCount) continue;
+      // Origins and view vectors for every sample, cast or not.
       const glm::vec3 o = offset_ray_origin(p[i], n[i]), v = glm::normalize(eye - p[i]);
-      const glm::vec3 to_light = glm::normalize(point.position - o);
-      const float far = glm::dot(offset_ray_origin(point.position, -to_light) - o, to_light);
       for (int c = 0; c < 3; ++c) {
         ASSERT_EQ(bits(to_point.origin[c][lane(i)]), bits(o[c])) << "origin " << i;
         ASSERT_EQ(bits(to_sun.origin[c][lane(i)]), bits(o[c])) << "origin " << i;
         ASSERT_EQ(bits(to_eye[size_t(c)][i]), bits(v[c])) << "view vector " << i;
+      }
+      ASSERT_EQ(bits(to_point.tnear[lane(i)]), bits(glm::length(o - p[i]))) << "tnear " << i;
+      if (!cast) continue;
+      const glm::vec3 to_light = glm::normalize(point.position - o);
+      const float far = glm::dot(offset_ray_origin(point.position, -to_light) - o, to_light);
+      for (int c = 0; c < 3; ++c) {
         ASSERT_EQ(bits(to_point.direction[c][lane(i)]), bits(to_light[c])) << "point light direction " << i;
         ASSERT_EQ(bits(to_sun.direction[c][lane(i)]), bits(-sun.direction[c])) << "directional " << i;
       }
-      ASSERT_EQ(bits(to_point.tnear[lane(i)]), bits(glm::length(o - p[i]))) << "tnear " << i;
       ASSERT_EQ(bits(to_point.tfar[lane(i)]), bits(far)) << "point light tfar " << i;
       ASSERT_TRUE(std::isinf(to_sun.tfar[lane(i)]));
     }
