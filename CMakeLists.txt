@@ -73,6 +73,9 @@ add_library(dsr
   src/raytrace/ray_scene.cpp
   src/validate/validate.cpp
   src/compare/compare.cpp
+  src/compare/compare_image.cpp
+  src/compare/edge_mask.cpp
+  src/compare/heatmap.cpp
   src/render/render.cpp
   src/render/sampling.cpp
   src/transparency/forward_pass.cpp

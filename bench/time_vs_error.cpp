@@ -302,6 +302,7 @@ int main(int argc, char **argv) {
         }
         dsr::CompareOptions compare;
         compare.max_rel = 1e-3;
+        compare.all_pixels = true; // the error over the whole frame, as the table has always given it
         const dsr::CompareReport report = dsr::compare_images(test_file, truth_file, compare);
         Point p{name, s, median(wall), median(cpu)};
         for (const dsr::ErrorStats &e : report.layers) { // the beauty's R, G, B together

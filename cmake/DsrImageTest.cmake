@@ -1,19 +1,31 @@
-# dsr_add_image_test(<name> <test.exr> <ref.exr>
-#                    [MAX_ABS <x>] [MAX_REL <x>] [RMSE <x>] [ALLOW_PIXELS <n>|<p>%] [REL_FLOOR <x>]
-#                    [CHANNELS <R,G,B,...>] [MAP <TEST=REF>...] [IGNORE_EDGES]
+# dsr_add_image_test(<name> <test> <ref>
+#                    [MAX_ABS <x>] [MAX_REL <x>] [RMSE <x>] [MAX_CODES <n>] [ALLOW_PIXELS <n>|<p>%]
+#                    [REL_FLOOR <x>] [SHIFT_TOLERANCE <n>] [DISPLAY linear|srgb|gamma2.2] [BITS 8|10|16]
+#                    [CHANNELS <R,G,B,...>] [MAP <TEST=REF>...] [IGNORE_EDGES | IGNORE_TRIANGLE_EDGES]
+#                    [EDGE_DEPTH <x>] [MIN_COMPARED <p>%] [ALL_PIXELS]
 #                    [REPORT <file.json>] [HEATMAP <file.png|exr>])
 #
-# Registers a CTest that runs `dsr compare <test.exr> <ref.exr>` with these options; it fails
-# when a tolerance is exceeded (exit 1) or a file or channel is missing (exit 2). For a GPU
-# renderer's own test suite: render TEST with the GPU, keep REF from `dsr render`.
+# Registers a CTest that runs `dsr compare <test> <ref>` with these options; it fails when a
+# tolerance is exceeded or too few pixels were compared (exit 1) or a file or channel is missing
+# (exit 2). At least one tolerance (MAX_ABS, MAX_REL, RMSE or MAX_CODES) is required: a compare
+# without one checks nothing, and a test that cannot fail is no test. For a GPU renderer's own
+# test suite: render TEST with the GPU, keep REF from `dsr render`.
 #
 # The dsr executable is the imported dsr::dsr_cli of an installed package (find_package(dsr)),
 # the dsr_cli target inside dsr's own build, or DSR_EXECUTABLE when set.
 function(dsr_add_image_test name test ref)
-  cmake_parse_arguments(PARSE_ARGV 3 arg "IGNORE_EDGES"
-    "MAX_ABS;MAX_REL;RMSE;ALLOW_PIXELS;REL_FLOOR;CHANNELS;REPORT;HEATMAP" "MAP")
+  cmake_parse_arguments(PARSE_ARGV 3 arg "IGNORE_EDGES;IGNORE_TRIANGLE_EDGES;ALL_PIXELS"
+    "MAX_ABS;MAX_REL;RMSE;MAX_CODES;ALLOW_PIXELS;REL_FLOOR;SHIFT_TOLERANCE;DISPLAY;BITS;CHANNELS;EDGE_DEPTH;MIN_COMPARED;REPORT;HEATMAP"
+    "MAP")
   if(arg_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "dsr_add_image_test(${name}): unknown arguments ${arg_UNPARSED_ARGUMENTS}")
+  endif()
+  if(NOT DEFINED arg_MAX_ABS AND NOT DEFINED arg_MAX_REL AND NOT DEFINED arg_RMSE AND NOT DEFINED arg_MAX_CODES)
+    message(FATAL_ERROR "dsr_add_image_test(${name}): no tolerance (MAX_ABS, MAX_REL, RMSE or MAX_CODES): "
+                        "the test would check nothing")
+  endif()
+  if(arg_IGNORE_EDGES AND arg_IGNORE_TRIANGLE_EDGES)
+    message(FATAL_ERROR "dsr_add_image_test(${name}): IGNORE_EDGES or IGNORE_TRIANGLE_EDGES, not both")
   endif()
   if(DSR_EXECUTABLE)
     set(exe "${DSR_EXECUTABLE}")
@@ -25,7 +37,8 @@ function(dsr_add_image_test name test ref)
     message(FATAL_ERROR "dsr_add_image_test(${name}): no dsr executable (find_package(dsr) or set DSR_EXECUTABLE)")
   endif()
   set(options)
-  foreach(opt MAX_ABS MAX_REL RMSE ALLOW_PIXELS REL_FLOOR CHANNELS REPORT HEATMAP)
+  foreach(opt MAX_ABS MAX_REL RMSE MAX_CODES ALLOW_PIXELS REL_FLOOR SHIFT_TOLERANCE DISPLAY BITS CHANNELS EDGE_DEPTH
+              MIN_COMPARED REPORT HEATMAP)
     if(DEFINED arg_${opt})
       string(TOLOWER "${opt}" flag)
       string(REPLACE "_" "-" flag "${flag}")
@@ -37,6 +50,12 @@ function(dsr_add_image_test name test ref)
   endforeach()
   if(arg_IGNORE_EDGES)
     list(APPEND options --ignore-edges)
+  endif()
+  if(arg_IGNORE_TRIANGLE_EDGES)
+    list(APPEND options --ignore-edges=triangles)
+  endif()
+  if(arg_ALL_PIXELS)
+    list(APPEND options --all-pixels)
   endif()
   add_test(NAME ${name} COMMAND ${exe} compare ${test} ${ref} ${options})
 endfunction()

@@ -2,103 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <map>
 #include <sstream>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
-#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "compare/compare_image.hpp"
+#include "compare/edge_mask.hpp"
 #include "dsr/error.hpp"
 #include "dsr/limits.hpp"
-#include "output/atomic_file.hpp"
 
 namespace dsr {
 
 namespace {
-
-struct Image {
-  OIIO::ImageSpec spec;
-  std::vector<float> pixels; // interleaved, spec.nchannels per pixel
-
-  int channel(const std::string &name) const {
-    for (int c = 0; c < spec.nchannels; ++c)
-      if (spec.channel_name(c) == name) return c;
-    return -1;
-  }
-};
-
-// OpenEXR allocates each header attribute at the size its header declares before reading it:
-// a 4 kB file that declares a 2 GB attribute makes it allocate 2 GB. The headers are walked here
-// first (OpenEXR file layout: magic, version, then per part attributes "name\0type\0" + int32
-// size + value up to an empty name) and a size beyond the end of the file is refused.
-void check_exr_headers(const std::filesystem::path &file) {
-  std::ifstream in(file, std::ios::binary);
-  const uint64_t file_size = std::filesystem::file_size(file);
-  uint32_t magic = 0, version = 0;
-  in.read(reinterpret_cast<char *>(&magic), 4).read(reinterpret_cast<char *>(&version), 4);
-  if (!in || magic != 20000630u) return; // not OpenEXR: OpenImageIO says what it is
-  const bool multipart = version & 0x1000;
-  auto read_name = [&](std::string &name) {
-    name.clear();
-    for (char c; in.get(c) && c != '\0';)
-      if (name.size() < 256) name.push_back(c);
-    return bool(in);
-  };
-  for (std::string name, type;;) {
-    if (!read_name(name)) return; // truncated: OpenEXR reports it
-    if (name.empty()) {
-      if (!multipart || in.peek() == 0) return; // end of the (last) header
-      continue;
-    }
-    int32_t size = 0;
-    if (!read_name(type) || !in.read(reinterpret_cast<char *>(&size), 4)) return;
-    const uint64_t at = uint64_t(in.tellg());
-    if (size < 0 || uint64_t(size) > file_size - std::min(at, file_size))
-      throw Error(file.string(), "header attribute '" + name + "' declares " + std::to_string(size) +
-                                     " bytes, more than the file holds after it");
-    in.seekg(size, std::ios::cur);
-  }
-}
-
-Image read_image(const std::filesystem::path &file, MemoryBudget &budget) {
-  check_exr_headers(file);
-  auto in = OIIO::ImageInput::open(file.string());
-  if (!in) throw Error(file.string(), "cannot read: " + OIIO::geterror());
-  Image img;
-  img.spec = in->spec();
-  if (img.spec.width <= 0 || img.spec.height <= 0 || img.spec.nchannels <= 0)
-    throw Error(file.string(), "has no pixels (" + std::to_string(img.spec.width) + "x" +
-                                   std::to_string(img.spec.height) + ", " + std::to_string(img.spec.nchannels) +
-                                   " channels)");
-  const uint64_t bytes =
-      uint64_t(img.spec.width) * uint64_t(img.spec.height) * uint64_t(img.spec.nchannels) * sizeof(float);
-  const std::string what = "a " + std::to_string(img.spec.width) + "x" + std::to_string(img.spec.height) +
-                           " image of " + std::to_string(img.spec.nchannels) + " channels";
-  const uint64_t file_bytes = std::filesystem::file_size(file);
-  if (bytes > file_bytes * kMaxImageExpansion + kExpansionAllowance)
-    throw Error(file.string(), what + " cannot come from a file of " + format_bytes(file_bytes) +
-                                   ": the header claims more pixels than the file can hold");
-  budget.charge(bytes, file.string(), what);
-  img.pixels.resize(size_t(img.spec.width) * size_t(img.spec.height) * size_t(img.spec.nchannels));
-  if (!in->read_image(0, 0, 0, img.spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data()))
-    throw Error(file.string(), "cannot read pixels: " + in->geterror());
-  return img;
-}
-
-// uint channels (dsr's id.*) exactly, not through float.
-std::vector<uint32_t> read_uint_channel(const std::filesystem::path &file, int channel, size_t n) {
-  auto in = OIIO::ImageInput::open(file.string());
-  std::vector<uint32_t> out(n);
-  if (!in || !in->read_image(0, 0, channel, channel + 1, OIIO::TypeDesc::UINT32, out.data()))
-    throw Error(file.string(), "cannot read channel " + std::to_string(channel));
-  return out;
-}
 
 // "diffuse.R" -> "diffuse"; "R" -> "" (the beauty's layer, named RGBA in reports).
 std::string layer_of(const std::string &channel) {
@@ -106,11 +24,70 @@ std::string layer_of(const std::string &channel) {
   return dot == std::string::npos ? std::string() : channel.substr(0, dot);
 }
 
+const char *display_name(DisplayEncoding d) {
+  return d == DisplayEncoding::Srgb ? "srgb" : d == DisplayEncoding::Gamma22 ? "gamma2.2" : "linear";
+}
+
+const char *edge_mask_name(EdgeMask m) {
+  return m == EdgeMask::Silhouettes ? "silhouettes" : m == EdgeMask::Triangles ? "triangles" : "none";
+}
+
+// sRGB transfer function, IEC 61966-2-1: 12.92 c below 0.0031308, else 1.055 c^(1/2.4) - 0.055.
+double srgb_encode(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
+// The display gamma of the Khronos glTF Sample Viewer and many engines: c^(1/2.2).
+double gamma22_encode(double c) { return std::pow(c, 1.0 / 2.2); }
+
+// A linear value as a display code: clamped to [0, 1], encoded, rounded to the nearest code (as
+// a UNORM render target stores it). Non-finite values stay non-finite, to be counted as such.
+double to_code(double linear, DisplayEncoding d, double max_code) {
+  if (!std::isfinite(linear)) return linear;
+  const double c = std::clamp(linear, 0.0, 1.0);
+  const double e = d == DisplayEncoding::Srgb ? srgb_encode(c) : gamma22_encode(c);
+  return std::floor(e * max_code + 0.5);
+}
+
+// The values a channel is compared in: linear floats, or display codes.
+std::vector<float> compared_values(const CompareImage &img, int c, const CompareOptions &o, const char *role) {
+  const ImageChannel &ch = img.channels[size_t(c)];
+  if (o.display == DisplayEncoding::Linear) {
+    if (ch.code_bits)
+      throw Error(img.file.string(), role + std::string(" channel '") + ch.name + "' holds " +
+                                         std::to_string(ch.code_bits) +
+                                         "-bit display code values, not linear ones: compare it with display "
+                                         "srgb or gamma2.2 (an integer image is never taken as linear)");
+    return ch.values;
+  }
+  const double max_code = std::ldexp(1.0, o.display_bits) - 1.0;
+  std::vector<float> out(ch.values.size());
+  if (ch.code_bits) {
+    if (ch.code_bits != o.display_bits)
+      throw Error(img.file.string(), role + std::string(" channel '") + ch.name + "' holds " +
+                                         std::to_string(ch.code_bits) + "-bit codes, not the " +
+                                         std::to_string(o.display_bits) + " bits compared (display_bits)");
+    for (size_t i = 0; i < out.size(); ++i)
+      out[i] = float(std::floor(double(ch.values[i]) * max_code + 0.5)); // already encoded
+  } else {
+    for (size_t i = 0; i < out.size(); ++i)
+      out[i] = float(to_code(ch.values[i], o.display, max_code));
+  }
+  return out;
+}
+
+// Nearest rank: the smallest value with at least p % of the values at or below it.
+double percentile(std::vector<float> &values, double p) {
+  if (values.empty()) return 0.0;
+  const size_t rank = size_t(std::ceil(p / 100.0 * double(values.size())));
+  const size_t k = std::clamp<size_t>(rank, 1, values.size()) - 1;
+  std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(k), values.end());
+  return values[k];
+}
+
 struct Accumulator {
   ErrorStats stats;
   double sum_abs = 0.0, sum_squares = 0.0;
+  std::vector<float> errors; // for percentiles, when kept
 
-  void add(double abs_error, double rel_error, int x, int y, const CompareOptions &o) {
+  void add(double abs_error, double rel_error, int x, int y, bool over_abs, bool over_rel) {
     ++stats.compared;
     sum_abs += abs_error;
     sum_squares += abs_error * abs_error;
@@ -120,21 +97,31 @@ struct Accumulator {
       stats.max_abs_y = y;
     }
     stats.max_rel = std::max(stats.max_rel, rel_error);
-    if (o.max_abs && abs_error > *o.max_abs) ++stats.over_abs;
-    if (o.max_rel && rel_error > *o.max_rel) ++stats.over_rel;
+    stats.over_abs += over_abs;
+    stats.over_rel += over_rel;
   }
 
-  ErrorStats finish() {
+  ErrorStats finish(double peak, bool with_percentiles) {
     if (stats.compared) {
       stats.mean_abs = sum_abs / double(stats.compared);
       stats.rmse = std::sqrt(sum_squares / double(stats.compared));
     }
-    stats.psnr = stats.rmse > 0.0 ? 20.0 * std::log10(1.0 / stats.rmse) : std::numeric_limits<double>::infinity();
+    stats.psnr = stats.rmse > 0.0 ? 20.0 * std::log10(peak / stats.rmse) : std::numeric_limits<double>::infinity();
+    if (with_percentiles) {
+      stats.p50 = percentile(errors, 50.0);
+      stats.p90 = percentile(errors, 90.0);
+      stats.p99 = percentile(errors, 99.0);
+      stats.p999 = percentile(errors, 99.9);
+    }
     return stats;
   }
 };
 
-nlohmann::ordered_json stats_json(const ErrorStats &s) {
+nlohmann::ordered_json number_or_inf(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json("inf");
+}
+
+nlohmann::ordered_json stats_json(const ErrorStats &s, bool with_percentiles) {
   nlohmann::ordered_json j;
   j["name"] = s.name;
   j["compared"] = s.compared;
@@ -143,7 +130,8 @@ nlohmann::ordered_json stats_json(const ErrorStats &s) {
   j["max_rel"] = s.max_rel;
   j["mean_abs"] = s.mean_abs;
   j["rmse"] = s.rmse;
-  j["psnr"] = std::isfinite(s.psnr) ? nlohmann::ordered_json(s.psnr) : nlohmann::ordered_json("inf");
+  j["psnr"] = number_or_inf(s.psnr);
+  if (with_percentiles) j["abs_percentiles"] = {{"p50", s.p50}, {"p90", s.p90}, {"p99", s.p99}, {"p99.9", s.p999}};
   j["over_max_abs"] = s.over_abs;
   j["over_max_rel"] = s.over_rel;
   j["test_nan"] = s.test_nan;
@@ -153,231 +141,330 @@ nlohmann::ordered_json stats_json(const ErrorStats &s) {
   return j;
 }
 
+std::string format_value(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+void check_options(const CompareOptions &o) {
+  const bool display = o.display != DisplayEncoding::Linear;
+  if (display && (o.max_abs || o.max_rel))
+    throw Error("compare", std::string("max_abs and max_rel are linear tolerances; with display ") +
+                               display_name(o.display) + " the tolerance is max_codes");
+  if (!display && o.max_codes) throw Error("compare", "max_codes needs a display encoding (srgb or gamma2.2)");
+  if (o.display_bits != 8 && o.display_bits != 10 && o.display_bits != 16)
+    throw Error("compare", "display_bits is " + std::to_string(o.display_bits) + ", not 8, 10 or 16");
+  if (o.shift_tolerance < 0 || o.shift_tolerance > 16)
+    throw Error("compare", "shift_tolerance is " + std::to_string(o.shift_tolerance) + ", not in [0, 16]");
+  if (!(o.edge_depth > 0.0) || !std::isfinite(o.edge_depth))
+    throw Error("compare", "edge_depth is " + format_value(o.edge_depth) + ", not a positive number");
+  if (!(o.min_compared_percent >= 0.0 && o.min_compared_percent <= 100.0))
+    throw Error("compare", "min_compared is " + format_value(o.min_compared_percent) + " %, not in [0, 100]");
+  for (const auto &t : {o.max_abs, o.max_rel, o.rmse, o.max_codes, o.allow_pixels})
+    if (t && !(*t >= 0.0)) throw Error("compare", "a tolerance is " + format_value(*t) + ", not >= 0");
+}
+
 } // namespace
 
 CompareReport compare_images(const std::filesystem::path &test_file, const std::filesystem::path &ref_file,
                              const CompareOptions &o) {
-  MemoryBudget budget(o.max_memory, "--max-memory " + format_bytes(o.max_memory));
-  const Image test = read_image(test_file, budget), ref = read_image(ref_file, budget);
-  if (test.spec.width != ref.spec.width || test.spec.height != ref.spec.height)
-    throw Error(test_file.string(), "is " + std::to_string(test.spec.width) + "x" + std::to_string(test.spec.height) +
-                                        ", " + ref_file.string() + " is " + std::to_string(ref.spec.width) + "x" +
-                                        std::to_string(ref.spec.height));
+  check_options(o);
+  MemoryBudget budget(o.max_memory, "max_memory " + format_bytes(o.max_memory));
+  const CompareImage test = read_compare_image(test_file, budget), ref = read_compare_image(ref_file, budget);
+  if (test.width != ref.width || test.height != ref.height)
+    throw Error(test_file.string(), "is " + std::to_string(test.width) + "x" + std::to_string(test.height) + ", " +
+                                        ref_file.string() + " is " + std::to_string(ref.width) + "x" +
+                                        std::to_string(ref.height));
   CompareReport report;
-  report.width = ref.spec.width;
-  report.height = ref.spec.height;
-  const size_t n = size_t(report.width) * size_t(report.height);
+  report.width = ref.width;
+  report.height = ref.height;
+  report.display = o.display;
+  report.display_bits = o.display_bits;
+  report.shift_tolerance = o.shift_tolerance;
+  report.ignore_edges = o.ignore_edges;
+  report.all_pixels = o.all_pixels;
+  const int W = report.width, H = report.height;
+  const size_t n = size_t(W) * size_t(H);
   report.pixels = n;
+  const bool display = o.display != DisplayEncoding::Linear;
+  const double peak = display ? std::ldexp(1.0, o.display_bits) - 1.0 : 1.0;
 
   // Which REF channels, and which TEST channel each is compared with.
   std::vector<std::string> names = o.channels;
+  if (names.empty() && display) names = {"R", "G", "B"};
   if (names.empty())
-    for (int c = 0; c < ref.spec.nchannels; ++c)
-      if (ref.spec.channelformat(c).basetype == OIIO::TypeDesc::FLOAT ||
-          ref.spec.channelformat(c).basetype == OIIO::TypeDesc::HALF)
-        names.push_back(ref.spec.channel_name(c)); // uint channels (ids) are compared only when asked
-  std::vector<std::pair<int, int>> pairs;          // (test channel, ref channel)
+    for (const ImageChannel &c : ref.channels)
+      if (!c.integer_id) names.push_back(c.name); // uint channels (ids) are compared only when asked
+  std::vector<std::vector<float>> test_values, ref_values;
   for (const std::string &ref_name : names) {
     std::string test_name = ref_name;
     for (const auto &[t, r] : o.map)
       if (r == ref_name) test_name = t;
-    const int rc = ref.channel(ref_name), tc = test.channel(test_name);
+    const int rc = ref.find(ref_name), tc = test.find(test_name);
     if (rc < 0) throw Error(ref_file.string(), "has no channel '" + ref_name + "'");
     if (tc < 0)
       throw Error(test_file.string(), "has no channel '" + test_name + "' (compared with REF's '" + ref_name + "')");
-    pairs.emplace_back(tc, rc);
+    test_values.push_back(compared_values(test, tc, o, "TEST"));
+    ref_values.push_back(compared_values(ref, rc, o, "REF"));
   }
 
-  // --ignore-edges: REF's id layer marks where coverage may legitimately differ.
-  std::vector<bool> ignored(n, false);
-  if (o.ignore_edges) {
-    const int inst = ref.channel("id.inst"), prim = ref.channel("id.prim");
-    if (inst < 0 || prim < 0) throw Error(ref_file.string(), "--ignore-edges needs REF's id.inst and id.prim channels");
-    const std::vector<uint32_t> a = read_uint_channel(ref_file, inst, n), b = read_uint_channel(ref_file, prim, n);
-    const int W = report.width, H = report.height;
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        const size_t i = size_t(y) * size_t(W) + size_t(x);
-        for (int dy = -1; dy <= 1 && !ignored[i]; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int nx = x + dx, ny = y + dy;
-            if (nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
-            const size_t j = size_t(ny) * size_t(W) + size_t(nx);
-            if (a[j] != a[i] || b[j] != b[i]) {
-              ignored[i] = true;
-              break;
-            }
-          }
-        report.pixels_ignored_edges += ignored[i];
-      }
-  }
+  // The pixels counted: those REF covers, unless every pixel is asked for.
+  const int alpha = ref.find("A");
+  report.ref_has_alpha = alpha >= 0;
+  std::vector<uint8_t> counted(n, 1);
+  if (!o.all_pixels && alpha >= 0)
+    for (size_t i = 0; i < n; ++i)
+      counted[i] = ref.channels[size_t(alpha)].values[i] > 0.0f;
+  const EdgeMaskResult mask = edge_mask(ref, o.ignore_edges, o.edge_depth);
+  report.left_out.depth_rule = mask.depth_rule;
 
-  std::vector<Accumulator> per_channel(pairs.size());
+  const int mat = ref.find("id.mat"), inst = ref.find("id.inst");
+  const bool by_material = mat >= 0 && ref.channels[size_t(mat)].integer_id;
+  const bool by_instance = inst >= 0 && ref.channels[size_t(inst)].integer_id;
+  std::map<uint32_t, Accumulator> per_material, per_instance;
+
+  const size_t K = names.size();
+  std::vector<Accumulator> per_channel(K);
   std::map<std::string, Accumulator> per_layer;
-  report.error.assign(n, 0.0f);
-  for (size_t k = 0; k < pairs.size(); ++k) {
+  Accumulator pixel_error;
+  pixel_error.stats.name = "pixel";
+  for (size_t k = 0; k < K; ++k) {
     per_channel[k].stats.name = names[k];
     const std::string layer = layer_of(names[k]);
     per_layer[layer].stats.name = layer.empty() ? "RGBA" : layer;
   }
-  const size_t tn = size_t(test.spec.nchannels), rn = size_t(ref.spec.nchannels);
-  for (size_t i = 0; i < n; ++i) {
-    bool over = false, compared = false;
-    for (size_t k = 0; k < pairs.size(); ++k) {
-      const double t = test.pixels[i * tn + size_t(pairs[k].first)], r = ref.pixels[i * rn + size_t(pairs[k].second)];
-      Accumulator &ch = per_channel[k];
-      Accumulator &layer = per_layer[layer_of(names[k])];
-      for (Accumulator *acc : {&ch, &layer}) {
-        acc->stats.test_nan += std::isnan(t);
-        acc->stats.test_inf += std::isinf(t);
-        acc->stats.ref_nan += std::isnan(r);
-        acc->stats.ref_inf += std::isinf(r);
+  const std::optional<double> abs_tolerance = display ? o.max_codes : o.max_abs;
+  uint64_t pixels_over_abs = 0, pixels_over_rel = 0;
+  report.error.assign(n, 0.0f);
+  report.compared.assign(n, 0);
+  const int S = o.shift_tolerance;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * size_t(W) + size_t(x);
+      if (!counted[i]) continue;
+      ++report.pixels_counted;
+      switch (mask.rule[i]) {
+      case EdgeRule::Kept: break;
+      case EdgeRule::Coverage: ++report.left_out.coverage; continue;
+      case EdgeRule::Instance: ++report.left_out.instance; continue;
+      case EdgeRule::Material: ++report.left_out.material; continue;
+      case EdgeRule::Depth: ++report.left_out.depth; continue;
+      case EdgeRule::Triangle: ++report.left_out.triangle; continue;
       }
-      if (ignored[i]) continue;
-      if (!std::isfinite(t) || !std::isfinite(r)) {
-        over = over || (std::isfinite(r) && (o.max_abs || o.max_rel)); // a NaN or inf the reference does not have
+      bool over_abs = false, over_rel = false, nonfinite_over = false, compared = false;
+      double largest = 0.0;
+      for (size_t k = 0; k < K; ++k) {
+        const double t = test_values[k][i], r = ref_values[k][i];
+        Accumulator &ch = per_channel[k];
+        Accumulator &layer = per_layer[layer_of(names[k])];
+        for (Accumulator *acc : {&ch, &layer}) {
+          acc->stats.test_nan += std::isnan(t);
+          acc->stats.test_inf += std::isinf(t);
+          acc->stats.ref_nan += std::isnan(r);
+          acc->stats.ref_inf += std::isinf(r);
+        }
+        if (!std::isfinite(t) || !std::isfinite(r)) {
+          nonfinite_over = nonfinite_over || std::isfinite(r); // a NaN or inf the reference does not have
+          continue;
+        }
+        // The range of REF over the shift window (its finite values).
+        double lo = r, hi = r;
+        for (int dy = -S; dy <= S; ++dy)
+          for (int dx = -S; dx <= S; ++dx) {
+            const int nx = x + dx, ny = y + dy;
+            if ((dx | dy) == 0 || nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
+            const double v = ref_values[k][size_t(ny) * size_t(W) + size_t(nx)];
+            if (!std::isfinite(v)) continue;
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+        compared = true;
+        const double abs_error = t < lo ? lo - t : t > hi ? t - hi : 0.0;
+        const double rel_error = abs_error / std::max(std::abs(r), o.rel_floor);
+        const bool a = abs_tolerance && abs_error > *abs_tolerance, b = o.max_rel && rel_error > *o.max_rel;
+        ch.add(abs_error, rel_error, x, y, a, b);
+        ch.errors.push_back(float(abs_error));
+        layer.add(abs_error, rel_error, x, y, a, b);
+        largest = std::max(largest, abs_error);
+        over_abs = over_abs || a;
+        over_rel = over_rel || b;
+      }
+      if (!compared && !nonfinite_over) { // nothing finite in REF to compare with
+        ++report.left_out.nonfinite;
         continue;
       }
-      compared = true;
-      const double abs_error = std::abs(t - r), rel_error = abs_error / std::max(std::abs(r), o.rel_floor);
-      const int x = int(i % size_t(report.width)), y = int(i / size_t(report.width));
-      ch.add(abs_error, rel_error, x, y, o);
-      layer.add(abs_error, rel_error, x, y, o);
-      report.error[i] = std::max(report.error[i], float(abs_error));
-      over = over || (o.max_abs && abs_error > *o.max_abs) || (o.max_rel && rel_error > *o.max_rel);
+      ++report.pixels_compared;
+      report.compared[i] = 1;
+      report.error[i] = float(largest);
+      pixels_over_abs += over_abs || nonfinite_over;
+      pixels_over_rel += over_rel || nonfinite_over;
+      report.pixels_over += over_abs || over_rel || nonfinite_over;
+      pixel_error.add(largest, 0.0, x, y, over_abs, over_rel);
+      pixel_error.errors.push_back(float(largest));
+      if (by_material) {
+        const uint32_t id = ref.channels[size_t(mat)].ids[i];
+        per_material[id].add(largest, 0.0, x, y, over_abs, over_rel);
+      }
+      if (by_instance) {
+        const uint32_t id = ref.channels[size_t(inst)].ids[i];
+        per_instance[id].add(largest, 0.0, x, y, over_abs, over_rel);
+      }
     }
-    report.pixels_compared += compared;
-    report.pixels_over += over;
-  }
   for (auto &acc : per_channel)
-    report.channels.push_back(acc.finish());
+    report.channels.push_back(acc.finish(peak, true));
   for (auto &[name, acc] : per_layer)
-    report.layers.push_back(acc.finish());
+    report.layers.push_back(acc.finish(peak, false));
+  report.pixel_error = pixel_error.finish(peak, true);
+  for (auto *group : {&per_material, &per_instance})
+    for (auto &[id, acc] : *group) {
+      acc.stats.name = id == 0xFFFFFFFFu ? "none" : std::to_string(id);
+      (group == &per_material ? report.materials : report.instances).push_back(acc.finish(peak, false));
+    }
 
-  // Verdict.
+  // The verdict: one check per tolerance given.
   if (o.allow_pixels)
     report.pixels_allowed = o.allow_pixels_percent
                                 ? uint64_t(std::floor(*o.allow_pixels / 100.0 * double(report.pixels_compared)))
                                 : uint64_t(*o.allow_pixels);
-  if ((o.max_abs || o.max_rel) && report.pixels_over > report.pixels_allowed)
-    report.failures.push_back(std::to_string(report.pixels_over) + " pixels over --max-abs/--max-rel (" +
-                              std::to_string(report.pixels_allowed) + " allowed)");
-  if (o.rmse)
+  const std::string allowed = std::to_string(report.pixels_allowed) + " allowed";
+  auto pixel_check = [&](const char *name, double value, uint64_t over) {
+    report.checks.push_back(
+        {name, value, over <= report.pixels_allowed,
+         std::to_string(over) + " of " + std::to_string(report.pixels_compared) + " compared pixels over, " + allowed});
+  };
+  if (abs_tolerance) pixel_check(display ? "max_codes" : "max_abs", *abs_tolerance, pixels_over_abs);
+  if (o.max_rel) pixel_check("max_rel", *o.max_rel, pixels_over_rel);
+  if (o.rmse) {
+    const ErrorStats *worst = nullptr;
     for (const ErrorStats &s : report.channels)
-      if (s.rmse > *o.rmse) {
-        std::ostringstream line;
-        line << s.name << ": RMSE " << s.rmse << " over --rmse " << *o.rmse;
-        report.failures.push_back(line.str());
-      }
+      if (!worst || s.rmse > worst->rmse) worst = &s;
+    const bool ok = !worst || worst->rmse <= *o.rmse;
+    report.checks.push_back(
+        {"rmse", *o.rmse, ok,
+         worst ? "largest RMSE " + format_value(worst->rmse) + " in " + worst->name : "no channel"});
+  }
+  if (!report.checks.empty()) {
+    const double share =
+        report.pixels_counted ? 100.0 * double(report.pixels_compared) / double(report.pixels_counted) : 0.0;
+    std::ostringstream detail;
+    detail << std::setprecision(4) << share << " % of the " << report.pixels_counted
+           << (o.all_pixels || alpha < 0 ? " pixels" : " covered pixels") << " compared";
+    if (!report.pixels_counted)
+      detail.str("REF covers no pixel (A > 0): nothing to compare (all_pixels counts the background)");
+    report.checks.push_back({"min_compared", o.min_compared_percent,
+                             report.pixels_counted > 0 && share >= o.min_compared_percent, detail.str()});
+  }
   return report;
 }
+
+Verdict CompareReport::verdict() const {
+  if (checks.empty()) return Verdict::NotChecked;
+  for (const Check &c : checks)
+    if (!c.passed) return Verdict::Failed;
+  return Verdict::Passed;
+}
+
+namespace {
+
+std::string check_text(const Check &c) {
+  std::ostringstream out;
+  out << c.tolerance << " " << c.value << (c.tolerance == "min_compared" ? " %" : "") << ": " << c.detail;
+  return out.str();
+}
+
+} // namespace
 
 std::string CompareReport::to_json() const {
   nlohmann::ordered_json j;
   j["width"] = width;
   j["height"] = height;
-  j["pixels"] = {{"total", pixels},
-                 {"compared", pixels_compared},
-                 {"ignored_edges", pixels_ignored_edges},
-                 {"over_tolerance", pixels_over},
-                 {"allowed", pixels_allowed}};
-  j["passed"] = passed();
-  j["failures"] = failures;
+  j["display"] = display_name(display);
+  if (display != DisplayEncoding::Linear) j["display_bits"] = display_bits;
+  j["shift_tolerance"] = shift_tolerance;
+  j["ignore_edges"] = edge_mask_name(ignore_edges);
+  j["counted"] = all_pixels ? "all pixels" : ref_has_alpha ? "covered pixels (REF A > 0)" : "all pixels (REF has no A)";
+  nlohmann::ordered_json left;
+  if (ignore_edges == EdgeMask::Silhouettes) {
+    left["coverage"] = left_out.coverage;
+    left["instance"] = left_out.instance;
+    left["material"] = left_out.material;
+    left["depth"] = left_out.depth_rule ? nlohmann::ordered_json(left_out.depth)
+                                        : nlohmann::ordered_json("not applied: REF has no Z");
+  }
+  if (ignore_edges == EdgeMask::Triangles) left["triangle"] = left_out.triangle;
+  left["nonfinite"] = left_out.nonfinite;
+  j["pixels"] = {{"total", pixels},  {"counted", pixels_counted},     {"compared", pixels_compared},
+                 {"left_out", left}, {"over_tolerance", pixels_over}, {"allowed", pixels_allowed}};
+  const Verdict v = verdict();
+  j["verdict"] = v == Verdict::Passed ? "passed" : v == Verdict::Failed ? "failed" : "not checked";
+  j["passed"] = v == Verdict::Passed;
+  j["checks"] = nlohmann::ordered_json::array();
+  for (const Check &c : checks)
+    j["checks"].push_back({{"tolerance", c.tolerance}, {"value", c.value}, {"passed", c.passed}, {"detail", c.detail}});
+  j["pixel_error"] = stats_json(pixel_error, true);
   j["channels"] = nlohmann::ordered_json::array();
   for (const ErrorStats &s : channels)
-    j["channels"].push_back(stats_json(s));
+    j["channels"].push_back(stats_json(s, true));
   j["layers"] = nlohmann::ordered_json::array();
   for (const ErrorStats &s : layers)
-    j["layers"].push_back(stats_json(s));
+    j["layers"].push_back(stats_json(s, false));
+  for (const auto &[key, group] : {std::pair{"materials", &materials}, std::pair{"instances", &instances}}) {
+    j[key] = nlohmann::ordered_json::array();
+    for (const ErrorStats &s : *group) {
+      nlohmann::ordered_json g = stats_json(s, false);
+      g.erase("max_rel");
+      g.erase("over_max_rel");
+      for (const char *k : {"test_nan", "test_inf", "ref_nan", "ref_inf"})
+        g.erase(k);
+      j[key].push_back(g);
+    }
+  }
   // Channel names, file names and glTF names need not be UTF-8: invalid bytes become U+FFFD.
   return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string CompareReport::summary() const {
   std::ostringstream out;
-  out << width << "x" << height << ", " << pixels_compared << " pixels compared";
-  if (pixels_ignored_edges) out << ", " << pixels_ignored_edges << " left out at id edges";
+  out << width << "x" << height << ", " << display_name(display);
+  if (display != DisplayEncoding::Linear) out << " (" << display_bits << "-bit codes)";
+  if (shift_tolerance) out << ", shift tolerance " << shift_tolerance;
+  out << ": " << pixels_counted << (all_pixels || !ref_has_alpha ? " pixels counted" : " covered pixels") << ", "
+      << pixels_compared << " compared";
+  if (left_out.total()) {
+    out << "; left out";
+    if (ignore_edges == EdgeMask::Silhouettes)
+      out << " at silhouettes: coverage " << left_out.coverage << ", instance " << left_out.instance << ", material "
+          << left_out.material << ", depth " << (left_out.depth_rule ? std::to_string(left_out.depth) : "(no Z)");
+    if (ignore_edges == EdgeMask::Triangles) out << " at triangle edges: " << left_out.triangle;
+    if (left_out.nonfinite) out << ", non-finite " << left_out.nonfinite;
+  }
   out << "\n";
-  out << std::left << std::setw(16) << "channel" << std::right << std::setw(12) << "max abs" << std::setw(12) << "at"
-      << std::setw(12) << "max rel" << std::setw(12) << "mean abs" << std::setw(12) << "RMSE" << std::setw(9) << "PSNR"
-      << std::setw(10) << "NaN/inf"
+  out << std::left << std::setw(16) << "channel" << std::right << std::setw(11) << "max abs" << std::setw(10) << "at"
+      << std::setw(11) << "p99" << std::setw(11) << "max rel" << std::setw(11) << "mean abs" << std::setw(11) << "RMSE"
+      << std::setw(8) << "PSNR" << std::setw(10) << "NaN/inf"
       << "\n";
   for (const ErrorStats &s : channels) {
     std::ostringstream at;
     at << s.max_abs_x << "," << s.max_abs_y;
-    out << std::left << std::setw(16) << s.name << std::right << std::setprecision(4) << std::setw(12) << s.max_abs
-        << std::setw(12) << at.str() << std::setw(12) << s.max_rel << std::setw(12) << s.mean_abs << std::setw(12)
-        << s.rmse << std::setw(9) << std::setprecision(3) << s.psnr << std::setw(10)
+    out << std::left << std::setw(16) << s.name << std::right << std::setprecision(4) << std::setw(11) << s.max_abs
+        << std::setw(10) << at.str() << std::setw(11) << s.p99 << std::setw(11) << s.max_rel << std::setw(11)
+        << s.mean_abs << std::setw(11) << s.rmse << std::setw(8) << std::setprecision(3) << s.psnr << std::setw(10)
         << (std::to_string(s.test_nan + s.test_inf) + "/" + std::to_string(s.ref_nan + s.ref_inf)) << "\n";
   }
-  if (passed()) {
-    out << "PASSED";
-    if (pixels_over) out << " (" << pixels_over << " pixels over tolerance, " << pixels_allowed << " allowed)";
-    out << "\n";
-  } else {
-    for (const std::string &f : failures)
-      out << "FAILED: " << f << "\n";
+  const Verdict v = verdict();
+  if (v == Verdict::NotChecked) {
+    out << "no tolerance given: nothing was checked\n";
+    return out.str();
   }
+  for (const Check &c : checks)
+    out << (c.passed ? "  ok      " : "  FAILED  ") << check_text(c) << "\n";
+  std::string deciding;
+  for (const Check &c : checks)
+    if (c.passed == (v == Verdict::Passed))
+      deciding += (deciding.empty() ? "" : ", ") + c.tolerance + " " + format_value(c.value);
+  out << (v == Verdict::Passed ? "PASSED" : "FAILED") << " (decided by " << deciding << ")\n";
   return out.str();
-}
-
-namespace {
-
-// Matplotlib's viridis (perceptually uniform, ordered dark to bright) at 9 stops, linearly
-// interpolated between them.
-glm::vec3 viridis(float t) {
-  static const float stops[9][3] = {{0.267f, 0.005f, 0.329f}, {0.283f, 0.141f, 0.458f}, {0.254f, 0.265f, 0.530f},
-                                    {0.207f, 0.372f, 0.553f}, {0.164f, 0.471f, 0.558f}, {0.128f, 0.567f, 0.551f},
-                                    {0.135f, 0.659f, 0.518f}, {0.477f, 0.821f, 0.318f}, {0.993f, 0.906f, 0.144f}};
-  t = std::clamp(std::isfinite(t) ? t : 0.0f, 0.0f, 1.0f) * 8.0f;
-  const int k = std::min(int(t), 7);
-  const float f = t - float(k);
-  return glm::mix(glm::vec3(stops[k][0], stops[k][1], stops[k][2]),
-                  glm::vec3(stops[k + 1][0], stops[k + 1][1], stops[k + 1][2]), f);
-}
-
-} // namespace
-
-void write_heatmap(const std::filesystem::path &file, const CompareReport &report) {
-  const int W = report.width, H = report.height;
-  const std::string ext = file.extension().string();
-  OIIO::ImageBuf buf;
-  if (ext == ".exr") {
-    buf.reset(OIIO::ImageSpec(W, H, 1, OIIO::TypeDesc::FLOAT));
-    buf.set_pixels(OIIO::ROI(0, W, 0, H, 0, 1, 0, 1), OIIO::TypeDesc::FLOAT, report.error.data());
-    buf.specmod().channelnames = {"error"};
-  } else if (ext == ".png") {
-    const float top = *std::max_element(report.error.begin(), report.error.end());
-    const int legend = 40; // a colour bar from 0 to the largest error, with its numbers
-    buf.reset(OIIO::ImageSpec(W, H + legend, 3, OIIO::TypeDesc::FLOAT));
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        const glm::vec3 c = viridis(top > 0.0f ? report.error[size_t(y) * size_t(W) + size_t(x)] / top : 0.0f);
-        buf.setpixel(x, y, &c[0]);
-      }
-    for (int y = H; y < H + legend; ++y)
-      for (int x = 0; x < W; ++x) {
-        const glm::vec3 c = y < H + 12 ? viridis(float(x) / float(std::max(1, W - 1))) : glm::vec3(1.0f);
-        buf.setpixel(x, y, &c[0]);
-      }
-    std::ostringstream hi;
-    hi << std::setprecision(3) << top;
-    const float black[3] = {0.0f, 0.0f, 0.0f};
-    const char *font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
-    const int size = 14;
-    if (!OIIO::ImageBufAlgo::render_text(buf, 2, H + legend - 8, "0", size, font, black) ||
-        !OIIO::ImageBufAlgo::render_text(buf, std::max(2, W - 8 * int(hi.str().size()) - 4), H + legend - 8, hi.str(),
-                                         size, font, black) ||
-        !OIIO::ImageBufAlgo::render_text(buf, std::max(24, W / 2 - 60), H + legend - 8, "absolute error", size, font,
-                                         black))
-      throw Error(file.string(), "cannot draw the legend: " + buf.geterror() + " (needs fonts-dejavu-core)");
-  } else {
-    throw Error(file.string(), "a heat map is .png or .exr");
-  }
-  write_atomically(file, [&](const std::filesystem::path &tmp) {
-    if (!buf.write(tmp.string(), ext == ".png" ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT))
-      throw Error(file.string(), "cannot write the heat map: " + buf.geterror());
-  });
 }
 
 } // namespace dsr

@@ -180,9 +180,9 @@ TEST(Compare, SizeAndChannelMismatchesNameTheProblem) {
   EXPECT_NO_THROW(compare_images(y, rgb, mapped)); // --map Y=R
 }
 
-TEST(Compare, IgnoreEdgesLeavesOutPixelsAtIdChanges) {
-  // A dsr render has an id layer; every pixel whose 3x3 neighbourhood holds another id.inst or
-  // id.prim is left out, and counted.
+TEST(Compare, TriangleEdgesLeaveOutPixelsAtIdChanges) {
+  // A dsr render has an id layer; with ignore_edges=triangles every pixel whose 3x3 neighbourhood
+  // holds another id.inst or id.prim is left out, and counted.
   const auto dir = test::temp_dir("compare");
   const std::string out = (dir / "room.exr").string();
   ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + DSR_SOURCE_DIR +
@@ -190,7 +190,8 @@ TEST(Compare, IgnoreEdgesLeavesOutPixelsAtIdChanges) {
                             .c_str()),
             0);
   CompareOptions o;
-  o.ignore_edges = true;
+  o.ignore_edges = EdgeMask::Triangles;
+  o.all_pixels = true;
   const CompareReport r = compare_images(out, out, o);
   // Independently from the id channels.
   OIIO::ImageBuf buf(out);
@@ -213,7 +214,7 @@ TEST(Compare, IgnoreEdgesLeavesOutPixelsAtIdChanges) {
       expected += edge;
     }
   EXPECT_GT(expected, 300u);
-  EXPECT_EQ(r.pixels_ignored_edges, expected);
+  EXPECT_EQ(r.left_out.triangle, expected);
   EXPECT_EQ(r.pixels_compared, uint64_t(96) * 64 - expected);
 }
 

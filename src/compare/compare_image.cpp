@@ -1,0 +1,132 @@
+#include "compare/compare_image.hpp"
+
+#include <algorithm>
+#include <fstream>
+
+#include <OpenImageIO/imageio.h>
+
+#include "dsr/error.hpp"
+
+namespace dsr {
+
+int CompareImage::find(const std::string &name) const {
+  for (size_t c = 0; c < channels.size(); ++c)
+    if (channels[c].name == name) return int(c);
+  return -1;
+}
+
+namespace {
+
+// OpenEXR allocates each header attribute at the size its header declares before reading it:
+// a 4 kB file that declares a 2 GB attribute makes it allocate 2 GB. The headers are walked here
+// first (OpenEXR file layout: magic, version, then per part attributes "name\0type\0" + int32
+// size + value up to an empty name) and a size beyond the end of the file is refused.
+void check_exr_headers(const std::filesystem::path &file) {
+  std::ifstream in(file, std::ios::binary);
+  const uint64_t file_size = std::filesystem::file_size(file);
+  uint32_t magic = 0, version = 0;
+  in.read(reinterpret_cast<char *>(&magic), 4).read(reinterpret_cast<char *>(&version), 4);
+  if (!in || magic != 20000630u) return; // not OpenEXR: OpenImageIO says what it is
+  const bool multipart = version & 0x1000;
+  auto read_name = [&](std::string &name) {
+    name.clear();
+    for (char c; in.get(c) && c != '\0';)
+      if (name.size() < 256) name.push_back(c);
+    return bool(in);
+  };
+  for (std::string name, type;;) {
+    if (!read_name(name)) return; // truncated: OpenEXR reports it
+    if (name.empty()) {
+      if (!multipart || in.peek() == 0) return; // end of the (last) header
+      continue;
+    }
+    int32_t size = 0;
+    if (!read_name(type) || !in.read(reinterpret_cast<char *>(&size), 4)) return;
+    const uint64_t at = uint64_t(in.tellg());
+    if (size < 0 || uint64_t(size) > file_size - std::min(at, file_size))
+      throw Error(file.string(), "header attribute '" + name + "' declares " + std::to_string(size) +
+                                     " bytes, more than the file holds after it");
+    in.seekg(size, std::ios::cur);
+  }
+}
+
+int code_bits_of(const OIIO::ImageSpec &spec, int c) {
+  switch (spec.channelformat(c).basetype) {
+  case OIIO::TypeDesc::UINT8:
+  case OIIO::TypeDesc::INT8: return 8;
+  case OIIO::TypeDesc::UINT16:
+  case OIIO::TypeDesc::INT16: return 16;
+  default: return 0;
+  }
+}
+
+} // namespace
+
+CompareImage read_compare_image(const std::filesystem::path &file, MemoryBudget &budget) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw Error(file.string(), std::filesystem::exists(file, ec) ? "is not a regular file" : "does not exist");
+  check_exr_headers(file);
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1); // PNG's colour as stored, not multiplied by its alpha
+  auto in = OIIO::ImageInput::open(file.string(), &config);
+  if (!in) throw Error(file.string(), "cannot read: " + OIIO::geterror());
+  const OIIO::ImageSpec spec = in->spec();
+  const int nch = spec.nchannels;
+  if (spec.width <= 0 || spec.height <= 0 || nch <= 0)
+    throw Error(file.string(), "has no pixels (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                                   ", " + std::to_string(nch) + " channels)");
+  CompareImage img;
+  img.file = file;
+  const bool has_display = spec.full_width > 0 && spec.full_height > 0;
+  img.width = has_display ? spec.full_width : spec.width;
+  img.height = has_display ? spec.full_height : spec.height;
+  const int origin_x = has_display ? spec.full_x : spec.x, origin_y = has_display ? spec.full_y : spec.y;
+
+  const uint64_t data_values = uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(nch);
+  const uint64_t plane_values = uint64_t(img.width) * uint64_t(img.height) * uint64_t(nch);
+  const std::string what = "a " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " image of " +
+                           std::to_string(nch) + " channels";
+  const uint64_t file_bytes = std::filesystem::file_size(file);
+  if (data_values * sizeof(float) > file_bytes * kMaxImageExpansion + kExpansionAllowance)
+    throw Error(file.string(), what + " cannot come from a file of " + format_bytes(file_bytes) +
+                                   ": the header claims more pixels than the file can hold");
+  budget.charge((data_values + plane_values) * sizeof(float), file.string(), what);
+
+  std::vector<float> data(data_values);
+  if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, data.data()))
+    throw Error(file.string(), "cannot read pixels: " + in->geterror());
+
+  // Where the data window lies in the display window.
+  const int x0 = std::max(0, spec.x - origin_x), y0 = std::max(0, spec.y - origin_y);
+  const int x1 = std::min(img.width, spec.x - origin_x + spec.width);
+  const int y1 = std::min(img.height, spec.y - origin_y + spec.height);
+  const size_t W = size_t(img.width);
+  auto data_index = [&](int x, int y) {
+    return size_t(y + origin_y - spec.y) * size_t(spec.width) + size_t(x + origin_x - spec.x);
+  };
+  img.channels.resize(size_t(nch));
+  for (int c = 0; c < nch; ++c) {
+    ImageChannel &ch = img.channels[size_t(c)];
+    ch.name = spec.channel_name(c);
+    ch.code_bits = code_bits_of(spec, c);
+    ch.values.assign(W * size_t(img.height), 0.0f);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x)
+        ch.values[size_t(y) * W + size_t(x)] = data[data_index(x, y) * size_t(nch) + size_t(c)];
+    if (spec.channelformat(c).basetype != OIIO::TypeDesc::UINT32) continue;
+    // uint channels (dsr's id.*) exactly, not through float.
+    ch.integer_id = true;
+    budget.charge(uint64_t(spec.width) * uint64_t(spec.height) * 8, file.string(), "channel " + ch.name);
+    std::vector<uint32_t> raw(size_t(spec.width) * size_t(spec.height));
+    if (!in->read_image(0, 0, c, c + 1, OIIO::TypeDesc::UINT32, raw.data()))
+      throw Error(file.string(), "cannot read channel " + ch.name + ": " + in->geterror());
+    ch.ids.assign(W * size_t(img.height), 0xFFFFFFFFu);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x)
+        ch.ids[size_t(y) * W + size_t(x)] = raw[data_index(x, y)];
+  }
+  return img;
+}
+
+} // namespace dsr
