@@ -46,31 +46,32 @@ double to_code(double linear, DisplayEncoding d, double max_code) {
   return std::floor(e * max_code + 0.5);
 }
 
-// The values a channel is compared in: linear floats, or display codes.
-std::vector<float> compared_values(const CompareImage &img, int c, const CompareOptions &o, const char *role) {
-  const ImageChannel &ch = img.channels[size_t(c)];
+// The values a channel is compared in, in place: linear floats as read, or display codes.
+const float *compared_values(CompareImage &img, int c, const CompareOptions &o, const char *role) {
+  ImageChannel &ch = img.channels[size_t(c)];
   if (o.display == DisplayEncoding::Linear) {
     if (ch.code_bits)
       throw Error(img.file.string(), role + std::string(" channel '") + ch.name + "' holds " +
                                          std::to_string(ch.code_bits) +
                                          "-bit display code values, not linear ones: compare it with display "
                                          "srgb or gamma2.2 (an integer image is never taken as linear)");
-    return ch.values;
+    return ch.values.data();
   }
+  if (ch.encoded) return ch.values.data(); // a channel compared twice
   const double max_code = std::ldexp(1.0, o.display_bits) - 1.0;
-  std::vector<float> out(ch.values.size());
   if (ch.code_bits) {
     if (ch.code_bits != o.display_bits)
       throw Error(img.file.string(), role + std::string(" channel '") + ch.name + "' holds " +
                                          std::to_string(ch.code_bits) + "-bit codes, not the " +
                                          std::to_string(o.display_bits) + " bits compared (display_bits)");
-    for (size_t i = 0; i < out.size(); ++i)
-      out[i] = float(std::floor(double(ch.values[i]) * max_code + 0.5)); // already encoded
+    for (float &v : ch.values)
+      v = float(std::floor(double(v) * max_code + 0.5)); // already encoded
   } else {
-    for (size_t i = 0; i < out.size(); ++i)
-      out[i] = float(to_code(ch.values[i], o.display, max_code));
+    for (float &v : ch.values)
+      v = float(to_code(v, o.display, max_code));
   }
-  return out;
+  ch.encoded = true;
+  return ch.values.data();
 }
 
 // Nearest rank: the smallest value with at least p % of the values at or below it.
@@ -170,8 +171,8 @@ void check_options(const CompareOptions &o) {
 CompareReport compare_images(const std::filesystem::path &test_file, const std::filesystem::path &ref_file,
                              const CompareOptions &o) {
   check_options(o);
-  MemoryBudget budget(o.max_memory, "max_memory " + format_bytes(o.max_memory));
-  const CompareImage test = read_compare_image(test_file, budget), ref = read_compare_image(ref_file, budget);
+  MemoryBudget budget(o.max_memory, "--max-memory " + format_bytes(o.max_memory));
+  CompareImage test = read_compare_image(test_file, budget), ref = read_compare_image(ref_file, budget);
   if (test.width != ref.width || test.height != ref.height)
     throw Error(test_file.string(), "is " + std::to_string(test.width) + "x" + std::to_string(test.height) + ", " +
                                         ref_file.string() + " is " + std::to_string(ref.width) + "x" +
@@ -196,7 +197,7 @@ CompareReport compare_images(const std::filesystem::path &test_file, const std::
   if (names.empty())
     for (const ImageChannel &c : ref.channels)
       if (!c.integer_id) names.push_back(c.name); // uint channels (ids) are compared only when asked
-  std::vector<std::vector<float>> test_values, ref_values;
+  std::vector<const float *> test_values, ref_values;
   for (const std::string &ref_name : names) {
     std::string test_name = ref_name;
     for (const auto &[t, r] : o.map)
@@ -209,6 +210,9 @@ CompareReport compare_images(const std::filesystem::path &test_file, const std::
     ref_values.push_back(compared_values(ref, rc, o, "REF"));
   }
 
+  // What the comparison holds per pixel: each channel's error (for percentiles), the pixel's
+  // largest error (twice: report and percentiles), and the counted, mask and compared bytes.
+  budget.charge(uint64_t(n) * ((names.size() + 2) * sizeof(float) + 3), ref_file.string(), "the per-pixel errors");
   // The pixels counted: those REF covers, unless every pixel is asked for.
   const int alpha = ref.find("A");
   report.ref_has_alpha = alpha >= 0;
@@ -229,8 +233,10 @@ CompareReport compare_images(const std::filesystem::path &test_file, const std::
   std::map<std::string, Accumulator> per_layer;
   Accumulator pixel_error;
   pixel_error.stats.name = "pixel";
+  pixel_error.errors.reserve(n);
   for (size_t k = 0; k < K; ++k) {
     per_channel[k].stats.name = names[k];
+    per_channel[k].errors.reserve(n);
     const std::string layer = layer_of(names[k]);
     per_layer[layer].stats.name = layer.empty() ? "RGBA" : layer;
   }

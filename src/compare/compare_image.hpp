@@ -18,6 +18,7 @@ struct ImageChannel {
   int code_bits = 0;         // 8 or 16 for a normalized integer channel (display code values), 0 for float
   std::vector<float> values; // normalized to [0, 1] for integer channels, as OpenImageIO reads them
   std::vector<uint32_t> ids; // integer_id only
+  bool encoded = false;      // `values` already turned into display code values (compare)
 };
 
 struct CompareImage {

@@ -193,9 +193,10 @@ TEST(Cli, MemoryLimitsRefuseBeforeAllocating) {
   EXPECT_EQ(run("render " + scene + " -o " + (dir / "z.exr").string() +
                 " --width 600 --height 600 --max-memory 1 2>/dev/null"),
             2);
-  // compare: two 600x600 RGBA images are 11.5 MB of float pixels.
+  // compare: two 600x600 RGBA images are 11.5 MB of float pixels, and the comparison's per-pixel
+  // errors (4 channels, the pixel's largest twice, 3 bytes of masks) 9.7 MB more.
   const std::string pair = (dir / "y.exr").string() + " " + (dir / "y.exr").string();
-  EXPECT_EQ(run("compare " + pair + " --max-memory 12 > /dev/null 2>&1"), 0);
+  EXPECT_EQ(run("compare " + pair + " --max-memory 21 > /dev/null 2>&1"), 0);
   EXPECT_EQ(run("compare " + pair + " --max-memory 10 > /dev/null 2> " + err.string()), 2);
   EXPECT_NE(slurp(err).find("--max-memory 10 MiB"), std::string::npos) << slurp(err);
 }
