@@ -21,6 +21,9 @@ enum class ShadingPrecision : uint8_t { Float, Double };
 
 struct LightingSettings {
   MaterialMix mix = MaterialMix::Specification;
+  // Perceptual roughness is clamped to [min_roughness, 1] at shading: 0 is the glTF specification
+  // (no floor); kFilamentMinRoughness (0.045) reproduces Filament-style engines.
+  float min_roughness = 0.0f;
   ShadingPrecision precision = ShadingPrecision::Float;
   glm::vec3 ambient{0.0f};   // uniform radiance, times occlusion, times the diffuse albedo
   bool tiled_culling = true; // false: every light shades every pixel

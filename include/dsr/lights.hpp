@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 #include "dsr/camera.hpp"
@@ -15,6 +16,18 @@ enum class LightsMode { Add, Replace };
 // Reads {"lights": [{type, color, intensity, range, position, direction, innerConeAngle,
 // outerConeAngle}, ...]} in world space; throws dsr::Error naming the file, the light and the field.
 std::vector<Light> read_lights_file(const std::filesystem::path &file);
+
+// A GPU test harness's view in one file: {"width", "height" (optional), "camera": {"position",
+// "target", "up" (default 0,1,0), "yfov_deg", "near", "far" (optional)}, "lights": [...] as a
+// lights file}: a right-handed look-at camera, world space.
+struct HarnessSetup {
+  std::optional<int> width, height;
+  CameraRequest camera;
+  std::vector<Light> lights;
+};
+
+// Throws dsr::Error naming the file and the field that is missing or wrong.
+HarnessSetup read_setup_file(const std::filesystem::path &file);
 
 // The default light: directional, from over the camera's right shoulder (its direction is
 // normalize(forward - 0.8 up - 0.4 right) in the camera's frame), illuminance pi lux, so that a

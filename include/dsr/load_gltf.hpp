@@ -11,9 +11,20 @@
 
 namespace dsr {
 
+// Material features a renderer under test may lack; each one off loads the scene as that renderer
+// sees it (the textures it would not read are not decoded).
+struct MaterialFeatures {
+  bool normal_maps = true;    // off: normalTexture ignored (N from the vertex normals)
+  bool occlusion_maps = true; // off: occlusionTexture ignored
+  bool emission = true;       // off: emissiveFactor and emissiveTexture ignored
+  bool blend = true;          // off: alphaMode BLEND drawn as OPAQUE
+  bool operator==(const MaterialFeatures &) const = default;
+};
+
 struct LoadOptions {
   std::optional<int> scene; // glTF scene index; default: the file's `scene`, else 0
-  MemoryLimits limits;      // what the scene may decode to; passing it is an error, checked before allocating
+  MaterialFeatures features;
+  MemoryLimits limits; // what the scene may decode to; passing it is an error, checked before allocating
 };
 
 // Extensions dsr implements; a file that requires any other is refused.

@@ -3,8 +3,10 @@
 //
 // Header-only, depends on GLM alone: include it in your own tests to check a GPU shader's terms
 // against the reference. Numerical rules (identical in every dsr code path, so a GPU port can copy
-// them): perceptual roughness >= 0.045, NoV >= 1e-4, d^2 >= 1e-8 m^2; a NaN or infinity never
-// leaves evaluate_light() for finite input (it is replaced by 0 and reported).
+// them): perceptual roughness >= a floor that is 0 by default (glTF 2.0 has none; 0.045 is
+// Filament's), NoV >= 1e-4, d^2 >= 1e-8 m^2, D = 0 where alpha = 0 (a mirror reflects no punctual
+// light, as the Khronos sample viewer shows); a NaN or infinity never leaves evaluate_light() for
+// finite input (it is replaced by 0 and reported).
 #pragma once
 
 #include <algorithm>
@@ -17,7 +19,9 @@
 namespace dsr {
 
 template <typename T> inline constexpr T kPi = T(3.14159265358979323846264338327950288);
-template <typename T> inline constexpr T kMinPerceptualRoughness = T(0.045);
+// The perceptual-roughness floor of Filament and the engines that follow it (the smallest value
+// its half-float D_GGX keeps finite); dsr's default floor is 0, the glTF specification's.
+template <typename T> inline constexpr T kFilamentMinRoughness = T(0.045);
 template <typename T> inline constexpr T kMinNoV = T(1e-4);
 template <typename T> inline constexpr T kMinDistanceSquared = T(1e-8);
 // Specular reflectance of every glTF dielectric at normal incidence (IOR 1.5).
@@ -25,9 +29,9 @@ template <typename T> inline constexpr T kDielectricF0 = T(0.04);
 
 template <typename T> using Vec3 = glm::vec<3, T, glm::defaultp>;
 
-// alpha = perceptual roughness^2, after the clamp (glTF 2.0 Appendix B).
-template <typename T> T alpha_from_roughness(T perceptual_roughness) {
-  const T r = std::clamp(perceptual_roughness, kMinPerceptualRoughness<T>, T(1));
+// alpha = perceptual roughness^2 (glTF 2.0 Appendix B), the roughness clamped to [floor, 1].
+template <typename T> T alpha_from_roughness(T perceptual_roughness, T floor = T(0)) {
+  const T r = std::clamp(perceptual_roughness, floor, T(1));
   return r * r;
 }
 
@@ -35,9 +39,11 @@ template <typename T> T alpha_from_roughness(T perceptual_roughness) {
 //   D = alpha^2 / (pi ((NoH^2 (alpha^2 - 1) + 1)^2)).
 // The denominator is written as (NoH alpha)^2 + (1 - NoH^2) with 1 - NoH^2 passed in as |N x H|^2
 // (Lagrange's identity), which does not cancel near the highlight as 1 - NoH^2 does in float.
+// At alpha = 0 the lobe is a delta that no punctual light hits: D = 0 (also at H = N, 0 / 0).
 template <typename T> T D_GGX(T NoH, T NxH_squared, T alpha) {
   const T a = NoH * alpha;
-  const T k = alpha / (NxH_squared + a * a);
+  const T denominator = NxH_squared + a * a;
+  const T k = denominator > T(0) ? alpha / denominator : T(0);
   return k * k / kPi<T>;
 }
 
@@ -99,7 +105,8 @@ BrdfValue<T> brdf_specification(const BrdfAngles<T> &a, const Vec3<T> &base_colo
   return out;
 }
 
-// The common simplified form (Khronos sample viewer, most engines):
+// The common simplified form (Filament, three.js and most engines; not the Khronos sample viewer,
+// which implements the specification's):
 //   F0 = mix(0.04, baseColor, metallic), F = F0 + (1 - F0) (1 - VoH)^5,
 //   f = (1 - F) mix(baseColor, 0, metallic) / pi + F D Vis. Equal to the specification's at metallic 0 or 1.
 template <typename T>
@@ -185,7 +192,8 @@ template <typename T> struct LightContribution {
 // Outgoing radiance from one light at one sample (unshadowed; multiply by the light's visibility):
 //   L_o = f(l, v) NoL color intensity attenuation spot.
 template <typename T>
-LightContribution<T> evaluate_light(const SurfaceSample<T> &s, const PunctualLight<T> &light, MaterialMix mix) {
+LightContribution<T> evaluate_light(const SurfaceSample<T> &s, const PunctualLight<T> &light, MaterialMix mix,
+                                    T min_roughness = T(0)) {
   LightContribution<T> out;
   Vec3<T> l;
   T attenuation = T(1);
@@ -204,7 +212,7 @@ LightContribution<T> evaluate_light(const SurfaceSample<T> &s, const PunctualLig
   const BrdfAngles<T> a = brdf_angles(s.normal, s.to_eye, l);
   if (!(a.NoL > T(0)) || !(attenuation > T(0))) return out;
   out.reached = true;
-  const T alpha = alpha_from_roughness(s.perceptual_roughness);
+  const T alpha = alpha_from_roughness(s.perceptual_roughness, min_roughness);
   const BrdfValue<T> f = mix == MaterialMix::Specification ? brdf_specification(a, s.base_color, s.metallic, alpha)
                                                            : brdf_simplified(a, s.base_color, s.metallic, alpha);
   const Vec3<T> scale = light.color * (light.intensity * attenuation * a.NoL);

@@ -89,7 +89,7 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
         if (value.get<bool>()) common.push_back("--" + key);
         continue;
       }
-      const bool path = key == "lights" || key == "stats" || key == "png";
+      const bool path = key == "lights" || key == "setup" || key == "stats" || key == "png";
       const std::string text = value_text(value, at);
       common.insert(common.end(), {"--" + key, path ? relative(text) : text});
     }

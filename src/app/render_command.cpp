@@ -78,6 +78,9 @@ std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, 
       cache->files_hash = h;
     }
   }
+  // The lights and setup files by their contents: an edited lights file is a new input.
+  for (const std::string &file : {args.lights_file, args.setup_file})
+    if (!file.empty()) h = hash_file(file, h);
   const std::string text = settings_json(args, settings) + dsr_version();
   h = fnv1a(text.data(), text.size(), h);
   std::ostringstream hex;
@@ -100,13 +103,14 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     const RenderSettings settings = to_settings(args);
     SceneCache local;
     SceneCache &c = cache ? *cache : local;
-    if (!c.loaded || c.file != args.scene_file || c.scene != args.scene) {
+    if (!c.loaded || c.file != args.scene_file || c.scene != args.scene || c.features != args.features) {
       StageTimer timer(stats, "load");
       c.bvh.reset(); // it refers to the scene it was built for
       c.loaded.reset();
       c.loaded = std::make_unique<Scene>(load_gltf(args.scene_file, load_options(args)));
       c.file = args.scene_file;
       c.scene = args.scene;
+      c.features = args.features;
     } else {
       stats.add("scene_reused", 1);
     }

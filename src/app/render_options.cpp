@@ -88,6 +88,7 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.lighting.tiled_culling = a.culling == "tiled";
   s.lighting.shadows = a.shadows == "raytraced";
   s.lighting.light_threshold = a.light_threshold;
+  s.lighting.min_roughness = a.min_roughness;
   if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file);
   s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
   s.camera.gltf_camera = a.camera;
@@ -100,6 +101,19 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.camera.znear = a.znear;
   s.camera.zfar = a.zfar;
   s.camera.reversed_z = a.reversed_z;
+  if (!a.setup_file.empty()) { // the harness's camera and lights (its lights replace the scene's)
+    if (s.camera.gltf_camera || s.camera.eye) throw Error("--setup", "gives the camera: not with --camera or --eye");
+    if (!a.lights_file.empty()) throw Error("--setup", "gives the lights: not with --lights");
+    HarnessSetup setup = read_setup_file(a.setup_file);
+    setup.camera.reversed_z = a.reversed_z;
+    s.camera = setup.camera;
+    s.lights_file = std::move(setup.lights);
+    s.lights_mode = LightsMode::Replace;
+    if (!a.size_given) {
+      s.width = setup.width.value_or(s.width);
+      s.height = setup.height.value_or(s.height);
+    }
+  }
   s.spp = a.spp;
   sample_pattern(s.spp); // rejects an unsupported count here, naming the option
   s.filter = a.filter == "gaussian"          ? PixelFilter::Gaussian
@@ -128,6 +142,7 @@ LoadOptions load_options(const RenderArgs &a) {
   load.scene = a.scene;
   load.limits.max_memory = a.max_memory_mib << 20;
   load.limits.max_expansion = a.max_expansion;
+  load.features = a.features;
   return load;
 }
 
@@ -154,6 +169,11 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["culling"] = a.culling;
   j["shadows"] = a.shadows;
   j["light_threshold"] = s.lighting.light_threshold;
+  j["min_roughness"] = s.lighting.min_roughness;
+  j["normal_maps"] = a.features.normal_maps;
+  j["occlusion_maps"] = a.features.occlusion_maps;
+  j["emission"] = a.features.emission;
+  j["blend"] = a.features.blend;
   j["precision"] = s.lighting.precision == ShadingPrecision::Double ? "double" : "float";
   j["ground_truth"] = a.ground_truth;
   j["gbuffer_normals"] = a.gbuffer_normals;
@@ -167,13 +187,21 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
     j["lights"] = a.lights_file;
     j["lights_mode"] = a.lights_mode;
   }
+  if (!a.setup_file.empty()) j["setup"] = a.setup_file;
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void add_view_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("scene", args->scene_file, "glTF file (.gltf or .glb)")->required();
-  cmd->add_option("--width", args->width, "image width in pixels (default 1280)")->check(CLI::Range(1, 16384));
-  cmd->add_option("--height", args->height, "image height in pixels (default 720)")->check(CLI::Range(1, 16384));
+  cmd->add_option("--width", args->width, "image width in pixels (default 1280, or the setup file's)")
+      ->check(CLI::Range(1, 16384))
+      ->each([args](const std::string &) { args->size_given = true; });
+  cmd->add_option("--height", args->height, "image height in pixels (default 720, or the setup file's)")
+      ->check(CLI::Range(1, 16384))
+      ->each([args](const std::string &) { args->size_given = true; });
+  cmd->add_option("--setup", args->setup_file,
+                  "a GPU test harness's camera and lights, one JSON file: {width, height, camera: {position, target, "
+                  "up, yfov_deg, near, far}, lights: [...]} (its lights replace the scene's)");
   cmd->add_option("--scene", args->scene, "glTF scene index (default: the file's default scene)");
   cmd->add_option("--camera", args->camera, "glTF camera, by index or by camera or node name");
   cmd->add_option("--eye", args->eye, "camera position X,Y,Z (with --target)");
@@ -214,15 +242,28 @@ void add_sampling_options(CLI::App *cmd, RenderArgs *args) {
       truth->excludes(cmd->get_option(name));
 }
 
-void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
-  cmd->add_option("--tile-size", args->light_tile, "light culling tile in pixels (default 16)")
-      ->check(CLI::Range(1, 256));
+void add_lights_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--lights", args->lights_file, "lights JSON file {\"lights\": [...]}, world space");
   cmd->add_option("--lights-mode", args->lights_mode, "add to the scene's lights or replace them (default add)")
       ->check(CLI::IsMember({"add", "replace"}));
+}
+
+void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
+  cmd->add_option("--tile-size", args->light_tile, "light culling tile in pixels (default 16)")
+      ->check(CLI::Range(1, 256));
+  add_lights_options(cmd, args);
   cmd->add_option("--ambient", args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
   cmd->add_option("--brdf", args->brdf, "material mix: spec (glTF specification) or simplified (default spec)")
       ->check(CLI::IsMember({"spec", "simplified"}));
+  cmd->add_option("--min-roughness", args->min_roughness,
+                  "perceptual-roughness floor at shading: 0 is the glTF specification's (none); 0.045 reproduces "
+                  "Filament-style engines (default 0)")
+      ->check(CLI::Range(0.0f, 1.0f));
+  cmd->add_flag("--no-normal-maps{false}", args->features.normal_maps,
+                "ignore normal textures (as renderers without them)");
+  cmd->add_flag("--no-occlusion-maps{false}", args->features.occlusion_maps, "ignore occlusion textures");
+  cmd->add_flag("--no-emission{false}", args->features.emission, "ignore emissive factors and textures");
+  cmd->add_flag("--blend-as-opaque{false}", args->features.blend, "draw alpha BLEND materials as OPAQUE");
   cmd->add_option("--culling", args->culling, "tiled, or none: every light shades every pixel (default tiled)")
       ->check(CLI::IsMember({"tiled", "none"}));
   cmd->add_option("--shadows", args->shadows, "raytraced (Embree occlusion rays) or none (default raytraced)")

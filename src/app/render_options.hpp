@@ -28,9 +28,13 @@ struct RenderArgs {
   bool reversed_z = false;
   std::string aov;
   int width = 1280, height = 720, threads = 0, raster_tile = 32, light_tile = 16;
+  bool size_given = false; // --width or --height on the command line (a setup file's size yields to it)
+  std::string setup_file;
   std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled",
                            shadows = "raytraced";
   float light_threshold = 1e-4f;
+  float min_roughness = 0.0f;
+  MaterialFeatures features;
   std::string precision = "float", gbuffer_normals = "float32", gbuffer_position = "stored";
   bool ground_truth = false;
   int spp = 1;
@@ -43,6 +47,8 @@ struct RenderArgs {
 
 // The scene file, scene index, image size, camera and thread options.
 void add_view_options(CLI::App *cmd, RenderArgs *args);
+// --lights and --lights-mode (render's lighting options include them; validate takes them alone).
+void add_lights_options(CLI::App *cmd, RenderArgs *args);
 // The lights, culling, BRDF and shadow options.
 void add_lighting_options(CLI::App *cmd, RenderArgs *args);
 
@@ -57,6 +63,7 @@ void add_output_options(CLI::App *cmd, RenderArgs *args);
 struct SceneCache {
   std::string file;
   std::optional<int> scene;
+  MaterialFeatures features;
   std::unique_ptr<Scene> loaded;
   std::unique_ptr<RayScene> bvh;
   std::string hashed_file; // the scene file whose files_hash this is (inputs_hash)

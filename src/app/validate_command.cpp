@@ -70,6 +70,7 @@ std::function<int()> add_validate_command(CLI::App &cli) {
                                                  "per pixel centre; exit 1 if an interior pixel disagrees or an "
                                                  "error exceeds its tolerance.");
   add_view_options(cmd, &args->render);
+  add_lights_options(cmd, &args->render);
   cmd->add_option("--report", args->report_file, "write the comparison as JSON");
   cmd->add_option("--mask", args->mask_file, "write an EXR with a layer per pixel class (agree, edge, interior)");
   return [args] { return run_validate(*args); };

@@ -214,7 +214,7 @@ uint64_t shade_block_double(const kernel::SampleBlock &block, const std::vector<
     s.perceptual_roughness = block.perceptual_roughness[i];
     glm::dvec3 diffuse(0.0), specular(0.0);
     for (size_t k = 0; k < list_size; ++k) {
-      const LightContribution<double> c = evaluate_light(s, lights[list[k]], mix);
+      const LightContribution<double> c = evaluate_light(s, lights[list[k]], mix, double(block.min_roughness));
       if (reached) {
         reached[k * stride + i] = c.reached ? 1.0f : 0.0f;
         continue;
@@ -371,7 +371,8 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
           std::fill_n(to_eye[size_t(c)], lit, backward[c]);
       else
         kernel::view_vectors(lit, position.data(), glm::value_ptr(eye), to_eye.data());
-      const kernel::SampleBlock block = scratch.block(lit);
+      kernel::SampleBlock block = scratch.block(lit);
+      block.min_roughness = settings.min_roughness;
       const float *visibility = nullptr;
       if (shadows && list_size > 0) {
         float *v = scratch.visibility_for(list_size);

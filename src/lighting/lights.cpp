@@ -15,7 +15,27 @@ glm::vec3 vec3_field(const nlohmann::json &j, const char *key, glm::vec3 fallbac
   const auto &v = j[key];
   if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
     throw Error(where, std::string("'") + key + "' must be an array of 3 numbers");
-  return {v[0].get<float>(), v[1].get<float>(), v[2].get<float>()};
+  const glm::vec3 out{v[0].get<float>(), v[1].get<float>(), v[2].get<float>()};
+  if (!std::isfinite(out.x) || !std::isfinite(out.y) || !std::isfinite(out.z))
+    throw Error(where, std::string("'") + key + "' must be finite (as a float)");
+  return out;
+}
+
+glm::vec3 required_vec3(const nlohmann::json &j, const char *key, const std::string &where) {
+  if (!j.contains(key)) throw Error(where, std::string("'") + key + "' is missing");
+  return vec3_field(j, key, glm::vec3(0.0f), where);
+}
+
+nlohmann::json read_json(const std::filesystem::path &file, const char *what) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) throw Error(file.string(), std::string("cannot open the ") + what);
+  std::ifstream in(file);
+  if (!in) throw Error(file.string(), std::string("cannot open the ") + what);
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception &e) {
+    throw Error(file.string(), std::string("not valid JSON: ") + e.what());
+  }
 }
 
 float number_field(const nlohmann::json &j, const char *key, float fallback, const std::string &where) {
@@ -28,15 +48,9 @@ float number_field(const nlohmann::json &j, const char *key, float fallback, con
 
 } // namespace
 
-std::vector<Light> read_lights_file(const std::filesystem::path &file) {
-  std::ifstream in(file);
-  if (!in) throw Error(file.string(), "cannot open the lights file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception &e) {
-    throw Error(file.string(), std::string("not valid JSON: ") + e.what());
-  }
+namespace {
+
+std::vector<Light> parse_lights(const nlohmann::json &j, const std::filesystem::path &file) {
   if (!j.is_object() || !j.contains("lights") || !j["lights"].is_array())
     throw Error(file.string(), "expected {\"lights\": [...]}");
   std::vector<Light> out;
@@ -56,7 +70,10 @@ std::vector<Light> read_lights_file(const std::filesystem::path &file) {
       throw Error(where, "'type' must be point, spot or directional");
     light.name = l.value("name", "lights file " + std::to_string(i));
     light.color = vec3_field(l, "color", glm::vec3(1.0f), where);
+    if (!(glm::min(light.color.x, glm::min(light.color.y, light.color.z)) >= 0.0f))
+      throw Error(where, "'color' must not be negative");
     light.intensity = number_field(l, "intensity", 1.0f, where);
+    if (!(light.intensity >= 0.0f)) throw Error(where, "'intensity' must not be negative");
     if (l.contains("range")) {
       light.range = number_field(l, "range", 0.0f, where);
       if (!(*light.range > 0.0f)) throw Error(where, "'range' must be positive");
@@ -73,6 +90,42 @@ std::vector<Light> read_lights_file(const std::filesystem::path &file) {
     out.push_back(light);
   }
   return out;
+}
+
+} // namespace
+
+std::vector<Light> read_lights_file(const std::filesystem::path &file) {
+  return parse_lights(read_json(file, "lights file"), file);
+}
+
+HarnessSetup read_setup_file(const std::filesystem::path &file) {
+  const nlohmann::json j = read_json(file, "setup file");
+  HarnessSetup setup;
+  if (!j.is_object()) throw Error(file.string(), "expected an object with 'camera' and 'lights'");
+  for (const char *key : {"width", "height"})
+    if (j.contains(key)) {
+      if (!j[key].is_number_integer() || j[key].get<int64_t>() < 1 || j[key].get<int64_t>() > 16384)
+        throw Error(file.string() + ": " + key, "must be a whole number in [1, 16384]");
+      (key[0] == 'w' ? setup.width : setup.height) = j[key].get<int>();
+    }
+  if (!j.contains("camera") || !j["camera"].is_object()) throw Error(file.string(), "'camera' is missing");
+  const nlohmann::json &c = j["camera"];
+  const std::string where = file.string() + ": camera";
+  setup.camera.eye = required_vec3(c, "position", where);
+  setup.camera.target = required_vec3(c, "target", where);
+  setup.camera.up = vec3_field(c, "up", glm::vec3(0.0f, 1.0f, 0.0f), where);
+  if (!c.contains("yfov_deg")) throw Error(where, "'yfov_deg' is missing");
+  setup.camera.yfov_degrees = number_field(c, "yfov_deg", 45.0f, where);
+  if (!(setup.camera.yfov_degrees > 0.0f && setup.camera.yfov_degrees < 180.0f))
+    throw Error(where, "'yfov_deg' must be in (0, 180)");
+  if (c.contains("near")) setup.camera.znear = number_field(c, "near", 0.0f, where);
+  if (c.contains("far")) setup.camera.zfar = number_field(c, "far", 0.0f, where);
+  if (setup.camera.znear && !(*setup.camera.znear > 0.0f)) throw Error(where, "'near' must be positive");
+  if (setup.camera.znear && setup.camera.zfar && !(*setup.camera.zfar > *setup.camera.znear))
+    throw Error(where, "'far' must be greater than 'near'");
+  if (*setup.camera.eye == *setup.camera.target) throw Error(where, "'position' and 'target' are the same point");
+  setup.lights = parse_lights(j, file);
+  return setup;
 }
 
 Light default_light(const Camera &camera) {

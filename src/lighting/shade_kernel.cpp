@@ -36,7 +36,8 @@ HWY_INLINE V dot3(const V a[3], const V b[3]) {
 HWY_INLINE V d_ggx(V NoH, V NxH_squared, V alpha) {
   const D d;
   const V a = hn::Mul(NoH, alpha);
-  const V k = hn::Div(alpha, hn::MulAdd(a, a, NxH_squared));
+  const V denominator = hn::MulAdd(a, a, NxH_squared);
+  const V k = hn::IfThenElseZero(hn::Gt(denominator, hn::Zero(d)), hn::Div(alpha, denominator)); // D = 0 at alpha 0
   return hn::Mul(hn::Mul(k, k), hn::Set(d, 1.0f / kPi<float>));
 }
 
@@ -141,7 +142,7 @@ uint64_t ShadeBlockMix(const SampleBlock &block, const KernelLight *lights, cons
     for (int c = 0; c < 3; ++c)
       p[c] = hn::Load(d, block.position[c] + i);
     s.metallic = hn::Load(d, block.metallic + i);
-    const V r = hn::Clamp(hn::Load(d, block.perceptual_roughness + i), hn::Set(d, kMinPerceptualRoughness<float>), one);
+    const V r = hn::Clamp(hn::Load(d, block.perceptual_roughness + i), hn::Set(d, block.min_roughness), one);
     s.alpha = hn::Mul(r, r);
     s.alpha2 = hn::Mul(s.alpha, s.alpha);
     s.NoV = hn::Max(dot3(s.n, s.v), hn::Set(d, kMinNoV<float>));

@@ -37,8 +37,9 @@ struct SampleBlock {
   const float *base_color[3];
   const float *metallic;
   const float *perceptual_roughness;
-  float *diffuse[3];  // written: the sum over the lights
-  float *specular[3]; // written
+  float min_roughness = 0.0f; // the perceptual-roughness floor (LightingSettings::min_roughness)
+  float *diffuse[3];          // written: the sum over the lights
+  float *specular[3];         // written
 };
 
 // The widest vector the kernel uses, in floats: block planes are padded to a multiple of it.

@@ -154,7 +154,7 @@ public:
     scene_.image_count = int(model_.images.size());
     scene_.texture_count = int(model_.textures.size());
     load_samplers();
-    load_materials();
+    load_materials(options.features);
     traverse(options);
     for (const Instance &inst : scene_.instances)
       scene_.bounds.extend(inst.world_bounds);
@@ -238,7 +238,7 @@ private:
     return index;
   }
 
-  void load_materials() {
+  void load_materials(const MaterialFeatures &features) {
     for (size_t i = 0; i < model_.materials.size(); ++i) {
       const auto &m = model_.materials[i];
       const std::string where = at("materials", i);
@@ -260,7 +260,7 @@ private:
       if (m.alphaMode == "MASK")
         out.alpha_mode = AlphaMode::Mask;
       else if (m.alphaMode == "BLEND")
-        out.alpha_mode = AlphaMode::Blend;
+        out.alpha_mode = features.blend ? AlphaMode::Blend : AlphaMode::Opaque;
       else if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty())
         throw Error(where, "alphaMode '" + m.alphaMode + "' is not OPAQUE, MASK or BLEND");
       out.base_color = texture_ref(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
@@ -268,14 +268,19 @@ private:
       out.metallic_roughness =
           texture_ref(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
                       pbr.metallicRoughnessTexture.extensions, false, where + " metallicRoughnessTexture");
-      out.normal = texture_ref(m.normalTexture.index, m.normalTexture.texCoord, m.normalTexture.extensions, false,
-                               where + " normalTexture");
+      if (features.normal_maps)
+        out.normal = texture_ref(m.normalTexture.index, m.normalTexture.texCoord, m.normalTexture.extensions, false,
+                                 where + " normalTexture");
       out.normal_scale = float(m.normalTexture.scale);
-      out.occlusion = texture_ref(m.occlusionTexture.index, m.occlusionTexture.texCoord, m.occlusionTexture.extensions,
-                                  false, where + " occlusionTexture");
+      if (features.occlusion_maps)
+        out.occlusion = texture_ref(m.occlusionTexture.index, m.occlusionTexture.texCoord,
+                                    m.occlusionTexture.extensions, false, where + " occlusionTexture");
       out.occlusion_strength = float(m.occlusionTexture.strength);
-      out.emissive = texture_ref(m.emissiveTexture.index, m.emissiveTexture.texCoord, m.emissiveTexture.extensions,
-                                 true, where + " emissiveTexture");
+      if (features.emission)
+        out.emissive = texture_ref(m.emissiveTexture.index, m.emissiveTexture.texCoord, m.emissiveTexture.extensions,
+                                   true, where + " emissiveTexture");
+      else
+        out.emissive_factor = glm::vec3(0.0f);
       scene_.materials.push_back(std::move(out));
     }
   }

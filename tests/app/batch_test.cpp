@@ -144,6 +144,36 @@ TEST(Batch, ResumesAfterAKillAndSkipsWhatIsUpToDate) {
   EXPECT_NE(batch(manifest).err.find("1 rendered, 11 up to date"), std::string::npos);
 }
 
+// A job is out of date when the lights or setup file it names is edited, though its path and the
+// manifest stay the same (the fingerprint once held the path only).
+TEST(Batch, AnEditedLightsOrSetupFileMakesItsJobOutOfDate) {
+  const fs::path dir = test::temp_dir("batch_lights");
+  const fs::path lights = dir / "lights.json", setup = dir / "setup.json";
+  auto write_files = [&](double intensity) {
+    const nlohmann::json light = {{"type", "point"}, {"position", {0, 2, 0}}, {"intensity", intensity}};
+    std::ofstream(lights) << nlohmann::json{{"lights", {light}}}.dump();
+    std::ofstream(setup) << nlohmann::json{
+        {"camera", {{"position", {0, 1.6, 5.5}}, {"target", {0, 1, -1}}, {"yfov_deg", 45}}},
+        {"lights", {light}}}.dump();
+  };
+  write_files(5.0);
+  const nlohmann::json jobs = {
+      {{"scene", kRoom},
+       {"output", "a.exr"},
+       {"width", 32},
+       {"height", 24},
+       {"camera", "view"},
+       {"lights", lights.string()}},
+      {{"scene", kRoom}, {"output", "b.exr"}, {"width", 32}, {"height", 24}, {"setup", setup.string()}}};
+  const fs::path manifest = dir / "manifest.json";
+  std::ofstream(manifest) << nlohmann::json{{"jobs", jobs}}.dump();
+  ASSERT_EQ(batch(manifest).status, 0);
+  EXPECT_NE(batch(manifest).err.find("0 rendered, 2 up to date"), std::string::npos);
+  write_files(6.0);
+  const BatchRun edited = batch(manifest);
+  EXPECT_NE(edited.err.find("2 rendered, 0 up to date"), std::string::npos) << edited.err;
+}
+
 TEST(Batch, TwoShardsUnderGnuParallelProduceEveryOutputOnce) {
   if (std::system("command -v parallel > /dev/null 2>&1") != 0)
     GTEST_SKIP() << "GNU parallel is not installed (Debian package 'parallel'; tools/install-deps.sh installs it)";

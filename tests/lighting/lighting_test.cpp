@@ -25,11 +25,11 @@ constexpr LD kPiL = 3.141592653589793238462643383279502884L;
 
 // The glTF specification's BRDF written out in long double, independent of shading.hpp.
 LD reference_brdf(glm::dvec3 n, glm::dvec3 v, glm::dvec3 l, LD base, LD metallic, LD roughness) {
-  const LD r = std::max<LD>(roughness, 0.045L), alpha = r * r, a2 = alpha * alpha;
+  const LD r = roughness, alpha = r * r, a2 = alpha * alpha; // no roughness floor (the default)
   const glm::dvec3 h = glm::normalize(l + v);
   const LD NoH = glm::dot(n, h), NoV = std::max<LD>(glm::dot(n, v), 1e-4L), NoL = glm::dot(n, l);
   const LD VoH = glm::dot(v, h);
-  const LD t = NoH * NoH * (a2 - 1) + 1, D = a2 / (kPiL * t * t);
+  const LD t = NoH * NoH * (a2 - 1) + 1, D = alpha == 0 ? 0 : a2 / (kPiL * t * t); // D = 0 at alpha 0
   const LD Vis = 0.5L / (NoL * std::sqrt(NoV * NoV * (1 - a2) + a2) + NoV * std::sqrt(NoL * NoL * (1 - a2) + a2));
   const LD x = std::pow(1 - VoH, 5.0L), fd = 0.04L + 0.96L * x, fm = base + (1 - base) * x;
   return (1 - metallic) * ((1 - fd) * base / kPiL + fd * D * Vis) + metallic * fm * D * Vis;

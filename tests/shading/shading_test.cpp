@@ -17,6 +17,7 @@ constexpr LD kPiL = 3.141592653589793238462643383279502884L;
 
 // The specification's formulas written the textbook way, in long double.
 LD reference_D(LD NoH, LD alpha) {
+  if (alpha == 0) return 0; // the documented rule: a delta lobe, which no punctual light hits
   const LD a2 = alpha * alpha, t = NoH * NoH * (a2 - 1) + 1;
   return a2 / (kPiL * t * t);
 }
@@ -144,12 +145,14 @@ constexpr double kQuadratureSlack = 2e-3; // 192 x 192 stratified samples
 
 TEST(ShadingProperties, WhiteFurnaceMetalNeverExceedsOne) {
   // F = 1 (metal, base color 1): what is left is D Vis, which single scattering can only lose.
-  for (double roughness : {0.0, 0.1, 0.3, 0.5, 0.8, 1.0})
+  // Roughness 0 is a delta lobe that half-vector sampling cannot integrate (D = 0 everywhere it
+  // is evaluated); 0.045 is the narrowest lobe tested, a near mirror.
+  for (double roughness : {0.045, 0.1, 0.3, 0.5, 0.8, 1.0})
     for (double theta_v : {0.0, 0.4, 0.8, 1.2, 1.5}) {
       const Albedo a = directional_albedo(roughness, theta_v, 1.0);
       EXPECT_LE(a.total(), 1.0 + kQuadratureSlack) << "roughness " << roughness << " theta " << theta_v;
       EXPECT_GT(a.total(), 0.3) << "roughness " << roughness << " theta " << theta_v;
-      if (roughness == 0.0) {
+      if (roughness == 0.045) {
         EXPECT_NEAR(a.total(), 1.0, 0.01) << theta_v; // a mirror loses (almost) nothing
       }
     }
@@ -158,9 +161,9 @@ TEST(ShadingProperties, WhiteFurnaceMetalNeverExceedsOne) {
 TEST(ShadingProperties, WhiteFurnaceDielectricHalvesNeverExceedOne) {
   // The specification's dielectric weights the diffuse by 1 - F(VoH) per light direction, not by
   // the specular lobe's albedo, so diffuse + specular exceeds 1 at grazing view angles (measured:
-  // 1.09 at 1.2 rad, 1.64 at 1.5 rad for roughness 0). dsr follows the specification; each half
-  // stays within 1, and the sum does up to 0.8 rad from the normal.
-  for (double roughness : {0.0, 0.1, 0.3, 0.5, 0.8, 1.0})
+  // 1.09 at 1.2 rad, 1.64 at 1.5 rad for roughness 0.045). dsr follows the specification; each
+  // half stays within 1, and the sum does up to 0.8 rad from the normal. (Roughness 0: see above.)
+  for (double roughness : {0.045, 0.1, 0.3, 0.5, 0.8, 1.0})
     for (double theta_v : {0.0, 0.4, 0.8, 1.2, 1.5}) {
       const Albedo a = directional_albedo(roughness, theta_v, 0.0);
       EXPECT_LE(a.diffuse, 1.0 + kQuadratureSlack) << "roughness " << roughness << " theta " << theta_v;
@@ -169,7 +172,7 @@ TEST(ShadingProperties, WhiteFurnaceDielectricHalvesNeverExceedOne) {
         EXPECT_LE(a.total(), 1.0 + kQuadratureSlack) << roughness << " " << theta_v;
       }
     }
-  EXPECT_GT(directional_albedo(0.0, 1.5, 0.0).total(), 1.5); // the specification's known excess
+  EXPECT_GT(directional_albedo(0.045, 1.5, 0.0).total(), 1.5); // the specification's known excess
 }
 
 TEST(ShadingProperties, BrdfIsReciprocal) {
@@ -237,6 +240,34 @@ TEST(ShadingProperties, LambertianPlaneUnderAPointLight) {
   const Vec3<double> l = glm::normalize(light.position), h = glm::normalize(l + s.to_eye);
   const double fd = 0.04 + 0.96 * std::pow(1 - glm::dot(s.to_eye, h), 5.0);
   EXPECT_NEAR(c.radiance.diffuse.x, (1 - fd) * 0.5 / kPiL * nol * 10.0 / d2, 1e-15);
+}
+
+TEST(ShadingProperties, RoughnessFloorIsAClampAndZeroIsAMirror) {
+  // No floor by default (glTF 2.0): alpha = r^2 for any r in [0, 1]; a floor clamps below it.
+  EXPECT_EQ(alpha_from_roughness(0.01), 0.0001);
+  EXPECT_EQ(alpha_from_roughness(0.0), 0.0);
+  EXPECT_EQ(alpha_from_roughness(0.01, 0.045), 0.045 * 0.045);
+  EXPECT_EQ(alpha_from_roughness(0.5, 0.045), 0.25);
+  EXPECT_EQ(alpha_from_roughness(1.5, 0.045), 1.0);
+  // A light exactly in the mirror direction of a roughness-0 surface (H = N, where D is 0 / 0):
+  // no specular (D = 0), no NaN; with the 0.045 floor, the value of roughness 0.045.
+  SurfaceSample<double> s;
+  s.base_color = Vec3<double>(0.8);
+  s.metallic = 1.0;
+  s.perceptual_roughness = 0.0;
+  s.to_eye = glm::normalize(Vec3<double>(1, 0, 1));
+  PunctualLight<double> light;
+  light.position = Vec3<double>(-2, 0, 2);
+  const LightContribution<double> mirror = evaluate_light(s, light, MaterialMix::Specification);
+  EXPECT_TRUE(mirror.reached);
+  EXPECT_FALSE(mirror.nonfinite);
+  EXPECT_EQ(mirror.radiance.specular, Vec3<double>(0.0));
+  const LightContribution<double> floored = evaluate_light(s, light, MaterialMix::Specification, 0.045);
+  SurfaceSample<double> rough = s;
+  rough.perceptual_roughness = 0.045;
+  const LightContribution<double> at_floor = evaluate_light(rough, light, MaterialMix::Specification);
+  EXPECT_GT(floored.radiance.specular.x, 10.0); // a sharp highlight
+  EXPECT_EQ(floored.radiance.specular, at_floor.radiance.specular);
 }
 
 TEST(ShadingProperties, NoNanOrInfinityForFiniteInput) {

@@ -1,0 +1,121 @@
+// --setup: a GPU harness's camera and lights in one file give the render the same command-line
+// options would; a bad file is one line naming the file and the field.
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "dsr/compare.hpp"
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kRoom = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+
+int run(const std::string &args, std::string *err = nullptr) {
+  const fs::path file = test::temp_dir("setup") / "stderr.txt";
+  const int rc = std::system((std::string(DSR_CLI) + " " + args + " > /dev/null 2> " + file.string()).c_str());
+  if (err) {
+    std::ifstream in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    *err = text.str();
+  }
+  return WEXITSTATUS(rc);
+}
+
+nlohmann::json room_setup() {
+  return {{"width", 40},
+          {"height", 30},
+          {"camera",
+           {{"position", {0.5, 1.6, 5.5}},
+            {"target", {0, 1, -1}},
+            {"up", {0, 1, 0}},
+            {"yfov_deg", 50},
+            {"near", 0.1},
+            {"far", 40}}},
+          {"lights", {{{"type", "point"}, {"position", {0, 2.5, 0}}, {"color", {1, 0.9, 0.8}}, {"intensity", 20}}}}};
+}
+
+fs::path write(const std::string &name, const nlohmann::json &j) {
+  const fs::path file = test::temp_dir("setup") / name;
+  std::ofstream(file) << j.dump(1);
+  return file;
+}
+
+TEST(Setup, GivesTheRenderThatTheSameOptionsGive) {
+  const fs::path dir = test::temp_dir("setup");
+  const fs::path setup = write("room.json", room_setup());
+  nlohmann::json lights = {{"lights", room_setup()["lights"]}};
+  const fs::path lights_file = write("lights.json", lights);
+  ASSERT_EQ(run("render " + kRoom + " --setup " + setup.string() + " --aov Z -o " + (dir / "a.exr").string()), 0);
+  ASSERT_EQ(run("render " + kRoom +
+                " --width 40 --height 30 --eye 0.5,1.6,5.5 --target 0,1,-1 --up 0,1,0 --fov 50 --near 0.1 --far 40 "
+                "--lights " +
+                lights_file.string() + " --lights-mode replace --aov Z -o " + (dir / "b.exr").string()),
+            0);
+  CompareOptions o;
+  o.max_abs = 0.0;
+  o.all_pixels = true;
+  const CompareReport r = compare_images(dir / "a.exr", dir / "b.exr", o);
+  EXPECT_TRUE(r.passed()) << r.summary();
+  EXPECT_EQ(r.width, 40);
+  // A size on the command line wins over the file's; validate takes the setup too.
+  ASSERT_EQ(
+      run("render " + kRoom + " --setup " + setup.string() + " --width 20 --height 10 -o " + (dir / "c.exr").string()),
+      0);
+  EXPECT_EQ(compare_images(dir / "c.exr", dir / "c.exr", {}).width, 20);
+  EXPECT_EQ(run("validate " + kRoom + " --setup " + setup.string()), 0);
+  std::string err;
+  EXPECT_EQ(run("render " + kRoom + " --setup " + setup.string() + " --eye 1,1,1 --target 0,0,0 -o " +
+                    (dir / "d.exr").string(),
+                &err),
+            2);
+  EXPECT_NE(err.find("--setup"), std::string::npos) << err;
+}
+
+TEST(Setup, ABadFileNamesTheFileAndTheField) {
+  const fs::path dir = test::temp_dir("setup");
+  auto refused = [&](const std::string &name, nlohmann::json j, const std::string &expected) {
+    SCOPED_TRACE(name);
+    const fs::path file = write(name + ".json", j);
+    std::string err;
+    EXPECT_EQ(run("render " + kRoom + " --setup " + file.string() + " -o " + (dir / "x.exr").string(), &err), 2);
+    EXPECT_NE(err.find(file.string()), std::string::npos) << err;
+    EXPECT_NE(err.find(expected), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(fs::exists(dir / "x.exr"));
+  };
+  nlohmann::json j = room_setup();
+  j["camera"].erase("yfov_deg");
+  refused("no_fov", j, "'yfov_deg' is missing");
+  j = room_setup();
+  j["camera"].erase("target");
+  refused("no_target", j, "'target' is missing");
+  j = room_setup();
+  j["camera"]["position"] = {1e39, 0, 0}; // overflows a float
+  refused("infinite", j, "'position' must be finite");
+  j = room_setup();
+  j["lights"][0]["intensity"] = -1;
+  refused("negative", j, "'intensity' must not be negative");
+  j = room_setup();
+  j["lights"][0]["color"] = {1, -0.5, 1};
+  refused("negative_color", j, "'color' must not be negative");
+  j = room_setup();
+  j.erase("lights");
+  refused("no_lights", j, "expected {\"lights\"");
+  // Not JSON at all (JSON has no NaN).
+  const fs::path nan_file = dir / "nan.json";
+  std::ofstream(nan_file) << "{\"camera\": {\"position\": [NaN, 0, 0]}}";
+  std::string err;
+  EXPECT_EQ(run("render " + kRoom + " --setup " + nan_file.string() + " -o " + (dir / "x.exr").string(), &err), 2);
+  EXPECT_NE(err.find("nan.json: not valid JSON"), std::string::npos) << err;
+}
+
+} // namespace
+} // namespace dsr
