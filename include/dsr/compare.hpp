@@ -40,7 +40,10 @@ struct CompareOptions {
   std::optional<double> allow_pixels;           // pixels allowed over max_abs / max_rel / max_codes ...
   bool allow_pixels_percent = false;            // ... as a share of compared pixels (%)
   EdgeMask ignore_edges = EdgeMask::None;
-  double edge_depth = 0.01;           // Silhouettes: |Z - Z'| > edge_depth * min(Z, Z') is a depth edge
+  // Silhouettes: a pixel whose 1/Z departs from the line through its two neighbours (row, column
+  // or diagonal) by more than edge_depth / Z is at a depth edge (a step of about that relative
+  // size; planes and smooth slopes are not edges).
+  double edge_depth = 0.01;
   double min_compared_percent = 50.0; // a verdict needs at least this share of the counted pixels compared
   // Each TEST value is measured against the range [min, max] of REF over the (2N+1)^2
   // neighbourhood (per channel): a one-pixel shift of an edge costs nothing, a wrong colour does.

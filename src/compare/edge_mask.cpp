@@ -36,10 +36,20 @@ EdgeMaskResult edge_mask(const CompareImage &ref, EdgeMask mask, double edge_dep
   out.depth_rule = depth != nullptr;
 
   auto covered = [&](size_t i) { return alpha ? (*alpha)[i] > 0.0f : inst[i] != 0xFFFFFFFFu; };
-  auto depth_edge = [&](size_t i, size_t j) {
-    const double zi = (*depth)[i], zj = (*depth)[j];
-    if (!std::isfinite(zi) || !std::isfinite(zj)) return false; // a coverage change, not a depth jump
-    return std::abs(zi - zj) > edge_depth * std::min(zi, zj);
+  // A depth discontinuity, not a slope: 1/Z is affine across a plane in screen space, so its
+  // second difference through a pixel is 0 on any plane and about edge_depth / Z where the depth
+  // jumps by a factor 1 + edge_depth. Tested along the row, the column and both diagonals.
+  auto depth_edge = [&](int x, int y) {
+    const auto inverse = [&](int px, int py) { return 1.0 / double((*depth)[size_t(py) * size_t(W) + size_t(px)]); };
+    if (x == 0 || y == 0 || x == W - 1 || y == H - 1) return false;
+    const double c = inverse(x, y);
+    static constexpr int kDirections[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    for (const auto &d : kDirections) {
+      const double a = inverse(x - d[0], y - d[1]), b = inverse(x + d[0], y + d[1]);
+      if (!(a > 0.0 && b > 0.0 && c > 0.0) || !std::isfinite(a + b + c)) continue; // a coverage change
+      if (std::abs(a + b - 2.0 * c) > edge_depth * c) return true;
+    }
+    return false;
   };
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
@@ -57,12 +67,11 @@ EdgeMaskResult edge_mask(const CompareImage &ref, EdgeMask mask, double edge_dep
             r = EdgeRule::Instance;
           } else if (other[j] != other[i]) {
             r = EdgeRule::Material;
-          } else if (depth && depth_edge(i, j)) {
-            r = EdgeRule::Depth;
           }
           // The first rule in the order of EdgeRule names the pixel.
           if (r != EdgeRule::Kept && (found == EdgeRule::Kept || r < found)) found = r;
         }
+      if (found == EdgeRule::Kept && depth && covered(i) && depth_edge(x, y)) found = EdgeRule::Depth;
       out.rule[i] = found;
     }
   return out;

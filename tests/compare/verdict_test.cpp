@@ -142,6 +142,37 @@ TEST(CompareVerdict, TenTimesBrighterDenseMeshFailsUnderEveryMask) {
   EXPECT_NE(out.find("FAILED  min_compared"), std::string::npos) << out;
 }
 
+// The false pass first seen on a real scan: Igea 10x too bright passed --ignore-edges when the
+// mask left out every triangle edge. Now the silhouette mask compares its interior and fails, and
+// the triangle mask fails by min_compared.
+TEST(CompareVerdict, TenTimesBrighterIgeaFails) {
+  DSR_REQUIRE_SCENES();
+  const auto dir = test::temp_dir("verdict");
+  const std::string ref = (dir / "igea.exr").string(), bright = (dir / "igea_bright.exr").string();
+  ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + test::scene_file("Igea").string() +
+                         " --width 160 --height 120 --shadows none --aov id,Z -o " + ref + " 2> /dev/null")
+                            .c_str()),
+            0);
+  OIIO::ImageBuf buf(ref);
+  ASSERT_TRUE(buf.read(0, 0, true));
+  OIIO::ImageBuf scaled = buf;
+  for (OIIO::ImageBuf::Iterator<float> it(scaled); !it.done(); ++it)
+    for (int c = 0; c < 3; ++c)
+      it[c] = it[c] * 10.0f;
+  ASSERT_TRUE(scaled.write(bright));
+  CompareOptions o;
+  o.max_abs = 0.01;
+  o.ignore_edges = EdgeMask::Silhouettes;
+  const CompareReport s = compare_images(bright, ref, o);
+  EXPECT_EQ(s.verdict(), Verdict::Failed) << s.summary();
+  EXPECT_GT(double(s.pixels_compared), 0.5 * double(s.pixels_counted)) << s.summary();
+  EXPECT_GT(s.pixels_over, s.pixels_compared / 2) << s.summary();
+  o.ignore_edges = EdgeMask::Triangles;
+  const CompareReport t = compare_images(bright, ref, o);
+  EXPECT_EQ(t.verdict(), Verdict::Failed) << t.summary();
+  EXPECT_LT(double(t.pixels_compared), 0.5 * double(t.pixels_counted)) << t.summary();
+}
+
 TEST(CompareVerdict, SilhouetteRulesCountEachEdgeKind) {
   RefImage ref = dense_object();
   // The right half is a second material; a depth step inside the left half at x = 14 | 15.
