@@ -30,6 +30,10 @@ struct LoadOptions {
 // Extensions dsr implements; a file that requires any other is refused.
 const std::vector<std::string> &supported_extensions();
 
+// The file's extensionsUsed that dsr does not implement (it renders as if they were absent), in
+// the file's order.
+std::vector<std::string> ignored_extensions(const Scene &scene);
+
 // Throws dsr::Error naming the file, the object and the reason for any malformed input.
 Scene load_gltf(const std::filesystem::path &file, const LoadOptions &options = {});
 

@@ -12,11 +12,12 @@ namespace dsr {
 
 struct ExrOptions {
   bool half_beauty = false;
-  LayerSet layers;           // G-buffer layers to write (those the G-buffer holds)
-  std::string scene_file;    // recorded in the header
-  std::string settings_json; // recorded in the header
-  std::string beauty_note;   // what the beauty holds (header dsr:beauty)
-  std::string inputs_hash;   // fingerprint of the scene files and settings (header dsr:inputs)
+  LayerSet layers;                             // G-buffer layers to write (those the G-buffer holds)
+  std::string scene_file;                      // recorded in the header
+  std::string settings_json;                   // recorded in the header
+  std::string beauty_note;                     // what the beauty holds (header dsr:beauty)
+  std::string inputs_hash;                     // fingerprint of the scene files and settings (header dsr:inputs)
+  std::vector<std::string> ignored_extensions; // extensionsUsed dsr does not implement (dsr:ignoredExtensions)
 };
 
 // Written atomically: a temporary file beside `file`, renamed over it when complete.

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
+#include "app/render_options.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/scene_info.hpp"
 
@@ -38,6 +39,7 @@ nlohmann::ordered_json to_json(const SceneInfo &info, const Scene &scene) {
   }
   j["extensions_used"] = info.extensions_used;
   j["extensions_required"] = info.extensions_required;
+  j["extensions_ignored"] = ignored_extensions(scene);
   j["stages"] = info.stages;
   j["gbuffer_planes"] = info.planes.to_string();
   const LoadCounters &c = scene.counters;
@@ -59,6 +61,7 @@ int run_info(const InfoArgs &args) {
   LoadOptions load;
   load.scene = args.scene;
   const Scene scene = load_gltf(args.scene_file, load);
+  report_ignored_extensions(scene, std::cerr);
   const SceneInfo info = describe_scene(scene);
   if (args.json) {
     std::cout << to_json(info, scene).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
@@ -76,7 +79,7 @@ int run_info(const InfoArgs &args) {
     std::cout << "  bounds      [" << info.bounds.min.x << ", " << info.bounds.min.y << ", " << info.bounds.min.z
               << "] .. [" << info.bounds.max.x << ", " << info.bounds.max.y << ", " << info.bounds.max.z << "]\n";
   std::cout << "  extensions  used: " << join(info.extensions_used) << "; required: " << join(info.extensions_required)
-            << "\n"
+            << "; ignored: " << join(ignored_extensions(scene)) << "\n"
             << "  stages      " << join(info.stages) << "\n"
             << "  G-buffer    " << info.planes.to_string() << "\n";
   const LoadCounters &c = scene.counters;

@@ -111,6 +111,7 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
       c.file = args.scene_file;
       c.scene = args.scene;
       c.features = args.features;
+      report_ignored_extensions(*c.loaded, log); // once per load
     } else {
       stats.add("scene_reused", 1);
     }
@@ -128,6 +129,10 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     exr.scene_file = args.scene_file;
     exr.settings_json = settings_json(args, settings);
     exr.inputs_hash = inputs_hash(args, settings, &c);
+    exr.ignored_extensions = ignored_extensions(scene);
+    stats.add("extensions_ignored", exr.ignored_extensions.size());
+    for (const std::string &ext : exr.ignored_extensions)
+      stats.run["ignored_extensions"] += (stats.run["ignored_extensions"].empty() ? "" : ",") + ext;
     std::ostringstream threshold;
     threshold << settings.lighting.light_threshold;
     exr.beauty_note =

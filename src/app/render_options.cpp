@@ -137,6 +137,25 @@ RenderSettings to_settings(const RenderArgs &a) {
   return s;
 }
 
+void report_ignored_extensions(const Scene &scene, std::ostream &log) {
+  // A name from the file, printed with its control characters escaped.
+  const auto printable = [](const std::string &text) {
+    std::string out;
+    for (const unsigned char c : text) {
+      if (c >= 0x20 && c != 0x7f) {
+        out += char(c);
+      } else {
+        static const char hex[] = "0123456789abcdef";
+        out += std::string("\\x") + hex[c >> 4] + hex[c & 15];
+      }
+    }
+    return out;
+  };
+  for (const std::string &ext : ignored_extensions(scene))
+    log << "dsr: " << scene.file << ": ignores extension " << printable(ext)
+        << " (in extensionsUsed; rendered as if absent)\n";
+}
+
 LoadOptions load_options(const RenderArgs &a) {
   LoadOptions load;
   load.scene = a.scene;

@@ -78,6 +78,9 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
 // dsr's version (recorded in the EXR header as dsr:inputs).
 std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, SceneCache *cache = nullptr);
 
+// One line on `log` per extension of the file's extensionsUsed that dsr ignores.
+void report_ignored_extensions(const Scene &scene, std::ostream &log);
+
 // Throws dsr::Error for malformed values (names the option).
 RenderSettings to_settings(const RenderArgs &args);
 // The scene index and the memory limits for loading args.scene_file.

@@ -24,6 +24,7 @@ struct ValidateArgs {
 int run_validate(const ValidateArgs &args) {
   const RenderSettings settings = to_settings(args.render);
   const Scene scene = load_gltf(args.render.scene_file, load_options(args.render));
+  report_ignored_extensions(scene, std::cerr);
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
   ValidationReport report;
   arena.execute([&] {

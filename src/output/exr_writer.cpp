@@ -70,6 +70,12 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
   header.insert("dsr:settings", Imf::StringAttribute(options.settings_json));
   header.insert("dsr:beauty", Imf::StringAttribute(options.beauty_note));
   header.insert("dsr:inputs", Imf::StringAttribute(options.inputs_hash));
+  if (!options.ignored_extensions.empty()) {
+    std::string list;
+    for (const std::string &ext : options.ignored_extensions)
+      list += (list.empty() ? "" : ",") + ext;
+    header.insert("dsr:ignoredExtensions", Imf::StringAttribute(list));
+  }
   header.insert("dsr:sampling", Imf::StringAttribute(render.sampling));
   if (render.sample_count > 1)
     header.insert("dsr:gbuffer", Imf::StringAttribute("G-buffer layers, lights and layers are those of the first "

@@ -539,6 +539,14 @@ uint64_t input_bytes(const std::filesystem::path &file, const tinygltf::Model &m
   return bytes;
 }
 
+std::vector<std::string> ignored_extensions(const Scene &scene) {
+  std::vector<std::string> out;
+  for (const std::string &ext : scene.extensions_used)
+    if (std::find(supported_extensions().begin(), supported_extensions().end(), ext) == supported_extensions().end())
+      out.push_back(ext);
+  return out;
+}
+
 Scene load_gltf(const std::filesystem::path &file, const LoadOptions &options) {
   const tinygltf::Model model = read_model(file);
   const MemoryLimits &limits = options.limits;

@@ -117,5 +117,36 @@ TEST(Setup, ABadFileNamesTheFileAndTheField) {
   EXPECT_NE(err.find("nan.json: not valid JSON"), std::string::npos) << err;
 }
 
+// extensionsUsed that dsr does not implement are said once each on stderr, listed in the stats
+// and in the EXR header; info lists them too.
+TEST(IgnoredExtensions, AreSaidCountedAndRecorded) {
+  const fs::path dir = test::temp_dir("setup");
+  std::ifstream in(kRoom);
+  nlohmann::json room = nlohmann::json::parse(in);
+  room["extensionsUsed"] = {"KHR_materials_sheen", "EXT_mesh_gpu_instancing", "KHR_materials_sheen\x1b[2J"};
+  for (const auto &b : room["buffers"]) // the room's buffers beside the copy
+    fs::copy_file(fs::path(kRoom).parent_path() / b["uri"].get<std::string>(), dir / b["uri"].get<std::string>(),
+                  fs::copy_options::overwrite_existing);
+  const fs::path scene = write("extensions.gltf", room);
+  std::string err;
+  ASSERT_EQ(run("render " + scene.string() + " --camera view --width 16 --height 12 -o " + (dir / "e.exr").string() +
+                    " --stats " + (dir / "e.json").string(),
+                &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("ignores extension KHR_materials_sheen (in extensionsUsed"), std::string::npos) << err;
+  EXPECT_NE(err.find("ignores extension EXT_mesh_gpu_instancing"), std::string::npos) << err;
+  EXPECT_NE(err.find("KHR_materials_sheen\\x1b[2J"), std::string::npos) << err; // escaped, not sent raw
+  EXPECT_EQ(err.find('\x1b'), std::string::npos);
+  std::ifstream stats_in(dir / "e.json");
+  const nlohmann::json stats = nlohmann::json::parse(stats_in);
+  EXPECT_EQ(stats["counters"]["extensions_ignored"], 3);
+  EXPECT_NE(stats["run"]["ignored_extensions"].get<std::string>().find("EXT_mesh_gpu_instancing"), std::string::npos);
+  std::ifstream exr(dir / "e.exr", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(exr)), {});
+  EXPECT_NE(bytes.find("dsr:ignoredExtensions"), std::string::npos);
+  EXPECT_NE(bytes.find("KHR_materials_sheen,EXT_mesh_gpu_instancing"), std::string::npos);
+}
+
 } // namespace
 } // namespace dsr
