@@ -56,6 +56,9 @@ struct RenderSettings {
   GBufferFormat gbuffer_format; // --gbuffer-normals, --gbuffer-position
   int spp = 1; // samples per pixel: 1 (the pixel centre), 2, 4, 8, 16 (Direct3D patterns), 64, 256, 1024
   PixelFilter filter = PixelFilter::Box;
+  // Texture filtering's maximum anisotropy (EXT_texture_filter_anisotropic): 1 is isotropic
+  // trilinear filtering, up to 16 probes along the footprint's major axis.
+  int anisotropy = 1;
   // Where the geometry pass samples each pixel, in 1/256 pixel from its top-left corner; render()
   // sets it for each sample of a multi-sample render.
   int sample_x = 128, sample_y = 128;

@@ -27,7 +27,20 @@ struct UvDerivatives {
 
 float texture_lod(const MipChain &chain, const UvDerivatives &d);
 
-// Filtered RGBA at uv (glTF convention: (0,0) is the image's top-left corner).
-glm::vec4 sample_texture(const MipChain &chain, const Sampler &sampler, glm::vec2 uv, const UvDerivatives &d);
+// Anisotropic filtering as EXT_texture_filter_anisotropic specifies it: the footprint's axes
+// Px = |d(uv)/dx|, Py = |d(uv)/dy| in texels, N = min(ceil(Pmax / Pmin), max_anisotropy) probes
+// at lambda' = log2(Pmax / N). With max_anisotropy 1 (or Pmax = 0) it is one probe at log2 Pmax.
+struct AnisotropicFootprint {
+  int probes = 1;
+  float lambda = 0.0f;
+  bool major_is_x = false; // Px > Py: the probes run along window x
+};
+AnisotropicFootprint anisotropic_footprint(const MipChain &chain, const UvDerivatives &d, int max_anisotropy);
+
+// Filtered RGBA at uv (glTF convention: (0,0) is the image's top-left corner). max_anisotropy 1 is
+// isotropic (lambda = log2 of the longer axis, Vulkan's rho); above 1, the mean of the
+// footprint's probes along its major axis, each filtered at lambda'.
+glm::vec4 sample_texture(const MipChain &chain, const Sampler &sampler, glm::vec2 uv, const UvDerivatives &d,
+                         int max_anisotropy = 1);
 
 } // namespace dsr

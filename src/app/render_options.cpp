@@ -89,6 +89,7 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.lighting.shadows = a.shadows == "raytraced";
   s.lighting.light_threshold = a.light_threshold;
   s.lighting.min_roughness = a.min_roughness;
+  s.anisotropy = a.anisotropy;
   if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file);
   s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
   s.camera.gltf_camera = a.camera;
@@ -189,6 +190,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["shadows"] = a.shadows;
   j["light_threshold"] = s.lighting.light_threshold;
   j["min_roughness"] = s.lighting.min_roughness;
+  j["anisotropy"] = s.anisotropy;
   j["normal_maps"] = a.features.normal_maps;
   j["occlusion_maps"] = a.features.occlusion_maps;
   j["emission"] = a.features.emission;
@@ -278,6 +280,10 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
                   "perceptual-roughness floor at shading: 0 is the glTF specification's (none); 0.045 reproduces "
                   "Filament-style engines (default 0)")
       ->check(CLI::Range(0.0f, 1.0f));
+  cmd->add_option("--anisotropy", args->anisotropy,
+                  "texture filtering's maximum anisotropy, 1 (isotropic trilinear) to 16: N = min(ceil(Pmax/Pmin), "
+                  "this) probes along the footprint's major axis at the LOD of Pmax/N (default 1)")
+      ->check(CLI::Range(1, 16));
   cmd->add_flag("--no-normal-maps{false}", args->features.normal_maps,
                 "ignore normal textures (as renderers without them)");
   cmd->add_flag("--no-occlusion-maps{false}", args->features.occlusion_maps, "ignore occlusion textures");

@@ -34,6 +34,7 @@ struct RenderArgs {
                            shadows = "raytraced";
   float light_threshold = 1e-4f;
   float min_roughness = 0.0f;
+  int anisotropy = 1;
   MaterialFeatures features;
   std::string precision = "float", gbuffer_normals = "float32", gbuffer_position = "stored";
   bool ground_truth = false;

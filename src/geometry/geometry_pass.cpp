@@ -227,6 +227,7 @@ public:
               (settings.height + settings.raster_tile - 1) / settings.raster_tile},
         guard_(GuardBand::for_viewport(settings.width, settings.height)), world_to_clip_(camera.world_to_clip()),
         camera_to_world_(glm::inverse(glm::dmat4(camera.world_to_camera))), format_(settings.gbuffer_format),
+        anisotropy_(settings.anisotropy),
         triangles_per_chunk_(std::clamp<uint32_t>(settings.triangles_per_chunk, 1, kMaxTrianglesPerChunk)),
         clip_(work.clip), codes_(work.codes), window_(work.window), work_(work) {
     if (settings.width <= 0 || settings.height <= 0 || settings.width > 16384 || settings.height > 16384)
@@ -602,7 +603,7 @@ private:
   bool alpha_passes(const TriangleRecord &r, const Chunk &chunk, int px, int py) const {
     const InstanceView &iv = visible_[r.instance];
     const Interpolant ip = interpolate(setup_interpolation(r, chunk, sample_x_, sample_y_), px, py, true);
-    const TextureContext tc{scene_, *iv.prim, iv.prim->indices.data() + 3 * size_t(r.triangle), ip};
+    const TextureContext tc{scene_, *iv.prim, iv.prim->indices.data() + 3 * size_t(r.triangle), ip, anisotropy_};
     return tc.base_color(*iv.material).a >= iv.material->alpha_cutoff;
   }
 
@@ -847,7 +848,7 @@ private:
     const Material &m = *iv.material;
     const uint32_t *tri = surface.tri;
     const Interpolant ip = interpolate(surface.interpolation, px, py, surface.textured);
-    const TextureContext tc{scene_, prim, tri, ip};
+    const TextureContext tc{scene_, prim, tri, ip, anisotropy_};
     const glm::mat4 &world = iv.inst->world;
 
     gb.id[0][pixel] = r.triangle;
@@ -938,6 +939,7 @@ private:
   glm::mat4 world_to_clip_;
   glm::mat4 camera_to_world_; // inverted in double
   GBufferFormat format_;
+  int anisotropy_; // texture filtering: max anisotropy (1: isotropic)
   uint32_t triangles_per_chunk_;
   GeometryCounters counters_;
   std::vector<InstanceView> visible_;

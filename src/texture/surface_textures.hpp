@@ -41,6 +41,7 @@ struct TextureContext {
   const Primitive &prim;
   const uint32_t *tri;
   const Interpolant &ip;
+  int max_anisotropy = 1; // texture filtering (RenderSettings::anisotropy)
 
   bool has_texcoord(int set) const { return !prim.texcoords[size_t(set)].empty(); }
 
@@ -56,7 +57,7 @@ struct TextureContext {
     }
     static const Sampler default_sampler;
     const Sampler &s = ref.sampler >= 0 ? scene.samplers[size_t(ref.sampler)] : default_sampler;
-    return sample_texture(scene.mip_chains[size_t(ref.mip_chain)], s, st, d);
+    return sample_texture(scene.mip_chains[size_t(ref.mip_chain)], s, st, d, max_anisotropy);
   }
 
   glm::vec4 base_color(const Material &m) const {

@@ -113,9 +113,11 @@ float texture_lod(const MipChain &chain, const UvDerivatives &d) {
   return std::log2(rho); // -inf for rho = 0: magnification
 }
 
-glm::vec4 sample_texture(const MipChain &chain, const Sampler &s, glm::vec2 uv, const UvDerivatives &d) {
-  if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = glm::vec2(0.0f);
-  const float lambda = texture_lod(chain, d);
+namespace {
+
+// The filtered value at `uv` for level of detail `lambda` (Vulkan §16: magnification for
+// lambda <= 0, else the minification filter on the mip chain).
+glm::vec4 sample_at_lod(const MipChain &chain, const Sampler &s, glm::vec2 uv, float lambda) {
   if (!(lambda > 0.0f) || !is_mipmapped(s.min)) {
     const Filter f = lambda > 0.0f ? s.min : s.mag;
     return sample_level(chain.levels.front(), s, uv, is_linear_texel(f));
@@ -134,6 +136,38 @@ glm::vec4 sample_texture(const MipChain &chain, const Sampler &s, glm::vec2 uv, 
   const glm::vec4 a = sample_level(chain.levels[size_t(lo)], s, uv, linear_texel);
   if (t == 0.0f || hi == lo) return a;
   return glm::mix(a, sample_level(chain.levels[size_t(hi)], s, uv, linear_texel), t);
+}
+
+} // namespace
+
+AnisotropicFootprint anisotropic_footprint(const MipChain &chain, const UvDerivatives &d, int max_anisotropy) {
+  const auto &base = chain.levels.front();
+  const glm::vec2 size(float(base.width), float(base.height));
+  const float px = glm::length(d.ddx * size), py = glm::length(d.ddy * size);
+  const float p_max = std::max(px, py), p_min = std::min(px, py);
+  AnisotropicFootprint f;
+  f.major_is_x = px > py;
+  if (max_anisotropy > 1 && p_max > 0.0f && std::isfinite(p_max)) {
+    const float ratio = p_min > 0.0f ? std::ceil(p_max / p_min) : float(max_anisotropy);
+    f.probes = ratio < float(max_anisotropy) ? std::max(1, int(ratio)) : max_anisotropy;
+  }
+  f.lambda = std::log2(p_max / float(f.probes)); // -inf for p_max = 0: magnification
+  return f;
+}
+
+glm::vec4 sample_texture(const MipChain &chain, const Sampler &s, glm::vec2 uv, const UvDerivatives &d,
+                         int max_anisotropy) {
+  if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = glm::vec2(0.0f);
+  if (max_anisotropy <= 1) return sample_at_lod(chain, s, uv, texture_lod(chain, d));
+  const AnisotropicFootprint f = anisotropic_footprint(chain, d, max_anisotropy);
+  if (f.probes == 1) return sample_at_lod(chain, s, uv, f.lambda);
+  // EXT_texture_filter_anisotropic: the mean of N probes at x - 1/2 + i / (N + 1), i = 1..N, along
+  // the window axis of the major derivative.
+  const glm::vec2 axis = f.major_is_x ? d.ddx : d.ddy;
+  glm::vec4 sum(0.0f);
+  for (int i = 1; i <= f.probes; ++i)
+    sum += sample_at_lod(chain, s, uv + axis * (float(i) / float(f.probes + 1) - 0.5f), f.lambda);
+  return sum / float(f.probes);
 }
 
 } // namespace dsr

@@ -66,37 +66,42 @@ CompareReport against_llvmpipe(const std::string &scene, const std::filesystem::
   return compare_images(kFixtures / scene / "llvmpipe.exr", ref, o);
 }
 
+// The viewer samples textures trilinearly with 16x anisotropy: dsr set up like it.
+const std::string kAsKhronos = "--anisotropy 16";
+
 // Untextured: nothing but the BRDF and the fill rule differ. Measured: 10 of 88,721 covered
 // pixels more than one code off (0.011 %); simplified mix 44,114; lights 10 % brighter 20,336.
 TEST(GpuFixtures, KhronosViewerMetalRoughSpheres) {
   const std::string scene = "MetalRoughSpheresNoTextures";
-  const CompareReport right = against_khronos(scene, render(scene, "spec", ""), 1, 0.1);
+  const CompareReport right = against_khronos(scene, render(scene, "spec", kAsKhronos), 1, 0.1);
   EXPECT_TRUE(right.passed()) << right.summary();
   EXPECT_GT(right.pixels_compared, 80000u);
-  EXPECT_FALSE(against_khronos(scene, render(scene, "simplified", "--brdf simplified"), 1, 0.1).passed());
-  EXPECT_FALSE(against_khronos(scene, render(scene, "bright", "", brighter_setup(scene)), 1, 0.1).passed());
+  EXPECT_FALSE(against_khronos(scene, render(scene, "simplified", kAsKhronos + " --brdf simplified"), 1, 0.1).passed());
+  EXPECT_FALSE(against_khronos(scene, render(scene, "bright", kAsKhronos, brighter_setup(scene)), 1, 0.1).passed());
 }
 
-// Magnified texture: bilinear filtering of the same texels. Measured: 520 of 166,790 pixels
-// over one code (0.31 %); lights 10 % brighter: 159,435.
+// A texture seen at an angle. Measured: 20 of 166,790 pixels over one code (0.012 %); without
+// anisotropic filtering 520; lights 10 % brighter 159,435.
 TEST(GpuFixtures, KhronosViewerBoxTextured) {
   const std::string scene = "BoxTextured";
-  const CompareReport right = against_khronos(scene, render(scene, "spec", ""), 1, 1.0);
+  const CompareReport right = against_khronos(scene, render(scene, "spec", kAsKhronos), 1, 0.1);
   EXPECT_TRUE(right.passed()) << right.summary();
-  EXPECT_FALSE(against_khronos(scene, render(scene, "bright", "", brighter_setup(scene)), 1, 1.0).passed());
+  EXPECT_FALSE(against_khronos(scene, render(scene, "isotropic", ""), 1, 0.1).passed());
+  EXPECT_FALSE(against_khronos(scene, render(scene, "bright", kAsKhronos, brighter_setup(scene)), 1, 0.1).passed());
 }
 
-// Minified textures seen at a grazing angle: the viewer filters them with 16x anisotropy and
-// dsr isotropically (--anisotropy is not built yet), so a few per cent of the pixels differ by
-// more than one code. At 8 codes: 365 of 86,018 covered pixels over (0.42 %); with the 0.045
-// roughness floor of Filament-style engines 566 (0.66 %). The margin is thin and will widen
-// when dsr filters anisotropically.
+// Every material map, minified: mip chains and LOD rounding differ a little between the viewer's
+// GPU and dsr, so the tolerance is 2 codes on all but 0.4 % of the covered pixels. Measured:
+// 216 of 86,018 pixels over 2 codes (0.25 %); with Filament's 0.045 roughness floor 549
+// (0.64 %, the visor); without anisotropic filtering 2,186.
 TEST(GpuFixtures, KhronosViewerDamagedHelmet) {
   const std::string scene = "DamagedHelmet";
-  const CompareReport right = against_khronos(scene, render(scene, "spec", ""), 8, 0.5);
+  const CompareReport right = against_khronos(scene, render(scene, "spec", kAsKhronos), 2, 0.4);
   EXPECT_TRUE(right.passed()) << right.summary();
-  const CompareReport floored = against_khronos(scene, render(scene, "floor", "--min-roughness 0.045"), 8, 0.5);
+  const CompareReport floored =
+      against_khronos(scene, render(scene, "floor", kAsKhronos + " --min-roughness 0.045"), 2, 0.4);
   EXPECT_FALSE(floored.passed()) << floored.summary();
+  EXPECT_FALSE(against_khronos(scene, render(scene, "isotropic", ""), 2, 0.4).passed());
 }
 
 // The deferred llvmpipe renderer: simplified mix, no normal, occlusion or emissive maps. Measured

@@ -88,5 +88,65 @@ TEST(Texture, LevelOfDetailIsLog2OfTheLongerDerivative) {
   EXPECT_NEAR(sample_texture(chain, s, {u, 0.5f}, d25).r, 0.5f * (a + b), 1e-4f);
 }
 
+// Horizontal stripes: texel (x, y) = y % 2 on a 64 x 64 texture, constant along u.
+MipChain stripes() {
+  std::vector<glm::vec4> texels;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x)
+      texels.emplace_back(float(y % 2));
+  return build_mip_chain(64, 64, texels, false);
+}
+
+TEST(Texture, AnisotropicFootprintFollowsTheExtension) {
+  const MipChain chain = stripes();
+  // A plane tilted along u: 8 texels per pixel along x, 1 along y.
+  const UvDerivatives tilted{{8.0f / 64.0f, 0.0f}, {0.0f, 1.0f / 64.0f}};
+  AnisotropicFootprint f = anisotropic_footprint(chain, tilted, 16);
+  EXPECT_EQ(f.probes, 8);    // ceil(8 / 1)
+  EXPECT_EQ(f.lambda, 0.0f); // log2(8 / 8)
+  EXPECT_TRUE(f.major_is_x);
+  f = anisotropic_footprint(chain, tilted, 4); // clamped to the maximum: lambda' = log2(8 / 4)
+  EXPECT_EQ(f.probes, 4);
+  EXPECT_EQ(f.lambda, 1.0f);
+  // ceil of a non-integer ratio; the major axis along y.
+  f = anisotropic_footprint(chain, {{0.0f, 1.5f / 64.0f}, {0.0f, 5.0f / 64.0f}}, 16);
+  EXPECT_EQ(f.probes, 4); // ceil(5 / 1.5)
+  EXPECT_FLOAT_EQ(f.lambda, std::log2(5.0f / 4.0f));
+  EXPECT_FALSE(f.major_is_x);
+  // Isotropic and degenerate footprints: one probe.
+  EXPECT_EQ(anisotropic_footprint(chain, {{2.0f / 64.0f, 0.0f}, {0.0f, 2.0f / 64.0f}}, 16).probes, 1);
+  EXPECT_EQ(anisotropic_footprint(chain, {}, 16).probes, 1);
+  EXPECT_EQ(anisotropic_footprint(chain, {{8.0f / 64.0f, 0.0f}, {}}, 16).probes, 16); // Pmin = 0
+  EXPECT_EQ(anisotropic_footprint(chain, tilted, 1).probes, 1);
+}
+
+TEST(Texture, AnisotropicFilteringKeepsTheDetailAcrossTheMajorAxis) {
+  const MipChain chain = stripes();
+  Sampler s; // LINEAR_MIPMAP_LINEAR, repeat
+  const UvDerivatives tilted{{8.0f / 64.0f, 0.0f}, {0.0f, 1.0f / 64.0f}};
+  const glm::vec2 on_row_5(0.5f, 5.5f / 64.0f), on_row_6(0.5f, 6.5f / 64.0f); // texel-row centres
+  // Isotropic: lambda = log2 8 = 3, where the stripes have averaged to 1/2.
+  EXPECT_FLOAT_EQ(sample_texture(chain, s, on_row_5, tilted).r, 0.5f);
+  // 8 probes at level 0 along u, where the texture is constant: the stripe's own value.
+  EXPECT_FLOAT_EQ(sample_texture(chain, s, on_row_5, tilted, 16).r, 1.0f);
+  EXPECT_FLOAT_EQ(sample_texture(chain, s, on_row_6, tilted, 16).r, 0.0f);
+  // Clamped to 2 probes: lambda' = log2(8 / 2) = 2, stripes averaged again.
+  EXPECT_FLOAT_EQ(sample_texture(chain, s, on_row_5, tilted, 2).r, 0.5f);
+  // The probes lie at u + ddx (i / (N + 1) - 1/2), i = 1..N: on a ramp along u (bilinear at
+  // level 0) their mean is the ramp at u; with clamping at the edge it is the mean of the clamped
+  // probes, computed here by hand.
+  const MipChain r = ramp(64);
+  Sampler clamp = s;
+  clamp.wrap_s = Wrap::ClampToEdge;
+  const UvDerivatives along_u{{8.0f / 64.0f, 0.0f}, {0.0f, 1.0f}}; // 8 x 1 texels: N = 8
+  EXPECT_NEAR(sample_texture(r, clamp, {20.5f / 64.0f, 0.5f}, along_u, 16).r, 20.0f, 1e-4f);
+  float expected = 0.0f;
+  for (int i = 1; i <= 8; ++i) {
+    const float u_texels = 1.0f + 8.0f * (float(i) / 9.0f - 0.5f); // texel-space u of probe i
+    expected += std::clamp(u_texels - 0.5f, 0.0f, 63.0f);          // bilinear ramp, clamped at the edge
+  }
+  EXPECT_NEAR(sample_texture(r, clamp, {1.0f / 64.0f, 0.5f}, along_u, 16).r, expected / 8.0f, 1e-4f);
+}
+
 } // namespace
 } // namespace dsr
