@@ -1,3 +1,4 @@
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -45,21 +46,55 @@ uint64_t hash_file(const std::filesystem::path &file, uint64_t h) {
 
 namespace {
 
-// The glTF file and the files it names (buffers, images; data URIs are inside it already).
+// RFC 3986 percent-decoding, as glTF URIs are written ("my%20texture.png"); a malformed escape
+// is kept as it stands.
+std::string percent_decode(const std::string &uri) {
+  std::string out;
+  for (size_t i = 0; i < uri.size(); ++i) {
+    const auto hex = [](char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; };
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) && hex(uri[i + 2])) {
+      out += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
+// The JSON of a .gltf, or the JSON chunk of a .glb (header: magic, version, length; then chunk
+// length, type "JSON", data); null when it is neither.
+nlohmann::json scene_json(const std::filesystem::path &scene) {
+  std::ifstream in(scene, std::ios::binary);
+  uint32_t header[5] = {};
+  in.read(reinterpret_cast<char *>(header), sizeof(header));
+  if (in.gcount() == sizeof(header) && header[0] == 0x46546C67u) { // "glTF"
+    constexpr uint32_t kJsonChunk = 0x4E4F534Au;                   // "JSON"
+    if (header[4] != kJsonChunk || header[3] > std::filesystem::file_size(scene)) return nullptr;
+    std::string text(header[3], '\0');
+    in.read(text.data(), std::streamsize(text.size()));
+    return nlohmann::json::parse(text, nullptr, false);
+  }
+  in.clear();
+  in.seekg(0);
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+// The glTF file and the files it names (buffers, images, percent-decoded as the loader reads
+// them; data URIs are inside the file already), a .glb's external files included.
 uint64_t scene_files_hash(const std::filesystem::path &scene) {
   uint64_t h = hash_file(scene, 14695981039346656037ull);
-  if (scene.extension() != ".glb") {
-    std::ifstream in(scene);
-    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-    for (const char *array : {"buffers", "images"})
-      if (j.is_object() && j.contains(array) && j[array].is_array())
-        for (const auto &item : j[array])
-          if (item.is_object() && item.contains("uri") && item["uri"].is_string()) {
-            const std::string uri = item["uri"];
-            if (uri.rfind("data:", 0) != 0 && std::filesystem::exists(scene.parent_path() / uri))
-              h = hash_file(scene.parent_path() / uri, h);
-          }
-  }
+  const nlohmann::json j = scene_json(scene);
+  for (const char *array : {"buffers", "images"})
+    if (j.is_object() && j.contains(array) && j[array].is_array())
+      for (const auto &item : j[array])
+        if (item.is_object() && item.contains("uri") && item["uri"].is_string()) {
+          const std::string uri = item["uri"];
+          if (uri.rfind("data:", 0) == 0) continue;
+          const std::filesystem::path file = scene.parent_path() / percent_decode(uri);
+          std::error_code ec;
+          if (std::filesystem::is_regular_file(file, ec)) h = hash_file(file, h);
+        }
   return h;
 }
 

@@ -199,5 +199,44 @@ TEST(Batch, TwoShardsUnderGnuParallelProduceEveryOutputOnce) {
     EXPECT_TRUE(fs::exists(dir / ("out/r" + std::to_string(i) + ".exr")));
 }
 
+// The fingerprint holds the files the loader reads: a percent-encoded URI by its decoded name,
+// and a .glb's external buffer.
+TEST(Batch, EditedFilesBehindEncodedUrisAndGlbsMakeTheirJobsOutOfDate) {
+  const fs::path dir = test::temp_dir("batch_uris");
+  std::ifstream in(kRoom);
+  nlohmann::json room = nlohmann::json::parse(in);
+  const fs::path bin = fs::path(kRoom).parent_path() / room["buffers"][0]["uri"].get<std::string>();
+  fs::copy_file(bin, dir / "room buffer.bin", fs::copy_options::overwrite_existing);
+  room["buffers"][0]["uri"] = "room%20buffer.bin";
+  std::ofstream(dir / "encoded.gltf") << room.dump();
+  // The same JSON as a .glb without a BIN chunk: its buffer stays external.
+  std::string text = room.dump();
+  text.append((4 - text.size() % 4) % 4, ' ');
+  const uint32_t header[5] = {0x46546C67u, 2u, uint32_t(12 + 8 + text.size()), uint32_t(text.size()), 0x4E4F534Au};
+  {
+    std::ofstream glb(dir / "external.glb", std::ios::binary);
+    glb.write(reinterpret_cast<const char *>(header), sizeof(header));
+    glb.write(text.data(), std::streamsize(text.size()));
+  }
+  const nlohmann::json jobs = {
+      {{"scene", "encoded.gltf"}, {"output", "a.exr"}, {"width", 24}, {"height", 16}, {"camera", "view"}},
+      {{"scene", "external.glb"}, {"output", "b.exr"}, {"width", 24}, {"height", 16}, {"camera", "view"}}};
+  const fs::path manifest = dir / "manifest.json";
+  std::ofstream(manifest) << nlohmann::json{{"jobs", jobs}}.dump();
+  const BatchRun first = batch(manifest);
+  ASSERT_EQ(first.status, 0) << first.err;
+  EXPECT_NE(batch(manifest).err.find("0 rendered, 2 up to date"), std::string::npos);
+  // The lowest bit of the buffer's first byte changes (a position's last mantissa bit): both
+  // jobs are stale.
+  {
+    std::fstream f(dir / "room buffer.bin", std::ios::in | std::ios::out | std::ios::binary);
+    const char c = char(f.get());
+    f.seekp(0);
+    f.put(char(c ^ 1));
+  }
+  const BatchRun edited = batch(manifest);
+  EXPECT_NE(edited.err.find("2 rendered, 0 up to date"), std::string::npos) << edited.err;
+}
+
 } // namespace
 } // namespace dsr
