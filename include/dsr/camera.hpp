@@ -31,7 +31,20 @@ struct CameraRequest {
   float yfov_degrees = 45.0f;
   std::optional<float> znear, zfar;
   bool reversed_z = false;
+  // A camera given as matrices (a GPU harness's): world -> view (right-handed, looking along -Z)
+  // and view -> Direct3D clip space (z in [0, w]); near, far, the projection type and reversed-Z
+  // are read from the projection. Takes precedence over everything above.
+  std::optional<glm::mat4> view, projection;
 };
+
+// An OpenGL projection (clip z in [-w, w]) as the Direct3D one (z in [0, w]) of the same camera:
+// z' = (z + w) / 2.
+glm::mat4 opengl_to_d3d_clip(const glm::mat4 &opengl_projection);
+
+// The camera of a view and a Direct3D-clip projection matrix; throws dsr::Error when the
+// projection is neither perspective (w = -z) nor orthographic, or its near and far are not
+// 0 < near < far.
+Camera camera_from_matrices(const glm::mat4 &view, const glm::mat4 &projection);
 
 // Direction from which an auto-framed camera looks at the scene's bounding sphere:
 // 30 degrees to the right of +Z and 20 degrees above the horizon.

@@ -88,7 +88,47 @@ std::pair<float, float> enclosing_depth_range(const Sphere &s, glm::vec3 eye, gl
 
 } // namespace
 
+glm::mat4 opengl_to_d3d_clip(const glm::mat4 &opengl_projection) {
+  glm::mat4 half_z(1.0f); // column-major: row 2 becomes 0.5 z + 0.5 w
+  half_z[2][2] = 0.5f;
+  half_z[3][2] = 0.5f;
+  return half_z * opengl_projection;
+}
+
+// A camera from its matrices: depth d = (P22 z + P32) / w at view depth z; perspective when w
+// depends on z (P23 = -1), orthographic when P33 = 1. Near and far are where d is 0 and 1, or
+// 1 and 0 for reversed-Z.
+Camera camera_from_matrices(const glm::mat4 &view, const glm::mat4 &p) {
+  Camera cam;
+  cam.world_to_camera = view;
+  cam.projection = p;
+  cam.source = "setup matrices";
+  const double p22 = p[2][2], p32 = p[3][2];
+  double at0, at1; // view distance where depth is 0 and where it is 1
+  if (p[2][3] != 0.0f && p[3][3] == 0.0f) {
+    if (p[2][3] != -1.0f || p[0][3] != 0.0f || p[1][3] != 0.0f)
+      throw Error("camera projection", "a perspective projection needs w = -z (column 2 row 3 = -1)");
+    cam.type = ProjectionType::Perspective;
+    at0 = p22 != 0.0 ? p32 / p22 : std::numeric_limits<double>::infinity();
+    at1 = p22 != -1.0 ? p32 / (1.0 + p22) : std::numeric_limits<double>::infinity();
+  } else if (p[2][3] == 0.0f && p[3][3] == 1.0f && p[0][3] == 0.0f && p[1][3] == 0.0f) {
+    cam.type = ProjectionType::Orthographic;
+    if (p22 == 0.0) throw Error("camera projection", "maps every depth to one value");
+    at0 = p32 / p22;
+    at1 = (p32 - 1.0) / p22;
+  } else {
+    throw Error("camera projection", "is neither a perspective nor an orthographic projection");
+  }
+  cam.reversed_z = at1 < at0;
+  cam.znear = float(std::min(at0, at1));
+  cam.zfar = float(std::max(at0, at1));
+  if (!(cam.znear >= 0.0f && cam.zfar > cam.znear) || (cam.type == ProjectionType::Perspective && !(cam.znear > 0.0f)))
+    throw Error("camera projection", "its near and far planes are not 0 < near < far (read from the matrix)");
+  return cam;
+}
+
 Camera make_camera(const Scene &scene, const CameraRequest &request, int width, int height) {
+  if (request.view && request.projection) return camera_from_matrices(*request.view, *request.projection);
   const float aspect = float(width) / float(height);
   Camera cam;
   cam.reversed_z = request.reversed_z;

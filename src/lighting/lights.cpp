@@ -111,6 +111,36 @@ HarnessSetup read_setup_file(const std::filesystem::path &file) {
   if (!j.contains("camera") || !j["camera"].is_object()) throw Error(file.string(), "'camera' is missing");
   const nlohmann::json &c = j["camera"];
   const std::string where = file.string() + ": camera";
+  if (c.contains("view") || c.contains("projection")) { // a camera given as matrices
+    const auto matrix = [&](const char *key) {
+      if (!c.contains(key)) throw Error(where, std::string("'") + key + "' is missing (view goes with projection)");
+      const auto &m = c[key];
+      if (!m.is_array() || m.size() != 16)
+        throw Error(where, std::string("'") + key + "' must be 16 numbers, column-major");
+      glm::mat4 out;
+      for (int k = 0; k < 16; ++k) {
+        const float v = m[size_t(k)].is_number() ? m[size_t(k)].get<float>() : NAN;
+        if (!std::isfinite(v)) throw Error(where, std::string("'") + key + "' must be 16 finite numbers");
+        out[k / 4][k % 4] = v;
+      }
+      return out;
+    };
+    const std::string clip = c.value("clip", std::string());
+    if (clip != "opengl" && clip != "direct3d")
+      throw Error(
+          where,
+          "'clip' must say the projection's clip space: \"opengl\" (z in [-w, w]) or \"direct3d\" (z in [0, w])");
+    setup.camera.view = matrix("view");
+    const glm::mat4 projection = matrix("projection");
+    setup.camera.projection = clip == "opengl" ? opengl_to_d3d_clip(projection) : projection;
+    try {
+      (void)camera_from_matrices(*setup.camera.view, *setup.camera.projection);
+    } catch (const Error &e) {
+      throw Error(where, e.what());
+    }
+    setup.lights = parse_lights(j, file);
+    return setup;
+  }
   setup.camera.eye = required_vec3(c, "position", where);
   setup.camera.target = required_vec3(c, "target", where);
   setup.camera.up = vec3_field(c, "up", glm::vec3(0.0f, 1.0f, 0.0f), where);

@@ -1,9 +1,13 @@
 // --setup: a GPU harness's camera and lights in one file give the render the same command-line
 // options would; a bad file is one line naming the file and the field.
+#include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
+#include <OpenImageIO/imageio.h>
+#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -77,6 +81,71 @@ TEST(Setup, GivesTheRenderThatTheSameOptionsGive) {
                 &err),
             2);
   EXPECT_NE(err.find("--setup"), std::string::npos) << err;
+}
+
+// A camera given as the view and projection matrices of a harness (column-major, OpenGL or
+// Direct3D clip space) renders what the look-at camera of the same view does: the matrices go
+// through JSON and a clip-space change in float, so a few edge pixels may round the other way.
+TEST(Setup, CameraMatricesInEitherClipSpaceGiveTheLookAtRender) {
+  const fs::path dir = test::temp_dir("setup");
+  const nlohmann::json base = room_setup();
+  ASSERT_EQ(run("render " + kRoom + " --setup " + write("lookat.json", base).string() + " --aov id -o " +
+                (dir / "lookat.exr").string()),
+            0);
+  const glm::mat4 view = glm::lookAtRH(glm::vec3(0.5f, 1.6f, 5.5f), glm::vec3(0, 1, -1), glm::vec3(0, 1, 0));
+  const float fov = glm::radians(50.0f), aspect = 40.0f / 30.0f;
+  auto as_json = [](const glm::mat4 &m) {
+    nlohmann::json a = nlohmann::json::array();
+    for (int k = 0; k < 16; ++k)
+      a.push_back(m[k / 4][k % 4]);
+    return a;
+  };
+  for (const std::string clip : {"opengl", "direct3d"}) {
+    SCOPED_TRACE(clip);
+    nlohmann::json j = base;
+    const glm::mat4 projection = clip == "opengl" ? glm::perspectiveRH_NO(fov, aspect, 0.1f, 40.0f)
+                                                  : glm::perspectiveRH_ZO(fov, aspect, 0.1f, 40.0f);
+    j["camera"] = {{"view", as_json(view)}, {"projection", as_json(projection)}, {"clip", clip}};
+    const fs::path out = dir / (clip + ".exr");
+    std::string err;
+    ASSERT_EQ(
+        run("render " + kRoom + " --setup " + write(clip + ".json", j).string() + " --aov id -o " + out.string(), &err),
+        0)
+        << err;
+    CompareOptions o;
+    o.all_pixels = true;
+    o.channels = {"R", "G", "B", "id.inst", "id.prim"};
+    o.max_rel = 1e-3;
+    o.allow_pixels = 1.0;
+    o.allow_pixels_percent = true;
+    const CompareReport r = compare_images(out, dir / "lookat.exr", o);
+    EXPECT_TRUE(r.passed()) << r.summary();
+    // The projection the render used (header dsr:projection) is the look-at camera's Direct3D
+    // one: a matrix read in the wrong clip space would move its near plane, not its pixels here.
+    const auto projection_of = [](const fs::path &exr) {
+      auto in = OIIO::ImageInput::open(exr.string());
+      const OIIO::ParamValue *p = in ? in->spec().find_attribute("dsr:projection") : nullptr;
+      std::vector<float> m(16, NAN);
+      if (p && p->type() == OIIO::TypeMatrix44) std::memcpy(m.data(), p->data(), 16 * sizeof(float));
+      return m;
+    };
+    const std::vector<float> got = projection_of(out), expected = projection_of(dir / "lookat.exr");
+    for (int k = 0; k < 16; ++k)
+      EXPECT_NEAR(got[size_t(k)], expected[size_t(k)], 1e-5f * (1.0f + std::abs(expected[size_t(k)]))) << k;
+  }
+  // A projection that is neither perspective nor orthographic, a missing clip space.
+  nlohmann::json j = base;
+  j["camera"] = {{"view", as_json(view)}, {"projection", as_json(glm::mat4(2.0f))}, {"clip", "direct3d"}};
+  std::string err;
+  EXPECT_EQ(
+      run("render " + kRoom + " --setup " + write("skew.json", j).string() + " -o " + (dir / "s.exr").string(), &err),
+      2);
+  EXPECT_NE(err.find("skew.json: camera"), std::string::npos) << err;
+  j["camera"] = {{"view", as_json(view)}, {"projection", as_json(glm::perspectiveRH_ZO(fov, aspect, 0.1f, 4.0f))}};
+  EXPECT_EQ(
+      run("render " + kRoom + " --setup " + write("noclip.json", j).string() + " -o " + (dir / "s.exr").string(), &err),
+      2);
+  EXPECT_NE(err.find("'clip'"), std::string::npos) << err;
 }
 
 TEST(Setup, ABadFileNamesTheFileAndTheField) {
