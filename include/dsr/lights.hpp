@@ -18,8 +18,9 @@ enum class LightsMode { Add, Replace };
 std::vector<Light> read_lights_file(const std::filesystem::path &file);
 
 // A GPU test harness's view in one file: {"width", "height" (optional), "camera": {"position",
-// "target", "up" (default 0,1,0), "yfov_deg", "near", "far" (optional)}, "lights": [...] as a
-// lights file}: a right-handed look-at camera, world space.
+// "target", "up" (default 0,1,0), "yfov_deg", "near", "far" (optional)} or {"view", "projection"
+// (16 numbers each, column-major), "clip": "opengl" or "direct3d"}, "lights": [...] as a lights
+// file}: a right-handed camera, world space.
 struct HarnessSetup {
   std::optional<int> width, height;
   CameraRequest camera;
@@ -28,6 +29,10 @@ struct HarnessSetup {
 
 // Throws dsr::Error naming the file and the field that is missing or wrong.
 HarnessSetup read_setup_file(const std::filesystem::path &file);
+
+// A camera object of a setup file, as JSON text (a batch manifest's camera entry); `where` names
+// it in errors.
+CameraRequest read_camera_json(const std::string &text, const std::string &where);
 
 // The default light: directional, from over the camera's right shoulder (its direction is
 // normalize(forward - 0.8 up - 0.4 right) in the camera's frame), illuminance pi lux, so that a

@@ -70,6 +70,7 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
       throw Error(where, "needs \"scene\" and \"output\"");
     std::vector<std::string> common = {relative(value_text(job["scene"], where + ".scene"))};
     std::vector<std::optional<std::string>> cameras = {std::nullopt}, sizes = {std::nullopt};
+    std::vector<std::string> camera_objects; // per entry of "cameras": its JSON when it is an object
     for (const auto &[key, value] : job.items()) {
       const std::string at = where + "." + key;
       if (key == "scene" || key == "output") continue;
@@ -77,8 +78,21 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
         if (!value.is_array() || value.empty()) throw Error(at, "must be a non-empty list");
         auto &list = key == "cameras" ? cameras : sizes;
         list.clear();
-        for (const auto &v : value)
+        for (size_t i = 0; i < value.size(); ++i) {
+          const nlohmann::json &v = value[i];
+          if (key == "cameras" && v.is_object()) { // a camera object, named for {camera}
+            if (!v.contains("name") || !v["name"].is_string() || v["name"].get<std::string>().empty())
+              throw Error(at + "[" + std::to_string(i) + "]", "a camera object needs a \"name\" for its output");
+            list.emplace_back(v["name"].get<std::string>());
+            nlohmann::json camera = v;
+            camera.erase("name");
+            camera_objects.resize(list.size());
+            camera_objects.back() = camera.dump();
+            continue;
+          }
           list.emplace_back(value_text(v, at));
+        }
+        camera_objects.resize(key == "cameras" ? list.size() : camera_objects.size());
         continue;
       }
       if (key == "gltf-scene") { // `dsr render --scene N`; "scene" is the file in a manifest
@@ -95,8 +109,10 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
     }
     const std::string output = value_text(job["output"], where + ".output");
     const bool expands = cameras.size() * sizes.size() > 1;
-    for (const auto &camera : cameras)
+    for (size_t c = 0; c < cameras.size(); ++c)
       for (const auto &size : sizes) {
+        const std::optional<std::string> &camera = cameras[c];
+        const std::string camera_object = c < camera_objects.size() ? camera_objects[c] : std::string();
         std::string out = output;
         const auto replace = [&](const std::string &key, const std::string &with) {
           const size_t at = out.find(key);
@@ -115,7 +131,9 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
         expanded.index = jobs.size();
         expanded.argv = common;
         expanded.argv.insert(expanded.argv.end(), {"-o", relative(out)});
-        if (camera) expanded.argv.insert(expanded.argv.end(), {"--camera", *camera});
+        if (camera)
+          expanded.argv.insert(expanded.argv.end(), {camera_object.empty() ? "--camera" : "--camera-json",
+                                                     camera_object.empty() ? *camera : camera_object});
         if (size) {
           const size_t x = size->find('x');
           if (x == std::string::npos) throw Error(where + ".sizes", "'" + *size + "' is not WxH");

@@ -115,6 +115,12 @@ RenderSettings to_settings(const RenderArgs &a) {
       s.height = setup.height.value_or(s.height);
     }
   }
+  if (!a.camera_json.empty()) { // replaces a setup file's camera, keeps its lights
+    if (s.camera.gltf_camera || (a.setup_file.empty() && s.camera.eye))
+      throw Error("--camera-json", "gives the camera: not with --camera or --eye");
+    s.camera = read_camera_json(a.camera_json, "--camera-json");
+    s.camera.reversed_z = a.reversed_z;
+  }
   s.spp = a.spp;
   sample_pattern(s.spp); // rejects an unsupported count here, naming the option
   s.filter = a.filter == "gaussian"          ? PixelFilter::Gaussian
@@ -209,6 +215,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
     j["lights_mode"] = a.lights_mode;
   }
   if (!a.setup_file.empty()) j["setup"] = a.setup_file;
+  if (!a.camera_json.empty()) j["camera_json"] = a.camera_json;
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
@@ -220,6 +227,9 @@ void add_view_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--height", args->height, "image height in pixels (default 720, or the setup file's)")
       ->check(CLI::Range(1, 16384))
       ->each([args](const std::string &) { args->size_given = true; });
+  cmd->add_option("--camera-json", args->camera_json,
+                  "a camera object as in a setup file, as JSON text: {position, target, up, yfov_deg, near, far} or "
+                  "{view, projection, clip} (what a batch manifest's camera entries become)");
   cmd->add_option("--setup", args->setup_file,
                   "a GPU test harness's camera and lights, one JSON file: {width, height, camera: {position, target, "
                   "up, yfov_deg, near, far}, lights: [...]} (its lights replace the scene's)");

@@ -98,19 +98,13 @@ std::vector<Light> read_lights_file(const std::filesystem::path &file) {
   return parse_lights(read_json(file, "lights file"), file);
 }
 
-HarnessSetup read_setup_file(const std::filesystem::path &file) {
-  const nlohmann::json j = read_json(file, "setup file");
-  HarnessSetup setup;
-  if (!j.is_object()) throw Error(file.string(), "expected an object with 'camera' and 'lights'");
-  for (const char *key : {"width", "height"})
-    if (j.contains(key)) {
-      if (!j[key].is_number_integer() || j[key].get<int64_t>() < 1 || j[key].get<int64_t>() > 16384)
-        throw Error(file.string() + ": " + key, "must be a whole number in [1, 16384]");
-      (key[0] == 'w' ? setup.width : setup.height) = j[key].get<int>();
-    }
-  if (!j.contains("camera") || !j["camera"].is_object()) throw Error(file.string(), "'camera' is missing");
-  const nlohmann::json &c = j["camera"];
-  const std::string where = file.string() + ": camera";
+namespace {
+
+// A camera object of a setup file or a batch manifest: look-at {position, target, up, yfov_deg,
+// near, far} or matrices {view, projection, clip}.
+CameraRequest parse_camera(const nlohmann::json &c, const std::string &where) {
+  if (!c.is_object()) throw Error(where, "must be an object");
+  CameraRequest camera;
   if (c.contains("view") || c.contains("projection")) { // a camera given as matrices
     const auto matrix = [&](const char *key) {
       if (!c.contains(key)) throw Error(where, std::string("'") + key + "' is missing (view goes with projection)");
@@ -130,32 +124,54 @@ HarnessSetup read_setup_file(const std::filesystem::path &file) {
       throw Error(
           where,
           "'clip' must say the projection's clip space: \"opengl\" (z in [-w, w]) or \"direct3d\" (z in [0, w])");
-    setup.camera.view = matrix("view");
+    camera.view = matrix("view");
     const glm::mat4 projection = matrix("projection");
-    setup.camera.projection = clip == "opengl" ? opengl_to_d3d_clip(projection) : projection;
+    camera.projection = clip == "opengl" ? opengl_to_d3d_clip(projection) : projection;
     try {
-      (void)camera_from_matrices(*setup.camera.view, *setup.camera.projection);
+      (void)camera_from_matrices(*camera.view, *camera.projection);
     } catch (const Error &e) {
       throw Error(where, e.what());
     }
-    setup.lights = parse_lights(j, file);
-    return setup;
+    return camera;
   }
-  setup.camera.eye = required_vec3(c, "position", where);
-  setup.camera.target = required_vec3(c, "target", where);
-  setup.camera.up = vec3_field(c, "up", glm::vec3(0.0f, 1.0f, 0.0f), where);
+  camera.eye = required_vec3(c, "position", where);
+  camera.target = required_vec3(c, "target", where);
+  camera.up = vec3_field(c, "up", glm::vec3(0.0f, 1.0f, 0.0f), where);
   if (!c.contains("yfov_deg")) throw Error(where, "'yfov_deg' is missing");
-  setup.camera.yfov_degrees = number_field(c, "yfov_deg", 45.0f, where);
-  if (!(setup.camera.yfov_degrees > 0.0f && setup.camera.yfov_degrees < 180.0f))
+  camera.yfov_degrees = number_field(c, "yfov_deg", 45.0f, where);
+  if (!(camera.yfov_degrees > 0.0f && camera.yfov_degrees < 180.0f))
     throw Error(where, "'yfov_deg' must be in (0, 180)");
-  if (c.contains("near")) setup.camera.znear = number_field(c, "near", 0.0f, where);
-  if (c.contains("far")) setup.camera.zfar = number_field(c, "far", 0.0f, where);
-  if (setup.camera.znear && !(*setup.camera.znear > 0.0f)) throw Error(where, "'near' must be positive");
-  if (setup.camera.znear && setup.camera.zfar && !(*setup.camera.zfar > *setup.camera.znear))
+  if (c.contains("near")) camera.znear = number_field(c, "near", 0.0f, where);
+  if (c.contains("far")) camera.zfar = number_field(c, "far", 0.0f, where);
+  if (camera.znear && !(*camera.znear > 0.0f)) throw Error(where, "'near' must be positive");
+  if (camera.znear && camera.zfar && !(*camera.zfar > *camera.znear))
     throw Error(where, "'far' must be greater than 'near'");
-  if (*setup.camera.eye == *setup.camera.target) throw Error(where, "'position' and 'target' are the same point");
+  if (*camera.eye == *camera.target) throw Error(where, "'position' and 'target' are the same point");
+  return camera;
+}
+
+} // namespace
+
+HarnessSetup read_setup_file(const std::filesystem::path &file) {
+  const nlohmann::json j = read_json(file, "setup file");
+  HarnessSetup setup;
+  if (!j.is_object()) throw Error(file.string(), "expected an object with 'camera' and 'lights'");
+  for (const char *key : {"width", "height"})
+    if (j.contains(key)) {
+      if (!j[key].is_number_integer() || j[key].get<int64_t>() < 1 || j[key].get<int64_t>() > 16384)
+        throw Error(file.string() + ": " + key, "must be a whole number in [1, 16384]");
+      (key[0] == 'w' ? setup.width : setup.height) = j[key].get<int>();
+    }
+  if (!j.contains("camera") || !j["camera"].is_object()) throw Error(file.string(), "'camera' is missing");
+  setup.camera = parse_camera(j["camera"], file.string() + ": camera");
   setup.lights = parse_lights(j, file);
   return setup;
+}
+
+CameraRequest read_camera_json(const std::string &text, const std::string &where) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) throw Error(where, "is not valid JSON");
+  return parse_camera(j, where);
 }
 
 Light default_light(const Camera &camera) {

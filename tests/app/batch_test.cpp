@@ -238,5 +238,38 @@ TEST(Batch, EditedFilesBehindEncodedUrisAndGlbsMakeTheirJobsOutOfDate) {
   EXPECT_NE(edited.err.find("2 rendered, 0 up to date"), std::string::npos) << edited.err;
 }
 
+// A manifest's "cameras" may mix glTF camera names and camera objects (named for {camera}); an
+// object renders what the same camera on the command line does.
+TEST(Batch, CameraObjectsInAManifest) {
+  const fs::path dir = test::temp_dir("batch_camera_objects");
+  const nlohmann::json front = {
+      {"name", "front"}, {"position", {0.5, 1.6, 5.5}}, {"target", {0, 1, -1}}, {"yfov_deg", 50}};
+  const nlohmann::json jobs = {
+      {{"scene", kRoom}, {"output", "out/{camera}.exr"}, {"width", 32}, {"height", 24}, {"cameras", {"view", front}}}};
+  const fs::path manifest = dir / "manifest.json";
+  std::ofstream(manifest) << nlohmann::json{{"jobs", jobs}}.dump();
+  const BatchRun r = batch(manifest);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "out/view.exr"));
+  ASSERT_TRUE(fs::exists(dir / "out/front.exr"));
+  const std::string same = (dir / "same.exr").string();
+  ASSERT_EQ(
+      std::system((std::string(DSR_CLI) + " render " + kRoom +
+                   " --width 32 --height 24 --eye 0.5,1.6,5.5 --target 0,1,-1 --fov 50 -o " + same + " 2>/dev/null")
+                      .c_str()),
+      0);
+  EXPECT_EQ(std::system((std::string(DSR_CLI) + " compare " + (dir / "out/front.exr").string() + " " + same +
+                         " --all-pixels --max-abs 0 > /dev/null")
+                            .c_str()),
+            0);
+  // An object without a name cannot be told apart in the outputs.
+  nlohmann::json bad = jobs;
+  bad[0]["cameras"] = {nlohmann::json{{"position", {0, 1, 5}}, {"target", {0, 1, 0}}, {"yfov_deg", 40}}};
+  std::ofstream(manifest) << nlohmann::json{{"jobs", bad}}.dump();
+  const BatchRun refused = batch(manifest);
+  EXPECT_EQ(refused.status, 2) << refused.err;
+  EXPECT_NE(refused.err.find("needs a \"name\""), std::string::npos) << refused.err;
+}
+
 } // namespace
 } // namespace dsr
