@@ -76,11 +76,20 @@ add_library(dsr
   src/compare/compare_image.cpp
   src/compare/edge_mask.cpp
   src/compare/heatmap.cpp
+  src/compare/html_report.cpp
   src/render/render.cpp
   src/render/sampling.cpp
   src/transparency/forward_pass.cpp
 )
 add_library(dsr::dsr ALIAS dsr)
+# The compare report's page, embedded as a string (src/compare/report_page.html stays a plain HTML
+# file to edit and lint).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/src/compare/report_page.html DSR_REPORT_PAGE)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/compare/report_page.hpp
+  "// Generated from src/compare/report_page.html by CMakeLists.txt.\n#pragma once\nnamespace dsr {\n"
+  "inline constexpr const char *kReportPage = R\"dsrpage(${DSR_REPORT_PAGE})dsrpage\";\n}\n")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/compare/report_page.html)
+target_include_directories(dsr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_include_directories(dsr PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -53,6 +53,7 @@ struct CompareOptions {
   int display_bits = 8;                    // 8, 10 or 16
   double rel_floor = 1e-3;                 // relative error = |test - ref| / max(|ref|, rel_floor)
   uint64_t max_memory = uint64_t(8) << 30; // for both images' pixels, checked before reading them
+  bool keep_values = false; // keep the first three compared channels of both images (for write_html_report)
 };
 
 // Error statistics of one channel, of a layer (its channels together), or of the pixels of one
@@ -108,6 +109,10 @@ struct CompareReport {
   // Per pixel: the largest absolute error over the compared channels, and whether it was compared.
   std::vector<float> error;
   std::vector<uint8_t> compared;
+  // With keep_values: the first (up to) three compared channels' values, as compared (linear or
+  // display codes), of TEST and REF.
+  std::vector<std::string> kept_channels;
+  std::vector<std::vector<float>> test_values, ref_values;
 
   Verdict verdict() const;
   bool passed() const { return verdict() == Verdict::Passed; }
@@ -126,5 +131,14 @@ CompareReport compare_images(const std::filesystem::path &test, const std::files
 // `scale`, pixels not compared grey, with a legend). Written atomically.
 void write_heatmap(const std::filesystem::path &file, const CompareReport &report,
                    HeatmapScale scale = HeatmapScale::P99);
+
+// One self-contained HTML page for the person reviewing a comparison (no network access, the
+// pixels embedded): TEST, REF and the heat map side by side, a wipe and a flip between TEST and REF,
+// zoom with the values of the pixel under the pointer, the checks, channel, material and instance
+// tables and the verdict, all from the report's JSON. Needs a report made with keep_values.
+// Written atomically.
+void write_html_report(const std::filesystem::path &file, const CompareReport &report,
+                       const std::filesystem::path &test, const std::filesystem::path &ref,
+                       HeatmapScale scale = HeatmapScale::P99);
 
 } // namespace dsr

@@ -14,7 +14,8 @@ namespace dsr::app {
 namespace {
 
 struct CompareArgs {
-  std::string test, ref, channels, allow_pixels, min_compared = "50%", ignore_edges, report_file, heatmap_file;
+  std::string test, ref, channels, allow_pixels, min_compared = "50%", ignore_edges, report_file, heatmap_file,
+                                                 html_file;
   std::vector<std::string> map;
   HeatmapScale heatmap_scale = HeatmapScale::P99;
   CompareOptions options;
@@ -66,10 +67,12 @@ int run_compare(CompareArgs args) {
   if (o.display != DisplayEncoding::Linear && (o.max_abs || o.max_rel))
     throw Error(o.max_abs ? "--max-abs" : "--max-rel",
                 "is a linear tolerance; with --display the tolerance is --max-codes");
+  o.keep_values = !args.html_file.empty();
   const CompareReport report = compare_images(args.test, args.ref, o);
   std::cout << report.summary();
   if (!args.report_file.empty()) write_text_atomically(args.report_file, report.to_json());
   if (!args.heatmap_file.empty()) write_heatmap(args.heatmap_file, report, args.heatmap_scale);
+  if (!args.html_file.empty()) write_html_report(args.html_file, report, args.test, args.ref, args.heatmap_scale);
   return report.verdict() == Verdict::Failed ? 1 : 0;
 }
 
@@ -125,6 +128,9 @@ std::function<int()> add_compare_command(CLI::App &cli) {
       ->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
   cmd->add_option("--heatmap", args->heatmap_file,
                   "write the per-pixel error: .png (viridis, pixels not compared grey, with legend) or .exr");
+  cmd->add_option("--html", args->html_file,
+                  "write one self-contained page for a reviewer: TEST, REF and the heat map, wipe and flip, zoom "
+                  "with pixel values, the checks and tables, the verdict");
   const std::map<std::string, HeatmapScale> scales = {
       {"linear", HeatmapScale::Linear}, {"log", HeatmapScale::Log}, {"p99", HeatmapScale::P99}};
   cmd->add_option("--heatmap-scale", args->heatmap_scale,

@@ -213,6 +213,15 @@ CompareReport compare_images(const std::filesystem::path &test_file, const std::
   // What the comparison holds per pixel: each channel's error (for percentiles), the pixel's
   // largest error (twice: report and percentiles), and the counted, mask and compared bytes.
   budget.charge(uint64_t(n) * ((names.size() + 2) * sizeof(float) + 3), ref_file.string(), "the per-pixel errors");
+  if (o.keep_values) {
+    const size_t kept = std::min<size_t>(names.size(), 3);
+    budget.charge(uint64_t(n) * kept * 2 * sizeof(float), ref_file.string(), "the values kept for the report");
+    for (size_t k = 0; k < kept; ++k) {
+      report.kept_channels.push_back(names[k]);
+      report.test_values.emplace_back(test_values[k], test_values[k] + n);
+      report.ref_values.emplace_back(ref_values[k], ref_values[k] + n);
+    }
+  }
   // The pixels counted: those REF covers, unless every pixel is asked for.
   const int alpha = ref.find("A");
   report.ref_has_alpha = alpha >= 0;
