@@ -51,6 +51,7 @@ endif()
 
 add_library(dsr
   src/limits/limits.cpp
+  src/limits/json_depth.cpp
   src/scene/load_gltf.cpp
   src/scene/accessor.cpp
   src/scene/image_decode.cpp

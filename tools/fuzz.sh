@@ -63,6 +63,8 @@ make_seeds() {
     "$build/dsr" render "$scene" --width 8 --height 6 -o "$seed/half.exr" --half > /dev/null 2>&1
     "$build/dsr" render "$scene" --width 5 --height 3 -o "$seed/ids.exr" --aov Z,id,lights > /dev/null 2>&1
   fi
+  # The inputs it once failed on seed it too (deep nesting among them).
+  for f in "$root"/fuzz/regression/"$t"/*; do [ -e "$f" ] && cp "$f" "$seed/"; done
   echo "fuzz: $(ls "$seed" | wc -l) seeds for $t"
 }
 

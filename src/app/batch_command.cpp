@@ -19,6 +19,7 @@
 #include "app/commands.hpp"
 #include "app/render_options.hpp"
 #include "dsr/error.hpp"
+#include "limits/json_depth.hpp"
 
 namespace dsr::app {
 namespace {
@@ -47,11 +48,13 @@ std::string value_text(const nlohmann::json &v, const std::string &where) {
 // names neither. Paths are relative to the manifest. Every other key is a render option by its
 // long name: a string or number value, or true for a flag.
 std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
-  std::ifstream in(manifest);
+  std::ifstream in(manifest, std::ios::binary);
   if (!in) throw Error(manifest.string(), "cannot read");
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  check_json_depth(text, manifest.string());
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception &e) {
     throw Error(manifest.string(), std::string("not JSON: ") + e.what());
   }

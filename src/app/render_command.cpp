@@ -17,6 +17,7 @@
 #include "dsr/load_gltf.hpp"
 #include "dsr/output.hpp"
 #include "dsr/render.hpp"
+#include "limits/json_depth.hpp"
 
 namespace dsr::app {
 
@@ -73,11 +74,14 @@ nlohmann::json scene_json(const std::filesystem::path &scene) {
     if (header[4] != kJsonChunk || header[3] > std::filesystem::file_size(scene)) return nullptr;
     std::string text(header[3], '\0');
     in.read(text.data(), std::streamsize(text.size()));
+    check_json_depth(text, scene.string());
     return nlohmann::json::parse(text, nullptr, false);
   }
   in.clear();
   in.seekg(0);
-  return nlohmann::json::parse(in, nullptr, false);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  check_json_depth(text, scene.string()); // the loader refuses it too, with the same message
+  return nlohmann::json::parse(text, nullptr, false);
 }
 
 // The glTF file and the files it names (buffers, images, percent-decoded as the loader reads

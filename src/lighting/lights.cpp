@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dsr/error.hpp"
+#include "limits/json_depth.hpp"
 
 namespace dsr {
 namespace {
@@ -29,10 +30,12 @@ glm::vec3 required_vec3(const nlohmann::json &j, const char *key, const std::str
 nlohmann::json read_json(const std::filesystem::path &file, const char *what) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) throw Error(file.string(), std::string("cannot open the ") + what);
-  std::ifstream in(file);
+  std::ifstream in(file, std::ios::binary);
   if (!in) throw Error(file.string(), std::string("cannot open the ") + what);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  check_json_depth(text, file.string());
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception &e) {
     throw Error(file.string(), std::string("not valid JSON: ") + e.what());
   }

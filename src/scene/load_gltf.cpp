@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
+#include <string_view>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -11,6 +13,7 @@
 
 #include "dsr/error.hpp"
 #include "dsr/texture.hpp"
+#include "limits/json_depth.hpp"
 #include "scene/accessor.hpp"
 #include "scene/image_decode.hpp"
 #include "scene/tangents.hpp"
@@ -88,16 +91,26 @@ std::string one_line(std::string s) {
   return s;
 }
 
-bool is_glb(const std::filesystem::path &file) {
-  std::ifstream in(file, std::ios::binary);
-  char magic[4] = {};
-  in.read(magic, 4);
-  return in.gcount() == 4 && std::string_view(magic, 4) == "glTF";
+// The JSON text of a .gltf, or the JSON chunk of a .glb (12-byte header, then the chunk's length and
+// type); empty when a .glb is too short to hold one (tinygltf then says what is wrong).
+std::string_view json_text(const std::string &bytes, bool glb) {
+  if (!glb) return bytes;
+  if (bytes.size() < 20) return {};
+  uint32_t length = 0;
+  std::memcpy(&length, bytes.data() + 12, 4);
+  return std::string_view(bytes).substr(20, std::min<size_t>(length, bytes.size() - 20));
 }
 
 tinygltf::Model read_model(const std::filesystem::path &file) {
   const std::string name = file.string();
-  if (!std::filesystem::exists(file)) throw Error(name, "file not found");
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) throw Error(name, "file not found");
+  if (!std::filesystem::is_regular_file(file, ec)) throw Error(name, "is not a regular file");
+  std::ifstream in(file, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  if (!in.eof() && in.fail()) throw Error(name, "cannot be read");
+  const bool glb = bytes.size() >= 4 && std::string_view(bytes.data(), 4) == "glTF";
+  check_json_depth(json_text(bytes, glb), name); // before tinygltf's recursive parser sees it
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&keep_encoded_image, nullptr);
   tinygltf::FsCallbacks fs{&tinygltf::FileExists, &expand_file_path_verbatim, &tinygltf::ReadWholeFile,
@@ -105,8 +118,11 @@ tinygltf::Model read_model(const std::filesystem::path &file) {
   loader.SetFsCallbacks(fs);
   tinygltf::Model model;
   std::string err, warn;
-  const bool ok = is_glb(file) ? loader.LoadBinaryFromFile(&model, &err, &warn, name)
-                               : loader.LoadASCIIFromFile(&model, &err, &warn, name);
+  const std::string base_dir = file.parent_path().string();
+  const bool ok =
+      glb ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char *>(bytes.data()),
+                                        unsigned(bytes.size()), base_dir)
+          : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base_dir);
   if (!ok) throw Error(name, err.empty() ? "not a valid glTF file" : one_line(err));
   return model;
 }
@@ -431,11 +447,23 @@ private:
     }
     scene_.scene_index = scene_index;
     std::vector<bool> visited(model_.nodes.size(), false);
-    for (int root : roots)
-      visit(root, glm::mat4(1.0f), visited);
+    // Pre-order, children in array order (the order id.inst counts), on an explicit stack: a chain
+    // of nodes as deep as a file can nest them cannot overflow the call stack.
+    std::vector<std::pair<int, glm::mat4>> stack;
+    for (auto root = roots.rbegin(); root != roots.rend(); ++root)
+      stack.emplace_back(*root, glm::mat4(1.0f));
+    while (!stack.empty()) {
+      const auto [node_index, parent] = stack.back();
+      stack.pop_back();
+      const glm::mat4 world = visit(node_index, parent, visited);
+      const std::vector<int> &children = model_.nodes[size_t(node_index)].children;
+      for (auto child = children.rbegin(); child != children.rend(); ++child)
+        stack.emplace_back(*child, world);
+    }
   }
 
-  void visit(int node_index, const glm::mat4 &parent, std::vector<bool> &visited) {
+  // One node: its instances, camera and light; returns its world matrix for its children.
+  glm::mat4 visit(int node_index, const glm::mat4 &parent, std::vector<bool> &visited) {
     if (node_index < 0 || size_t(node_index) >= model_.nodes.size())
       throw Error(file_, "node " + std::to_string(node_index) + " does not exist");
     const std::string where = at("nodes", size_t(node_index));
@@ -456,8 +484,7 @@ private:
     if (node.camera >= 0) add_camera(node, node.camera, world, where);
     if (auto it = node.extensions.find("KHR_lights_punctual"); it != node.extensions.end())
       add_light(int(number_or(it->second, "light", -1)), world, where);
-    for (int child : node.children)
-      visit(child, world, visited);
+    return world;
   }
 
   void add_camera(const tinygltf::Node &node, int index, const glm::mat4 &world, const std::string &where) {
