@@ -53,6 +53,7 @@ add_library(dsr
   src/limits/limits.cpp
   src/limits/json_depth.cpp
   src/scene/load_gltf.cpp
+  src/scene/file_access.cpp
   src/scene/accessor.cpp
   src/scene/image_decode.cpp
   src/scene/scene_info.cpp

@@ -24,6 +24,10 @@ struct MaterialFeatures {
 struct LoadOptions {
   std::optional<int> scene; // glTF scene index; default: the file's `scene`, else 0
   MaterialFeatures features;
+  // Buffer and image URIs must resolve (percent-decoded, symlinks followed) inside the glTF file's
+  // folder, or inside asset_root when given; allow_outside_files lifts the rule.
+  std::optional<std::filesystem::path> asset_root;
+  bool allow_outside_files = false;
   MemoryLimits limits; // what the scene may decode to; passing it is an error, checked before allocating
 };
 

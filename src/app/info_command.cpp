@@ -16,6 +16,8 @@ struct InfoArgs {
   std::string scene_file;
   std::optional<int> scene;
   bool json = false;
+  std::string asset_root;
+  bool allow_outside_files = false;
 };
 
 nlohmann::ordered_json to_json(const SceneInfo &info, const Scene &scene) {
@@ -60,6 +62,8 @@ std::string join(const std::vector<std::string> &v) {
 int run_info(const InfoArgs &args) {
   LoadOptions load;
   load.scene = args.scene;
+  if (!args.asset_root.empty()) load.asset_root = args.asset_root;
+  load.allow_outside_files = args.allow_outside_files;
   const Scene scene = load_gltf(args.scene_file, load);
   report_ignored_extensions(scene, std::cerr);
   const SceneInfo info = describe_scene(scene);
@@ -97,6 +101,10 @@ std::function<int()> add_info_command(CLI::App &cli) {
   cmd->add_option("scene", args->scene_file, "glTF file (.gltf or .glb)")->required();
   cmd->add_option("--scene", args->scene, "glTF scene index (default: the file's default scene)");
   cmd->add_flag("--json", args->json, "print JSON for scripts");
+  cmd->add_option("--asset-root", args->asset_root,
+                  "buffer and image URIs may resolve inside this folder (default: the glTF file's own)");
+  cmd->add_flag("--allow-outside-files", args->allow_outside_files,
+                "let buffer and image URIs name files anywhere (absolute paths, ../, symlinks out)");
   return [args] { return run_info(*args); };
 }
 

@@ -18,6 +18,7 @@
 #include "dsr/output.hpp"
 #include "dsr/render.hpp"
 #include "limits/json_depth.hpp"
+#include "scene/file_access.hpp"
 
 namespace dsr::app {
 
@@ -86,18 +87,22 @@ nlohmann::json scene_json(const std::filesystem::path &scene) {
 
 // The glTF file and the files it names (buffers, images, percent-decoded as the loader reads
 // them; data URIs are inside the file already), a .glb's external files included.
-uint64_t scene_files_hash(const std::filesystem::path &scene) {
+uint64_t scene_files_hash(const std::filesystem::path &scene, const LoadOptions &load) {
   uint64_t h = hash_file(scene, 14695981039346656037ull);
   const nlohmann::json j = scene_json(scene);
+  std::error_code ec;
+  const std::filesystem::path base = std::filesystem::canonical(scene, ec).parent_path();
+  const std::filesystem::path root = load.asset_root ? std::filesystem::canonical(*load.asset_root, ec) : base;
   for (const char *array : {"buffers", "images"})
     if (j.is_object() && j.contains(array) && j[array].is_array())
       for (const auto &item : j[array])
         if (item.is_object() && item.contains("uri") && item["uri"].is_string()) {
           const std::string uri = item["uri"];
           if (uri.rfind("data:", 0) == 0) continue;
-          const std::filesystem::path file = scene.parent_path() / percent_decode(uri);
-          std::error_code ec;
-          if (std::filesystem::is_regular_file(file, ec)) h = hash_file(file, h);
+          // What the loader would read: a regular file inside the root (it refuses the others).
+          const std::filesystem::path file = std::filesystem::canonical(base / percent_decode(uri), ec);
+          if (!ec && (load.allow_outside_files || inside(file, root)) && std::filesystem::is_regular_file(file, ec))
+            h = hash_file(file, h);
         }
   return h;
 }
@@ -111,7 +116,7 @@ std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, 
   if (cache && cache->files_hash && cache->hashed_file == args.scene_file) {
     h = *cache->files_hash;
   } else {
-    h = scene_files_hash(args.scene_file);
+    h = scene_files_hash(args.scene_file, load_options(args));
     if (cache) {
       cache->hashed_file = args.scene_file;
       cache->files_hash = h;

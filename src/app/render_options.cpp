@@ -169,6 +169,8 @@ LoadOptions load_options(const RenderArgs &a) {
   load.limits.max_memory = a.max_memory_mib << 20;
   load.limits.max_expansion = a.max_expansion;
   load.features = a.features;
+  if (!a.asset_root.empty()) load.asset_root = a.asset_root;
+  load.allow_outside_files = a.allow_outside_files;
   return load;
 }
 
@@ -215,6 +217,8 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
     j["lights_mode"] = a.lights_mode;
   }
   if (!a.setup_file.empty()) j["setup"] = a.setup_file;
+  if (!a.asset_root.empty()) j["asset_root"] = a.asset_root;
+  if (a.allow_outside_files) j["allow_outside_files"] = true;
   if (!a.camera_json.empty()) j["camera_json"] = a.camera_json;
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
@@ -227,6 +231,10 @@ void add_view_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--height", args->height, "image height in pixels (default 720, or the setup file's)")
       ->check(CLI::Range(1, 16384))
       ->each([args](const std::string &) { args->size_given = true; });
+  cmd->add_option("--asset-root", args->asset_root,
+                  "buffer and image URIs may resolve inside this folder (default: the glTF file's own)");
+  cmd->add_flag("--allow-outside-files", args->allow_outside_files,
+                "let buffer and image URIs name files anywhere (absolute paths, ../, symlinks out)");
   cmd->add_option("--camera-json", args->camera_json,
                   "a camera object as in a setup file, as JSON text: {position, target, up, yfov_deg, near, far} or "
                   "{view, projection, clip} (what a batch manifest's camera entries become)");

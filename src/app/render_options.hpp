@@ -30,7 +30,9 @@ struct RenderArgs {
   int width = 1280, height = 720, threads = 0, raster_tile = 32, light_tile = 16;
   bool size_given = false; // --width or --height on the command line (a setup file's size yields to it)
   std::string setup_file;
-  std::string camera_json; // a camera object as in a setup file (a batch manifest's camera entry)
+  std::string asset_root;           // URIs may resolve inside this folder (default: the scene's)
+  bool allow_outside_files = false; // URIs may resolve anywhere
+  std::string camera_json;          // a camera object as in a setup file (a batch manifest's camera entry)
   std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled",
                            shadows = "raytraced";
   float light_threshold = 1e-4f;

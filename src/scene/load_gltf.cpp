@@ -15,6 +15,7 @@
 #include "dsr/texture.hpp"
 #include "limits/json_depth.hpp"
 #include "scene/accessor.hpp"
+#include "scene/file_access.hpp"
 #include "scene/image_decode.hpp"
 #include "scene/tangents.hpp"
 
@@ -81,9 +82,6 @@ bool keep_encoded_image(tinygltf::Image *image, const int, std::string *, std::s
   return true;
 }
 
-// tinygltf's default ExpandFilePath may run a shell expansion; a file name is used as it is.
-std::string expand_file_path_verbatim(const std::string &path, void *) { return path; }
-
 std::string one_line(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' '))
     s.pop_back();
@@ -101,11 +99,21 @@ std::string_view json_text(const std::string &bytes, bool glb) {
   return std::string_view(bytes).substr(20, std::min<size_t>(length, bytes.size() - 20));
 }
 
-tinygltf::Model read_model(const std::filesystem::path &file) {
+tinygltf::Model read_model(const std::filesystem::path &file, const LoadOptions &options) {
   const std::string name = file.string();
   std::error_code ec;
   if (!std::filesystem::exists(file, ec)) throw Error(name, "file not found");
   if (!std::filesystem::is_regular_file(file, ec)) throw Error(name, "is not a regular file");
+  const uint64_t size = std::filesystem::file_size(file, ec);
+  if (size > options.limits.max_memory)
+    throw Error(name, "holds " + format_bytes(size) + ", more than --max-memory " +
+                          format_bytes(options.limits.max_memory) + ": not read");
+  FileAccess access;
+  access.base = std::filesystem::canonical(file, ec).parent_path();
+  access.root = options.asset_root ? std::filesystem::canonical(*options.asset_root, ec) : access.base;
+  if (ec) throw Error(options.asset_root ? options.asset_root->string() : name, "cannot be resolved: " + ec.message());
+  access.allow_outside = options.allow_outside_files;
+  access.budget = options.limits.max_memory - size;
   std::ifstream in(file, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), {});
   if (!in.eof() && in.fail()) throw Error(name, "cannot be read");
@@ -113,16 +121,16 @@ tinygltf::Model read_model(const std::filesystem::path &file) {
   check_json_depth(json_text(bytes, glb), name); // before tinygltf's recursive parser sees it
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&keep_encoded_image, nullptr);
-  tinygltf::FsCallbacks fs{&tinygltf::FileExists, &expand_file_path_verbatim, &tinygltf::ReadWholeFile,
-                           &tinygltf::WriteWholeFile, nullptr};
-  loader.SetFsCallbacks(fs);
+  loader.SetFsCallbacks(file_callbacks(access));
   tinygltf::Model model;
   std::string err, warn;
-  const std::string base_dir = file.parent_path().string();
+  const std::string base_dir = access.base.string();
   const bool ok =
       glb ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char *>(bytes.data()),
                                         unsigned(bytes.size()), base_dir)
           : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base_dir);
+  // A refused file is an error even where tinygltf would go on without it (an unused image).
+  if (!access.refused.empty()) throw Error(name, access.refused);
   if (!ok) throw Error(name, err.empty() ? "not a valid glTF file" : one_line(err));
   return model;
 }
@@ -575,7 +583,7 @@ std::vector<std::string> ignored_extensions(const Scene &scene) {
 }
 
 Scene load_gltf(const std::filesystem::path &file, const LoadOptions &options) {
-  const tinygltf::Model model = read_model(file);
+  const tinygltf::Model model = read_model(file, options);
   const MemoryLimits &limits = options.limits;
   const uint64_t input = input_bytes(file, model);
   const uint64_t by_expansion = input > (UINT64_MAX - kExpansionAllowance) / std::max<uint64_t>(limits.max_expansion, 1)

@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <sys/stat.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -26,7 +27,8 @@ fs::path write_text(const std::string &name, const std::string &text) {
 
 int run(const std::string &args, std::string *err) {
   const fs::path file = test::temp_dir("hostile") / "stderr.txt";
-  const int rc = std::system((std::string(DSR_CLI) + " " + args + " > /dev/null 2> " + file.string()).c_str());
+  const int rc =
+      std::system(("timeout 60 " + std::string(DSR_CLI) + " " + args + " > /dev/null 2> " + file.string()).c_str());
   std::ifstream in(file);
   std::stringstream text;
   text << in.rdbuf();
@@ -97,6 +99,130 @@ TEST(HostileFiles, JsonNestedAHundredThousandLevelsIsRefused) {
     EXPECT_EQ(run(args, &err), 2) << err;
     EXPECT_NE(err.find(name + ": JSON nests more than 256 levels deep"), std::string::npos) << err;
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  }
+}
+
+// A one-triangle glTF in its own folder whose buffer is `uri` (36 bytes), and optionally an image.
+fs::path triangle_scene(const std::string &name, const std::string &uri, const std::string &image_uri = "") {
+  const fs::path dir = test::temp_dir("hostile") / name;
+  fs::create_directories(dir);
+  nlohmann::json j = {{"asset", {{"version", "2.0"}}},
+                      {"scene", 0},
+                      {"scenes", {{{"nodes", {0}}}}},
+                      {"nodes", {{{"mesh", 0}}}},
+                      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+                      {"accessors",
+                       {{{"bufferView", 0},
+                         {"componentType", 5126},
+                         {"count", 3},
+                         {"type", "VEC3"},
+                         {"min", {0, 0, 0}},
+                         {"max", {1, 1, 0}}}}},
+                      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}}}},
+                      {"buffers", {{{"byteLength", 36}, {"uri", uri}}}}};
+  if (!image_uri.empty()) j["images"] = {{{"uri", image_uri}}};
+  const fs::path file = dir / "scene.gltf";
+  std::ofstream(file) << j.dump();
+  return file;
+}
+
+void write_triangle_buffer(const fs::path &file) {
+  const float p[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char *>(p), sizeof(p));
+}
+
+// Files outside the scene's folder are refused however they are named (../, %2e%2e, a symlink),
+// naming the URI and the options that allow them; the options allow them.
+TEST(HostileFiles, UrisThatLeaveTheSceneFolderAreRefused) {
+  const fs::path outside = test::temp_dir("hostile") / "outside.bin";
+  write_triangle_buffer(outside);
+  const fs::path symlinked = triangle_scene("symlink", "link.bin");
+  fs::remove(symlinked.parent_path() / "link.bin");
+  fs::create_symlink(outside, symlinked.parent_path() / "link.bin");
+  for (const fs::path &scene :
+       {triangle_scene("dotdot", "../outside.bin"), triangle_scene("encoded", "%2e%2e/outside.bin"), symlinked,
+        triangle_scene("absolute", outside.string())}) {
+    SCOPED_TRACE(scene.string());
+    try {
+      load_gltf(scene);
+      FAIL() << "a file outside the scene's folder was read";
+    } catch (const Error &e) {
+      const std::string m = e.what();
+      EXPECT_TRUE(m.find("resolves outside the scene's folder") != std::string::npos ||
+                  m.find("is an absolute path") != std::string::npos)
+          << m;
+      EXPECT_NE(m.find("--allow-outside-files"), std::string::npos) << m;
+      EXPECT_EQ(m.find("36"), std::string::npos) << m; // nothing about the file's size
+    }
+    LoadOptions allowed;
+    allowed.allow_outside_files = true;
+    EXPECT_EQ(load_gltf(scene, allowed).instances.size(), 1u);
+    if (scene.parent_path().filename() == "absolute") continue; // no root holds it but /
+    LoadOptions widened;
+    widened.asset_root = test::temp_dir("hostile");
+    EXPECT_EQ(load_gltf(scene, widened).instances.size(), 1u);
+  }
+  // The CLI: one line, exit 2.
+  std::string err;
+  EXPECT_EQ(run("render " + triangle_scene("cli", "../outside.bin").string() + " --width 8 --height 8 -o " +
+                    (test::temp_dir("hostile") / "x.exr").string(),
+                &err),
+            2);
+  EXPECT_NE(err.find("'../outside.bin' resolves outside"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(test::temp_dir("hostile") / "x.exr"));
+}
+
+// A URI missing from the scene's folder is not looked up in the working directory.
+TEST(HostileFiles, NoWorkingDirectoryFallback) {
+  const fs::path scene = triangle_scene("nofallback", "buffer.bin");
+  const fs::path cwd = test::temp_dir("hostile") / "cwd";
+  fs::create_directories(cwd);
+  write_triangle_buffer(cwd / "buffer.bin");
+  std::string err;
+  EXPECT_EQ(run("info " + scene.string() + " 2>&1 | cat >&2; cd " + cwd.string() + " && " + DSR_CLI + " info " +
+                    scene.string(),
+                &err),
+            2);
+  EXPECT_NE(err.find("buffer.bin"), std::string::npos) << err;
+}
+
+// FIFOs, devices and directories are never opened, so nothing blocks: an unused image naming a
+// FIFO, a buffer naming /dev/zero or a directory give an error at once.
+TEST(HostileFiles, NonRegularFilesAreRefusedWithoutBlocking) {
+  const fs::path fifo_scene = triangle_scene("fifo", "buffer.bin", "pipe.png");
+  write_triangle_buffer(fifo_scene.parent_path() / "buffer.bin");
+  ASSERT_EQ(::mkfifo((fifo_scene.parent_path() / "pipe.png").c_str(), 0600), 0);
+  const fs::path dir_scene = triangle_scene("directory", "sub");
+  fs::create_directories(dir_scene.parent_path() / "sub");
+  const fs::path zero_scene = triangle_scene("devzero", "zero.bin");
+  fs::create_symlink("/dev/zero", zero_scene.parent_path() / "zero.bin");
+  for (const fs::path &scene : {fifo_scene, dir_scene, zero_scene}) {
+    SCOPED_TRACE(scene.string());
+    std::string err;
+    // `timeout` turns a hang into exit 124.
+    EXPECT_EQ(run("render " + scene.string() + " --width 8 --height 8 -o " +
+                      (scene.parent_path() / "out.exr").string() + " --allow-outside-files",
+                  &err),
+              2)
+        << err;
+    EXPECT_NE(err.find("is not a regular file"), std::string::npos) << err;
+  }
+}
+
+// A tiny glTF naming a 1.5 GB (sparse) file is refused before the file is read, by the memory limit.
+TEST(HostileFiles, AHugeExternalFileIsRefusedBeforeItIsRead) {
+  const fs::path scene = triangle_scene("huge", "huge.bin");
+  { std::ofstream(scene.parent_path() / "huge.bin").put('\0'); }
+  fs::resize_file(scene.parent_path() / "huge.bin", uint64_t(1536) << 20);
+  LoadOptions small;
+  small.limits.max_memory = uint64_t(16) << 20;
+  try {
+    load_gltf(scene, small);
+    FAIL() << "a 1.5 GB file was read under a 16 MiB limit";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("'huge.bin' names a file larger than what the memory limit leaves"),
+              std::string::npos)
+        << e.what();
   }
 }
 
