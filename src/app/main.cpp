@@ -5,8 +5,10 @@
 
 #include "app/commands.hpp"
 #include "dsr/error.hpp"
+#include "output/atomic_file.hpp"
 
 int main(int argc, char **argv) {
+  dsr::remove_temporaries_on_signals(); // a killed write leaves no temporary behind
   CLI::App cli{"dsr: a CPU reference renderer for deferred shading (glTF 2.0 in, OpenEXR out)"};
   cli.require_subcommand(1);
   auto render = dsr::app::add_render_command(cli);

@@ -5,15 +5,25 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 
 namespace dsr {
 
-// Calls write(temporary) and renames the temporary to `file`; removes it if write throws.
-// The temporary keeps `file`'s extension, for writers that pick the format from it.
+// Calls write(temporary) and renames the temporary to `file`; removes it if write throws. The
+// temporary is unique (created with O_EXCL beside `file`, hidden) and keeps `file`'s extension,
+// for writers that pick the format from it.
 void write_atomically(const std::filesystem::path &file,
                       const std::function<void(const std::filesystem::path &)> &write);
 
 // `text` and a newline, written atomically (JSON reports and stats).
 void write_text_atomically(const std::filesystem::path &file, const std::string &text);
+
+// Writes `bytes` to `path` (an existing temporary; no symlink followed), checking every error
+// a full disk can give (write, fsync, close); errors name `named`, the file the user asked for.
+void write_file_bytes(const std::filesystem::path &path, std::string_view bytes, const std::filesystem::path &named);
+
+// Installs handlers for SIGINT, SIGTERM and SIGHUP that remove the temporaries of the writes in
+// progress and exit with 128 + the signal. Call once, before any thread starts.
+void remove_temporaries_on_signals();
 
 } // namespace dsr

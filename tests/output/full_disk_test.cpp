@@ -1,0 +1,108 @@
+// Outputs on a full disk (a small tmpfs, where the test may mount one) and under a signal: every
+// write says so with the path and the system's reason, exit 2, and leaves nothing behind.
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kRoom = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+
+std::string slurp(const fs::path &file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The files in `dir`, hidden ones too.
+std::vector<std::string> listing(const fs::path &dir) {
+  std::vector<std::string> names;
+  for (const auto &e : fs::directory_iterator(dir))
+    names.push_back(e.path().filename().string());
+  return names;
+}
+
+struct SmallDisk {
+  fs::path dir;
+  bool mounted = false;
+  explicit SmallDisk(const std::string &name) : dir(test::temp_dir("full_disk") / name) {
+    fs::create_directories(dir);
+    mounted = ::mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=64k") == 0;
+  }
+  ~SmallDisk() {
+    if (mounted) ::umount(dir.c_str());
+  }
+};
+
+TEST(FullDisk, EveryOutputSaysSoAndLeavesNothing) {
+  SmallDisk disk("outputs");
+  if (!disk.mounted) GTEST_SKIP() << "cannot mount a tmpfs here (needs root in a mount namespace)";
+  { // Fill it: nothing is left for any output's data.
+    std::FILE *filler = std::fopen((disk.dir / "filler").c_str(), "wb");
+    ASSERT_NE(filler, nullptr);
+    const std::string block(1024, 'x');
+    while (std::fwrite(block.data(), 1, block.size(), filler) == block.size() && std::fflush(filler) == 0) {
+    }
+    std::fclose(filler);
+  }
+  const fs::path ok = test::temp_dir("full_disk") / "ok.exr", err = test::temp_dir("full_disk") / "err.txt";
+  for (const std::string &output :
+       {"--png " + (disk.dir / "preview.png").string(), "--stats " + (disk.dir / "stats.json").string(),
+        "-o " + (disk.dir / "image.exr").string() + " --aov all"}) {
+    SCOPED_TRACE(output);
+    const std::string o = output.rfind("-o ", 0) == 0 ? "" : " -o " + ok.string();
+    const int rc = std::system((std::string(DSR_CLI) + " render " + kRoom + " --camera view --width 160 --height 120" +
+                                o + " " + output + " 2> " + err.string())
+                                   .c_str());
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << slurp(err);
+    EXPECT_NE(slurp(err).find("No space left on device"), std::string::npos) << slurp(err);
+    EXPECT_NE(slurp(err).find(disk.dir.string()), std::string::npos) << slurp(err);
+    EXPECT_EQ(listing(disk.dir), std::vector<std::string>{"filler"}); // no output, no temporary
+  }
+}
+
+// SIGTERM in the middle of a large write: exit 128 + 15 and no temporary left.
+TEST(Signals, ATerminatedWriteRemovesItsTemporary) {
+  const fs::path dir = test::temp_dir("full_disk") / "signal";
+  fs::create_directories(dir);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::execl(DSR_CLI, DSR_CLI, "render", kRoom.c_str(), "--camera", "view", "--width", "4096", "--height", "4096",
+            "--aov", "all", "--shadows", "none", "-o", (dir / "big.exr").c_str(), static_cast<char *>(nullptr));
+    ::_exit(127);
+  }
+  // Wait for the temporary to appear (the write has begun), then terminate.
+  bool writing = false;
+  for (int i = 0; i < 6000 && !writing; ++i) {
+    for (const std::string &name : listing(dir))
+      writing = writing || name.find(".tmp.") != std::string::npos;
+    if (!writing) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(writing) << "the render never began writing";
+  ::kill(child, SIGTERM);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+  EXPECT_TRUE(listing(dir).empty()) << listing(dir).front();
+}
+
+} // namespace
+} // namespace dsr
