@@ -67,6 +67,7 @@ add_library(dsr
   src/output/png_preview.cpp
   src/output/stats.cpp
   src/output/atomic_file.cpp
+  src/output/output_paths.cpp
   src/lighting/lights.cpp
   src/lighting/light_culling.cpp
   src/lighting/lighting_pass.cpp
@@ -112,7 +113,7 @@ add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)
-target_link_libraries(dsr_cli PRIVATE CLI11::CLI11 PkgConfig::OpenImageIO)
+target_link_libraries(dsr_cli PRIVATE CLI11::CLI11 PkgConfig::OpenImageIO OpenEXR::OpenEXR)
 
 add_library(dsr_scene_gen STATIC tools/scene_gen/scene_gen.cpp)
 target_include_directories(dsr_scene_gen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <OpenEXR/ImfInputFile.h>
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
@@ -32,9 +34,10 @@ struct BatchArgs {
 
 // One render of the expanded manifest: the command line it stands for.
 struct Job {
-  size_t index = 0;              // in the expanded manifest, which fixes the shards
-  std::string label;             // for progress and failure lines
-  std::vector<std::string> argv; // "render" options, as `dsr render` takes them
+  size_t index = 0;                 // in the expanded manifest, which fixes the shards
+  std::string label;                // for progress and failure lines
+  std::vector<std::string> argv;    // "render" options, as `dsr render` takes them
+  std::vector<std::string> outputs; // the EXR, and the stats and PNG when asked for
 };
 
 std::string value_text(const nlohmann::json &v, const std::string &where) {
@@ -74,6 +77,7 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
     std::vector<std::string> common = {relative(value_text(job["scene"], where + ".scene"))};
     std::vector<std::optional<std::string>> cameras = {std::nullopt}, sizes = {std::nullopt};
     std::vector<std::string> camera_objects; // per entry of "cameras": its JSON when it is an object
+    std::string stats, png;
     for (const auto &[key, value] : job.items()) {
       const std::string at = where + "." + key;
       if (key == "scene" || key == "output") continue;
@@ -106,7 +110,11 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
         if (value.get<bool>()) common.push_back("--" + key);
         continue;
       }
-      const bool path = key == "lights" || key == "setup" || key == "stats" || key == "png";
+      if (key == "stats" || key == "png") { // outputs: expanded per camera and size like "output"
+        (key == "stats" ? stats : png) = value_text(value, at);
+        continue;
+      }
+      const bool path = key == "lights" || key == "setup";
       const std::string text = value_text(value, at);
       common.insert(common.end(), {"--" + key, path ? relative(text) : text});
     }
@@ -116,24 +124,34 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
       for (const auto &size : sizes) {
         const std::optional<std::string> &camera = cameras[c];
         const std::string camera_object = c < camera_objects.size() ? camera_objects[c] : std::string();
-        std::string out = output;
-        const auto replace = [&](const std::string &key, const std::string &with) {
-          const size_t at = out.find(key);
-          if (at == std::string::npos) return false;
-          out.replace(at, key.size(), with);
-          return true;
+        // {camera} and {size} replaced, or a _camera / _WxH suffix when the job expands.
+        const auto expand = [&](std::string out) {
+          const auto replace = [&](const std::string &key, const std::string &with) {
+            const size_t at = out.find(key);
+            if (at == std::string::npos) return false;
+            out.replace(at, key.size(), with);
+            return true;
+          };
+          std::filesystem::path suffix;
+          if (camera && !replace("{camera}", *camera) && expands) suffix += "_" + *camera;
+          if (size && !replace("{size}", *size) && expands) suffix += "_" + *size;
+          if (!suffix.empty()) {
+            const std::filesystem::path p(out);
+            out = (p.parent_path() / (p.stem().string() + suffix.string() + p.extension().string())).string();
+          }
+          return out;
         };
-        std::filesystem::path suffix;
-        if (camera && !replace("{camera}", *camera) && expands) suffix += "_" + *camera;
-        if (size && !replace("{size}", *size) && expands) suffix += "_" + *size;
-        if (!suffix.empty()) {
-          const std::filesystem::path p(out);
-          out = (p.parent_path() / (p.stem().string() + suffix.string() + p.extension().string())).string();
-        }
+        const std::string out = expand(output);
         Job expanded;
         expanded.index = jobs.size();
         expanded.argv = common;
         expanded.argv.insert(expanded.argv.end(), {"-o", relative(out)});
+        expanded.outputs = {relative(out)};
+        for (const auto &[option, path] : {std::pair{"--stats", stats}, std::pair{"--png", png}})
+          if (!path.empty()) {
+            expanded.argv.insert(expanded.argv.end(), {option, relative(expand(path))});
+            expanded.outputs.push_back(relative(expand(path)));
+          }
         if (camera)
           expanded.argv.insert(expanded.argv.end(), {camera_object.empty() ? "--camera" : "--camera-json",
                                                      camera_object.empty() ? *camera : camera_object});
@@ -146,6 +164,19 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
         jobs.push_back(std::move(expanded));
       }
   }
+  // No two jobs may write one file: they would race for it (the second would also resume as
+  // up to date from the first's output).
+  std::map<std::string, const Job *> writer;
+  for (const Job &job : jobs)
+    for (const std::string &output : job.outputs) {
+      std::error_code ec;
+      const std::string key = std::filesystem::weakly_canonical(output, ec).lexically_normal().string();
+      const auto [at, added] = writer.emplace(key, &job);
+      if (!added && at->second != &job)
+        throw Error(manifest.string(), "jobs " + at->second->label + " and " + job.label + " both write " + output +
+                                           ": give each its own output ({camera}, {size})");
+      if (!added) throw Error(manifest.string(), "job " + job.label + " writes " + output + " twice");
+    }
   return jobs;
 }
 
@@ -165,9 +196,39 @@ RenderArgs parse_job(const Job &job) {
   return args;
 }
 
-// The output exists and its header records the same inputs: nothing to do.
+// A file written in full: an EXR with every chunk present and readable, a PNG that decodes, a
+// JSON file that parses.
+bool complete(const std::filesystem::path &file) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) return false;
+  const std::string ext = file.extension().string();
+  try {
+    if (ext == ".exr") {
+      // isComplete() checks the offset table; a truncated last chunk still passes it, so one
+      // channel is decoded too (OpenEXR reads every chunk's data for it).
+      if (!Imf::InputFile(file.c_str()).isComplete()) return false;
+      auto in = OIIO::ImageInput::open(file.string());
+      if (!in) return false;
+      std::vector<float> channel(size_t(in->spec().width) * size_t(in->spec().height));
+      return in->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, channel.data());
+    }
+    if (ext == ".json") {
+      std::ifstream in(file);
+      return !nlohmann::json::parse(in, nullptr, false).is_discarded();
+    }
+    auto in = OIIO::ImageInput::open(file.string());
+    if (!in) return false;
+    std::vector<unsigned char> pixels(size_t(in->spec().image_bytes()));
+    return in->read_image(0, 0, 0, in->spec().nchannels, OIIO::TypeDesc::UINT8, pixels.data());
+  } catch (const std::exception &) {
+    return false;
+  }
+}
+
+// Every output of the job is complete and the EXR's header records the same inputs: nothing to do.
 bool up_to_date(const RenderArgs &args, SceneCache &cache) {
-  if (!std::filesystem::exists(args.output)) return false;
+  for (const std::string &file : {args.output, args.stats_file, args.png_file})
+    if (!file.empty() && !complete(file)) return false;
   auto in = OIIO::ImageInput::open(args.output);
   if (!in) return false;
   return in->spec().get_string_attribute("dsr:inputs") == inputs_hash(args, to_settings(args), &cache);

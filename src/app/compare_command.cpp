@@ -9,6 +9,7 @@
 #include "dsr/compare.hpp"
 #include "dsr/error.hpp"
 #include "output/atomic_file.hpp"
+#include "output/output_paths.hpp"
 
 namespace dsr::app {
 namespace {
@@ -67,6 +68,8 @@ int run_compare(CompareArgs args) {
   if (o.display != DisplayEncoding::Linear && (o.max_abs || o.max_rel))
     throw Error(o.max_abs ? "--max-abs" : "--max-rel",
                 "is a linear tolerance; with --display the tolerance is --max-codes");
+  refuse_clobbering({{"--report", args.report_file}, {"--heatmap", args.heatmap_file}, {"--html", args.html_file}},
+                    {{"TEST", args.test}, {"REF", args.ref}});
   o.keep_values = !args.html_file.empty();
   const CompareReport report = compare_images(args.test, args.ref, o);
   std::cout << report.summary();

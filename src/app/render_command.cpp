@@ -18,6 +18,7 @@
 #include "dsr/output.hpp"
 #include "dsr/render.hpp"
 #include "limits/json_depth.hpp"
+#include "output/output_paths.hpp"
 #include "scene/file_access.hpp"
 
 namespace dsr::app {
@@ -87,8 +88,10 @@ nlohmann::json scene_json(const std::filesystem::path &scene) {
 
 // The glTF file and the files it names (buffers, images, percent-decoded as the loader reads
 // them; data URIs are inside the file already), a .glb's external files included.
-uint64_t scene_files_hash(const std::filesystem::path &scene, const LoadOptions &load) {
-  uint64_t h = hash_file(scene, 14695981039346656037ull);
+// The files a scene names that the loader would read: its buffers and images (percent-decoded;
+// data URIs are inside it already), regular files inside the root, a .glb's included.
+std::vector<std::filesystem::path> scene_uri_files(const std::filesystem::path &scene, const LoadOptions &load) {
+  std::vector<std::filesystem::path> files;
   const nlohmann::json j = scene_json(scene);
   std::error_code ec;
   const std::filesystem::path base = std::filesystem::canonical(scene, ec).parent_path();
@@ -99,11 +102,17 @@ uint64_t scene_files_hash(const std::filesystem::path &scene, const LoadOptions 
         if (item.is_object() && item.contains("uri") && item["uri"].is_string()) {
           const std::string uri = item["uri"];
           if (uri.rfind("data:", 0) == 0) continue;
-          // What the loader would read: a regular file inside the root (it refuses the others).
           const std::filesystem::path file = std::filesystem::canonical(base / percent_decode(uri), ec);
           if (!ec && (load.allow_outside_files || inside(file, root)) && std::filesystem::is_regular_file(file, ec))
-            h = hash_file(file, h);
+            files.push_back(file);
         }
+  return files;
+}
+
+uint64_t scene_files_hash(const std::filesystem::path &scene, const LoadOptions &load) {
+  uint64_t h = hash_file(scene, 14695981039346656037ull);
+  for (const std::filesystem::path &file : scene_uri_files(scene, load))
+    h = hash_file(file, h);
   return h;
 }
 
@@ -140,7 +149,17 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
 }
 
+void refuse_clobbering_inputs(const RenderArgs &args) {
+  std::vector<std::pair<std::string, std::filesystem::path>> inputs = {
+      {"the scene", args.scene_file}, {"the lights file", args.lights_file}, {"the setup file", args.setup_file}};
+  if (std::filesystem::is_regular_file(args.scene_file))
+    for (const std::filesystem::path &file : scene_uri_files(args.scene_file, load_options(args)))
+      inputs.emplace_back("a file of the scene", file);
+  refuse_clobbering({{"-o", args.output}, {"--stats", args.stats_file}, {"--png", args.png_file}}, inputs);
+}
+
 void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cache) {
+  refuse_clobbering_inputs(args);
   RenderStats stats;
   {
     StageTimer total(stats, "total");

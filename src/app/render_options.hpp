@@ -78,6 +78,10 @@ struct SceneCache {
 // for the user go to `log`.
 void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cache = nullptr);
 
+// Throws dsr::Error when -o, --stats or --png names an input of the render (the scene, its
+// buffers and images, the lights or setup file) or another of them.
+void refuse_clobbering_inputs(const RenderArgs &args);
+
 // A fingerprint of everything a render's output depends on: the scene's files, the settings and
 // dsr's version (recorded in the EXR header as dsr:inputs).
 std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, SceneCache *cache = nullptr);

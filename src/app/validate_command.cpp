@@ -12,6 +12,7 @@
 #include "dsr/output.hpp"
 #include "dsr/validate.hpp"
 #include "output/atomic_file.hpp"
+#include "output/output_paths.hpp"
 
 namespace dsr::app {
 namespace {
@@ -22,6 +23,10 @@ struct ValidateArgs {
 };
 
 int run_validate(const ValidateArgs &args) {
+  refuse_clobbering({{"--report", args.report_file}, {"--mask", args.mask_file}},
+                    {{"the scene", args.render.scene_file},
+                     {"the lights file", args.render.lights_file},
+                     {"the setup file", args.render.setup_file}});
   const RenderSettings settings = to_settings(args.render);
   const Scene scene = load_gltf(args.render.scene_file, load_options(args.render));
   report_ignored_extensions(scene, std::cerr);

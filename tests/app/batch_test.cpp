@@ -271,5 +271,52 @@ TEST(Batch, CameraObjectsInAManifest) {
   EXPECT_NE(refused.err.find("needs a \"name\""), std::string::npos) << refused.err;
 }
 
+// Every output path of an expanding job is expanded; two jobs writing one file are refused before
+// anything renders, naming both.
+TEST(Batch, ExpandedOutputsAndCollisions) {
+  const fs::path dir = test::temp_dir("batch_collisions");
+  const nlohmann::json a = {{"name", "a"}, {"position", {0.5, 1.6, 5.5}}, {"target", {0, 1, -1}}, {"yfov_deg", 50}};
+  const nlohmann::json b = {{"name", "b"}, {"position", {-0.5, 1.6, 5.5}}, {"target", {0, 1, -1}}, {"yfov_deg", 50}};
+  nlohmann::json jobs = {{{"scene", kRoom},
+                          {"output", "out/{camera}.exr"},
+                          {"stats", "out/{camera}.json"},
+                          {"png", "out/{camera}.png"},
+                          {"width", 24},
+                          {"height", 16},
+                          {"cameras", {a, b}}}};
+  const fs::path manifest = dir / "manifest.json";
+  std::ofstream(manifest) << nlohmann::json{{"jobs", jobs}}.dump();
+  const BatchRun r = batch(manifest);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char *name : {"a.exr", "a.json", "a.png", "b.exr", "b.json", "b.png"})
+    EXPECT_TRUE(fs::exists(dir / "out" / name)) << name;
+  // Two jobs, one output (once named through "./"): refused, nothing rendered.
+  jobs.push_back({{"scene", kRoom}, {"output", "./out/x.exr"}, {"width", 24}, {"height", 16}});
+  jobs.push_back({{"scene", kRoom}, {"output", "out/x.exr"}, {"width", 32}, {"height", 16}});
+  std::ofstream(manifest) << nlohmann::json{{"jobs", jobs}}.dump();
+  const BatchRun refused = batch(manifest, "--jobs 2");
+  EXPECT_EQ(refused.status, 2) << refused.err;
+  EXPECT_NE(refused.err.find("both write"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir / "out/x.exr"));
+}
+
+// Resume trusts only complete outputs: an EXR whose header is intact but whose pixels are cut
+// off, or a job whose PNG is missing, is rendered again.
+TEST(Batch, ResumeRerendersIncompleteOutputs) {
+  const fs::path dir = test::temp_dir("batch_incomplete");
+  const nlohmann::json jobs = {
+      {{"scene", kRoom}, {"output", "a.exr"}, {"width", 64}, {"height", 48}, {"camera", "view"}},
+      {{"scene", kRoom}, {"output", "b.exr"}, {"png", "b.png"}, {"width", 64}, {"height", 48}, {"camera", "view"}}};
+  const fs::path manifest = dir / "manifest.json";
+  std::ofstream(manifest) << nlohmann::json{{"jobs", jobs}}.dump();
+  ASSERT_EQ(batch(manifest).status, 0);
+  EXPECT_NE(batch(manifest).err.find("0 rendered, 2 up to date"), std::string::npos);
+  fs::resize_file(dir / "a.exr", fs::file_size(dir / "a.exr") - 100); // the last chunk cut off
+  fs::remove(dir / "b.png");
+  const BatchRun resumed = batch(manifest);
+  EXPECT_NE(resumed.err.find("2 rendered, 0 up to date"), std::string::npos) << resumed.err;
+  EXPECT_TRUE(fs::exists(dir / "b.png"));
+}
+
 } // namespace
 } // namespace dsr

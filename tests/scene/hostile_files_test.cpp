@@ -226,5 +226,39 @@ TEST(HostileFiles, AHugeExternalFileIsRefusedBeforeItIsRead) {
   }
 }
 
+// An output that names an input of the same command, or another output, is refused before
+// anything is written.
+TEST(HostileFiles, OutputsThatNameInputsAreRefused) {
+  const fs::path dir = test::temp_dir("hostile") / "clobber";
+  fs::create_directories(dir);
+  const fs::path scene = triangle_scene("clobber_scene", "buffer.bin");
+  write_triangle_buffer(scene.parent_path() / "buffer.bin");
+  const std::string before = [&] {
+    std::ifstream in(scene);
+    std::stringstream t;
+    t << in.rdbuf();
+    return t.str();
+  }();
+  const std::string exr = (dir / "a.exr").string();
+  std::string err;
+  for (const std::string &args :
+       {"render " + scene.string() + " --width 8 --height 8 -o " + scene.string(),
+        "render " + scene.string() + " --width 8 --height 8 -o " + (scene.parent_path() / "buffer.bin").string(),
+        "render " + scene.string() + " --width 8 --height 8 -o " + exr + " --stats " + exr,
+        "render " + scene.string() + " --width 8 --height 8 -o " + exr + " --png " + scene.string()}) {
+    SCOPED_TRACE(args);
+    EXPECT_EQ(run(args, &err), 2) << err;
+    EXPECT_NE(err.find("refused"), std::string::npos) << err;
+  }
+  ASSERT_EQ(run("render " + scene.string() + " --width 8 --height 8 -o " + exr, &err), 0) << err;
+  EXPECT_EQ(run("compare " + exr + " " + exr + " --heatmap " + exr, &err), 2) << err;
+  EXPECT_NE(err.find("--heatmap names TEST"), std::string::npos) << err;
+  std::ifstream in(scene);
+  std::stringstream after;
+  after << in.rdbuf();
+  EXPECT_EQ(after.str(), before); // the scene untouched
+  EXPECT_EQ(fs::file_size(scene.parent_path() / "buffer.bin"), 36u);
+}
+
 } // namespace
 } // namespace dsr
