@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dsr/camera.hpp"
+#include "dsr/limits.hpp"
 #include "dsr/scene.hpp"
 
 namespace dsr {
@@ -15,7 +16,8 @@ enum class LightsMode { Add, Replace };
 
 // Reads {"lights": [{type, color, intensity, range, position, direction, innerConeAngle,
 // outerConeAngle}, ...]} in world space; throws dsr::Error naming the file, the light and the field.
-std::vector<Light> read_lights_file(const std::filesystem::path &file);
+// The file's parsed size counts against `max_memory` before it is read.
+std::vector<Light> read_lights_file(const std::filesystem::path &file, uint64_t max_memory = MemoryLimits{}.max_memory);
 
 // A GPU test harness's view in one file: {"width", "height" (optional), "camera": {"position",
 // "target", "up" (default 0,1,0), "yfov_deg", "near", "far" (optional)} or {"view", "projection"
@@ -28,7 +30,7 @@ struct HarnessSetup {
 };
 
 // Throws dsr::Error naming the file and the field that is missing or wrong.
-HarnessSetup read_setup_file(const std::filesystem::path &file);
+HarnessSetup read_setup_file(const std::filesystem::path &file, uint64_t max_memory = MemoryLimits{}.max_memory);
 
 // A camera object of a setup file, as JSON text (a batch manifest's camera entry); `where` names
 // it in errors.

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
+#include "app/printable.hpp"
 #include "app/render_options.hpp"
 #include "dsr/error.hpp"
 #include "limits/json_depth.hpp"
@@ -268,9 +269,9 @@ int run_batch(const BatchArgs &args) {
     if (terminal) {
       const int width = 24, filled = jobs.empty() ? width : int(double(width) * double(done) / double(jobs.size()));
       std::cerr << "\r\033[K[" << std::string(size_t(filled), '#') << std::string(size_t(width - filled), '.') << "] "
-                << line.str() << "  " << what << std::flush;
+                << line.str() << "  " << printable(what) << std::flush;
     } else {
-      std::cerr << "dsr batch: " << line.str() << " (" << what << ")\n";
+      std::cerr << "dsr batch: " << line.str() << " (" << printable(what) << ")\n";
     }
   };
   const auto worker = [&] {
@@ -315,7 +316,7 @@ int run_batch(const BatchArgs &args) {
   std::cerr << "dsr batch: " << done - skipped - failures.size() << " rendered, " << skipped << " up to date, "
             << failures.size() << " failed\n";
   for (const std::string &f : failures)
-    std::cerr << "dsr batch: failed: " << f << "\n";
+    std::cerr << "dsr batch: failed: " << printable(f) << "\n";
   return failures.empty() ? 0 : 1;
 }
 

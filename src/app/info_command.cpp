@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
+#include "app/printable.hpp"
 #include "app/render_options.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/scene_info.hpp"
@@ -55,7 +56,7 @@ nlohmann::ordered_json to_json(const SceneInfo &info, const Scene &scene) {
 std::string join(const std::vector<std::string> &v) {
   std::string out;
   for (const auto &s : v)
-    out += (out.empty() ? "" : ", ") + s;
+    out += (out.empty() ? "" : ", ") + printable(s);
   return out.empty() ? "(none)" : out;
 }
 
@@ -71,7 +72,7 @@ int run_info(const InfoArgs &args) {
     std::cout << to_json(info, scene).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     return 0;
   }
-  std::cout << scene.file << " (scene " << scene.scene_index << " of " << info.scenes << ")\n"
+  std::cout << printable(scene.file) << " (scene " << scene.scene_index << " of " << info.scenes << ")\n"
             << "  triangles   " << info.triangles << "\n"
             << "  primitives  " << info.primitives << "\n"
             << "  instances   " << info.instances << "\n"

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.hpp"
+#include "app/printable.hpp"
 #include "dsr/error.hpp"
 #include "output/atomic_file.hpp"
 
@@ -23,7 +24,7 @@ int main(int argc, char **argv) {
   } catch (const CLI::CallForAllHelp &e) {
     return cli.exit(e);
   } catch (const CLI::ParseError &e) {
-    std::cerr << "dsr: " << e.what() << '\n';
+    std::cerr << "dsr: " << dsr::app::printable(e.what()) << '\n';
     return 2;
   }
   try {
@@ -33,10 +34,10 @@ int main(int argc, char **argv) {
     if (cli.got_subcommand("compare")) return compare();
     if (cli.got_subcommand("batch")) return batch();
   } catch (const dsr::Error &e) {
-    std::cerr << "dsr: " << e.what() << '\n';
+    std::cerr << "dsr: " << dsr::app::printable(e.what()) << '\n';
     return 2;
   } catch (const std::exception &e) {
-    std::cerr << "dsr: internal error: " << e.what() << '\n';
+    std::cerr << "dsr: internal error: " << dsr::app::printable(e.what()) << '\n';
     return 2;
   }
   return 2;

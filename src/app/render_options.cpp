@@ -1,5 +1,7 @@
 #include "app/render_options.hpp"
 
+#include "app/printable.hpp"
+
 #include <sstream>
 
 #include <CLI/CLI.hpp>
@@ -90,7 +92,7 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.lighting.light_threshold = a.light_threshold;
   s.lighting.min_roughness = a.min_roughness;
   s.anisotropy = a.anisotropy;
-  if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file);
+  if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file, a.max_memory_mib << 20);
   s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
   s.camera.gltf_camera = a.camera;
   if (!a.eye.empty()) s.camera.eye = parse_vec3(a.eye, "--eye");
@@ -105,7 +107,7 @@ RenderSettings to_settings(const RenderArgs &a) {
   if (!a.setup_file.empty()) { // the harness's camera and lights (its lights replace the scene's)
     if (s.camera.gltf_camera || s.camera.eye) throw Error("--setup", "gives the camera: not with --camera or --eye");
     if (!a.lights_file.empty()) throw Error("--setup", "gives the lights: not with --lights");
-    HarnessSetup setup = read_setup_file(a.setup_file);
+    HarnessSetup setup = read_setup_file(a.setup_file, a.max_memory_mib << 20);
     setup.camera.reversed_z = a.reversed_z;
     s.camera = setup.camera;
     s.lights_file = std::move(setup.lights);
@@ -145,21 +147,8 @@ RenderSettings to_settings(const RenderArgs &a) {
 }
 
 void report_ignored_extensions(const Scene &scene, std::ostream &log) {
-  // A name from the file, printed with its control characters escaped.
-  const auto printable = [](const std::string &text) {
-    std::string out;
-    for (const unsigned char c : text) {
-      if (c >= 0x20 && c != 0x7f) {
-        out += char(c);
-      } else {
-        static const char hex[] = "0123456789abcdef";
-        out += std::string("\\x") + hex[c >> 4] + hex[c & 15];
-      }
-    }
-    return out;
-  };
   for (const std::string &ext : ignored_extensions(scene))
-    log << "dsr: " << scene.file << ": ignores extension " << printable(ext)
+    log << "dsr: " << printable(scene.file) << ": ignores extension " << printable(ext)
         << " (in extensionsUsed; rendered as if absent)\n";
 }
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dsr/error.hpp"
+#include "dsr/limits.hpp"
 #include "limits/json_depth.hpp"
 
 namespace dsr {
@@ -27,9 +28,19 @@ glm::vec3 required_vec3(const nlohmann::json &j, const char *key, const std::str
   return vec3_field(j, key, glm::vec3(0.0f), where);
 }
 
-nlohmann::json read_json(const std::filesystem::path &file, const char *what) {
+// What a parsed JSON file and the lights made from it hold per byte of its text: measured 10
+// (a 10 MB file of 100,000 lights raised a render's peak memory by 100 MB), with a margin.
+constexpr uint64_t kJsonBytesPerTextByte = 16;
+
+nlohmann::json read_json(const std::filesystem::path &file, const char *what, uint64_t max_memory) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) throw Error(file.string(), std::string("cannot open the ") + what);
+  const uint64_t size = std::filesystem::file_size(file, ec);
+  if (size > max_memory / kJsonBytesPerTextByte)
+    throw Error(file.string(), std::string("a ") + what + " of " + format_bytes(size) + " needs about " +
+                                   std::to_string(kJsonBytesPerTextByte) +
+                                   " times that in memory, more than --max-memory " + format_bytes(max_memory) +
+                                   ": not read");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw Error(file.string(), std::string("cannot open the ") + what);
   const std::string text((std::istreambuf_iterator<char>(in)), {});
@@ -97,8 +108,8 @@ std::vector<Light> parse_lights(const nlohmann::json &j, const std::filesystem::
 
 } // namespace
 
-std::vector<Light> read_lights_file(const std::filesystem::path &file) {
-  return parse_lights(read_json(file, "lights file"), file);
+std::vector<Light> read_lights_file(const std::filesystem::path &file, uint64_t max_memory) {
+  return parse_lights(read_json(file, "lights file", max_memory), file);
 }
 
 namespace {
@@ -155,8 +166,8 @@ CameraRequest parse_camera(const nlohmann::json &c, const std::string &where) {
 
 } // namespace
 
-HarnessSetup read_setup_file(const std::filesystem::path &file) {
-  const nlohmann::json j = read_json(file, "setup file");
+HarnessSetup read_setup_file(const std::filesystem::path &file, uint64_t max_memory) {
+  const nlohmann::json j = read_json(file, "setup file", max_memory);
   HarnessSetup setup;
   if (!j.is_object()) throw Error(file.string(), "expected an object with 'camera' and 'lights'");
   for (const char *key : {"width", "height"})

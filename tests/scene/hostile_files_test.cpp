@@ -260,5 +260,50 @@ TEST(HostileFiles, OutputsThatNameInputsAreRefused) {
   EXPECT_EQ(fs::file_size(scene.parent_path() / "buffer.bin"), 36u);
 }
 
+// Text from a file reaches the terminal with its control characters escaped: an escape sequence
+// or a newline in a material's alphaMode cannot clear the screen or forge a line.
+TEST(HostileFiles, ControlCharactersFromAFileAreEscaped) {
+  const fs::path scene = triangle_scene("control", "buffer.bin");
+  write_triangle_buffer(scene.parent_path() / "buffer.bin");
+  nlohmann::json j;
+  {
+    std::ifstream in(scene);
+    j = nlohmann::json::parse(in);
+  }
+  j["materials"] = {{{"alphaMode", "\x1b[2J\ndsr: PASSED"}}};
+  j["meshes"][0]["primitives"][0]["material"] = 0;
+  std::ofstream(scene) << j.dump();
+  std::string err;
+  EXPECT_EQ(
+      run("render " + scene.string() + " --width 8 --height 8 -o " + (scene.parent_path() / "x.exr").string(), &err),
+      2);
+  EXPECT_EQ(err.find('\x1b'), std::string::npos) << err;
+  EXPECT_NE(err.find("\\x1b[2J\\x0adsr: PASSED"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
+// A lights file is charged to --max-memory before it is parsed.
+TEST(HostileFiles, ALargeLightsFileIsChargedToTheMemoryLimit) {
+  std::string lights = R"({"lights":[)";
+  for (int i = 0; i < 20000; ++i)
+    lights += std::string(i ? "," : "") + R"({"type":"point","position":[0,1,0],"intensity":1})";
+  lights += "]}";
+  const fs::path file = write_text("many_lights.json", lights); // about 1 MB
+  const std::string room = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+  const std::string out = (test::temp_dir("hostile") / "lights.exr").string();
+  std::string err;
+  EXPECT_EQ(run("render " + room + " --camera view --width 8 --height 8 --lights " + file.string() +
+                    " --max-memory 8 -o " + out,
+                &err),
+            2);
+  EXPECT_NE(err.find("many_lights.json: a lights file of"), std::string::npos) << err;
+  EXPECT_NE(err.find("--max-memory 8 MiB"), std::string::npos) << err;
+  EXPECT_EQ(run("render " + room + " --camera view --width 8 --height 8 --shadows none --lights " + file.string() +
+                    " -o " + out,
+                &err),
+            0)
+      << err;
+}
+
 } // namespace
 } // namespace dsr
