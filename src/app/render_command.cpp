@@ -4,12 +4,14 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
+#include "app/progress.hpp"
 #include "app/render_options.hpp"
 #include "dsr/error.hpp"
 #include "dsr/forward_pass.hpp"
@@ -147,6 +149,7 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_flag("--half", args->half, "write the beauty as half floats");
   cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
   cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
+  cmd->add_flag("--quiet", args->quiet, "no progress bar (shown on a terminal for renders over 2 s)");
 }
 
 void refuse_clobbering_inputs(const RenderArgs &args) {
@@ -179,7 +182,12 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
       stats.add("scene_reused", 1);
     }
     const Scene &scene = *c.loaded;
-    RenderOutput out = render(scene, settings, stats, &c.bvh);
+    std::optional<ProgressBar> bar;
+    if (&log == &std::cerr) bar.emplace(args.quiet); // a batch draws its own progress
+    RenderOutput out = render(scene, settings, stats, &c.bvh, [&](int done, int total) {
+      if (bar) bar->update(done, total);
+    });
+    bar.reset();
     if (out.camera.source == "auto-framed")
       log << "dsr: no camera given: framing the scene's bounds from the default direction\n";
     if (out.lights.default_added)

@@ -47,6 +47,7 @@ struct RenderArgs {
   uint64_t max_memory_mib = MemoryLimits{}.max_memory >> 20, max_expansion = MemoryLimits{}.max_expansion;
   bool half = false;
   std::string stats_file, png_file;
+  bool quiet = false; // no progress bar
 };
 
 // The scene file, scene index, image size, camera and thread options.

@@ -167,7 +167,7 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, uin
 }
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
-                    std::unique_ptr<RayScene> *bvh) {
+                    std::unique_ptr<RayScene> *bvh, const RenderProgress &progress) {
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
   // One sample: where the settings put it (the pixel centre unless a caller moved it).
   const std::vector<SamplePosition> samples = settings.spp == 1
@@ -202,6 +202,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
       render_sample(ctx, settings, out.gbuffer, out.beauty, layers);
+      if (progress) progress(1, 1);
       return;
     }
     // Every sample renders into the output's G-buffer and image, the first sample last: its
@@ -216,6 +217,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       render_sample(ctx, at, out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
       StageTimer timer(stats, "resolve");
       accumulator.add(out.beauty, samples[s]);
+      if (progress) progress(int(k), int(samples.size()));
     }
     StageTimer timer(stats, "resolve");
     accumulator.resolve(out.beauty);

@@ -104,5 +104,24 @@ TEST(Signals, ATerminatedWriteRemovesItsTemporary) {
   EXPECT_TRUE(listing(dir).empty()) << listing(dir).front();
 }
 
+std::string output_of(const std::string &command) {
+  const fs::path out = test::temp_dir("full_disk") / "progress.txt";
+  EXPECT_EQ(std::system((command + " > " + out.string() + " 2>&1").c_str()), 0) << command;
+  return slurp(out);
+}
+
+// A long render shows a progress bar on a terminal (script(1) gives it one), nothing when stderr
+// is a file or with --quiet. DSR_PROGRESS_DELAY_MS=0 shows it at once, for the test's speed.
+TEST(Progress, ABarOnATerminalOnly) {
+  const std::string render = "DSR_PROGRESS_DELAY_MS=0 " + std::string(DSR_CLI) + " render " + kRoom +
+                             " --camera view --width 32 --height 24 --spp 16 -o " +
+                             (test::temp_dir("full_disk") / "p.exr").string();
+  const std::string on_terminal = output_of("script -qec '" + render + "' /dev/null");
+  EXPECT_NE(on_terminal.find("samples 16/16"), std::string::npos) << on_terminal;
+  EXPECT_NE(on_terminal.find("samples 8/16"), std::string::npos) << on_terminal;
+  EXPECT_EQ(output_of(render).find("samples"), std::string::npos);
+  EXPECT_EQ(output_of("script -qec '" + render + " --quiet' /dev/null").find("samples"), std::string::npos);
+}
+
 } // namespace
 } // namespace dsr
