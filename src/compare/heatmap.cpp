@@ -3,8 +3,10 @@
 #include <iomanip>
 #include <sstream>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
 #include <glm/glm.hpp>
 
 #include "dsr/compare.hpp"
@@ -83,9 +85,27 @@ void write_heatmap(const std::filesystem::path &file, const CompareReport &repor
   } else {
     throw Error(file.string(), "a heat map is .png or .exr");
   }
+  if (ext == ".exr") { // OpenEXR reports every write error itself
+    write_atomically(file, [&](const std::filesystem::path &tmp) {
+      if (!buf.write(tmp.string(), OIIO::TypeDesc::FLOAT))
+        throw Error(file.string(), "cannot write the heat map: " + buf.geterror());
+    });
+    return;
+  }
+  // A PNG is encoded in memory and written with every error checked (OpenImageIO's PNG writer
+  // does not report a full disk).
+  std::vector<unsigned char> png;
+  OIIO::Filesystem::IOVecOutput memory(png);
+  auto out = OIIO::ImageOutput::create("png");
+  OIIO::ImageSpec spec = buf.spec();
+  spec.set_format(OIIO::TypeDesc::UINT8);
+  std::vector<float> pixels(size_t(spec.width) * size_t(spec.height) * 3);
+  buf.get_pixels(buf.roi(), OIIO::TypeDesc::FLOAT, pixels.data());
+  if (!out || !out->set_ioproxy(&memory) || !out->open(file.string(), spec) ||
+      !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !out->close())
+    throw Error(file.string(), "cannot encode the heat map: " + (out ? out->geterror() : OIIO::geterror()));
   write_atomically(file, [&](const std::filesystem::path &tmp) {
-    if (!buf.write(tmp.string(), ext == ".png" ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT))
-      throw Error(file.string(), "cannot write the heat map: " + buf.geterror());
+    write_file_bytes(tmp, std::string_view(reinterpret_cast<const char *>(png.data()), png.size()), file);
   });
 }
 

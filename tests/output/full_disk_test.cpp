@@ -75,6 +75,17 @@ TEST(FullDisk, EveryOutputSaysSoAndLeavesNothing) {
     EXPECT_NE(slurp(err).find(disk.dir.string()), std::string::npos) << slurp(err);
     EXPECT_EQ(listing(disk.dir), std::vector<std::string>{"filler"}); // no output, no temporary
   }
+  // compare's heat map and report likewise.
+  for (const std::string &output :
+       {"--heatmap " + (disk.dir / "heat.png").string(), "--report " + (disk.dir / "report.json").string()}) {
+    SCOPED_TRACE(output);
+    const int rc = std::system((std::string(DSR_CLI) + " compare " + ok.string() + " " + ok.string() + " " + output +
+                                " > /dev/null 2> " + err.string())
+                                   .c_str());
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << slurp(err);
+    EXPECT_NE(slurp(err).find("No space left on device"), std::string::npos) << slurp(err);
+    EXPECT_EQ(listing(disk.dir), std::vector<std::string>{"filler"});
+  }
 }
 
 // SIGTERM in the middle of a large write: exit 128 + 15 and no temporary left.
