@@ -253,6 +253,9 @@ private:
     const auto key = std::make_pair(image, srgb);
     if (auto it = chain_of_.find(key); it != chain_of_.end()) return it->second;
     const auto &img = model_.images[size_t(image)];
+    // tinygltf goes on without an image file it cannot find (a warning): a material uses it here.
+    if (img.image.empty() && !img.uri.empty() && img.uri.rfind("data:", 0) != 0)
+      throw Error(at("images", size_t(image)), "the URI '" + img.uri + "' names no file in the scene's folder");
     DecodedImage decoded = decode_image(img.image.data(), img.image.size(), at("images", size_t(image)), budget_);
     MipChain chain = build_mip_chain(decoded.width, decoded.height, std::move(decoded.texels), srgb, decoded.eight_bit);
     chain.image = image;

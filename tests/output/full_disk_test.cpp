@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "output/atomic_file.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -113,6 +114,25 @@ TEST(Signals, ATerminatedWriteRemovesItsTemporary) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
   EXPECT_TRUE(listing(dir).empty()) << listing(dir).front();
+}
+
+// Two threads of one process writing one output at once (a batch's jobs share the process, and
+// temporaries named by PID once collided, corrupting 4 runs in 5): each write has its own
+// temporary, so the file left is one of the two texts, whole, and no temporary remains.
+TEST(Outputs, ConcurrentWritersOfOneFileLeaveOneWholeFile) {
+  const fs::path dir = test::temp_dir("full_disk") / "concurrent";
+  fs::create_directories(dir);
+  const fs::path file = dir / "same.json";
+  const std::string a(4 << 20, 'a'), b(4 << 20, 'b');
+  for (int round = 0; round < 5; ++round) {
+    std::thread first([&] { write_text_atomically(file, a); });
+    std::thread second([&] { write_text_atomically(file, b); });
+    first.join();
+    second.join();
+    const std::string left = slurp(file);
+    EXPECT_TRUE(left == a + "\n" || left == b + "\n") << "round " << round << ": " << left.size() << " bytes";
+    EXPECT_EQ(listing(dir), std::vector<std::string>{"same.json"}) << "round " << round;
+  }
 }
 
 std::string output_of(const std::string &command) {

@@ -305,5 +305,28 @@ TEST(HostileFiles, ALargeLightsFileIsChargedToTheMemoryLimit) {
       << err;
 }
 
+// A missing image is said to be missing, not "not a PNG or JPEG image".
+TEST(HostileFiles, AMissingImageIsNamedAsMissing) {
+  const fs::path scene = triangle_scene("missing_image", "buffer.bin", "missing.png");
+  write_triangle_buffer(scene.parent_path() / "buffer.bin");
+  nlohmann::json j;
+  {
+    std::ifstream in(scene);
+    j = nlohmann::json::parse(in);
+  }
+  j["textures"] = {{{"source", 0}}};
+  j["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+  j["meshes"][0]["primitives"][0]["material"] = 0;
+  std::ofstream(scene) << j.dump();
+  try {
+    load_gltf(scene);
+    FAIL() << "a missing image was accepted";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("images[0]: the URI 'missing.png' names no file in the scene's folder"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 } // namespace
 } // namespace dsr
