@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -106,8 +107,9 @@ LayerSet lighting_inputs(const LightingSettings &settings);
 // emission + ambient + the sum over the tile's lights, each times its visibility along a shadow
 // ray through `shadows` (nullptr: unshadowed; needs the G-buffer's Ng); unlit materials
 // (KHR_materials_unlit) give their base color. Sky pixels are 0 with A = 0.
+// `tiles_done`, when given, counts the tiles finished (for a progress display).
 void shade(const Scene &scene, const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
            const LightGrid &grid, const RayScene *shadows, const LightingSettings &settings, ShadedImage &out,
-           LightingCounters &counters);
+           LightingCounters &counters, std::atomic<uint64_t> *tiles_done = nullptr);
 
 } // namespace dsr

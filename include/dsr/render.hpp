@@ -1,7 +1,7 @@
 // A whole render: scene -> geometry pass -> light culling -> shading, with the stats of every stage.
 #pragma once
 
-#include <functional>
+#include <atomic>
 #include <memory>
 
 #include <filesystem>
@@ -36,11 +36,14 @@ struct RenderOutput {
 // of the first sample, and the counters are summed over the samples. With `bvh`, the shadow stage uses *bvh when it
 // holds one (built for this same scene) and leaves the one it builds there, so that renders of one scene from several
 // cameras build it once.
-// Called after each sample pass with the passes done and their number (once, 1 of 1, for spp 1).
-using RenderProgress = std::function<void(int samples_done, int samples)>;
+// How far a render has come, updated as it runs, for a display on another thread to read.
+struct RenderProgress {
+  std::atomic<int> samples_done{0}, samples{0};
+  std::atomic<uint64_t> tiles_done{0}, tiles{0}; // lighting tiles of the sample pass under way
+};
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
-                    std::unique_ptr<RayScene> *bvh = nullptr, const RenderProgress &progress = {});
+                    std::unique_ptr<RayScene> *bvh = nullptr, RenderProgress *progress = nullptr);
 
 // Estimates what a render of `scene` with `settings` allocates that grows with the image or the
 // scene (G-buffer planes, images, accumulator, per-triangle memory), plus `extra_per_pixel` bytes

@@ -182,11 +182,10 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
       stats.add("scene_reused", 1);
     }
     const Scene &scene = *c.loaded;
+    RenderProgress progress;
     std::optional<ProgressBar> bar;
-    if (&log == &std::cerr) bar.emplace(args.quiet); // a batch draws its own progress
-    RenderOutput out = render(scene, settings, stats, &c.bvh, [&](int done, int total) {
-      if (bar) bar->update(done, total);
-    });
+    if (&log == &std::cerr) bar.emplace(progress, args.quiet); // a batch draws its own progress
+    RenderOutput out = render(scene, settings, stats, &c.bvh, &progress);
     bar.reset();
     if (out.camera.source == "auto-framed")
       log << "dsr: no camera given: framing the scene's bounds from the default direction\n";

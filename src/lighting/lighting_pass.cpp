@@ -239,7 +239,7 @@ const char *shading_simd_target() { return kernel::shade_block_target(); }
 
 void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const std::vector<Light> &lights,
            const LightGrid &grid, const RayScene *shadows, const LightingSettings &settings, ShadedImage &out,
-           LightingCounters &counters) {
+           LightingCounters &counters, std::atomic<uint64_t> *tiles_done) {
   const auto stage_start = std::chrono::steady_clock::now();
   const uint64_t stage_start_ticks = __rdtsc();
   out.width = gb.width;
@@ -408,6 +408,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
         write(i, diffuse, specular, 1.0f, list_size);
       }
     }
+    if (tiles_done) tiles_done->fetch_add(r.size(), std::memory_order_relaxed);
   });
 
   counters.lights_total = lights.size();

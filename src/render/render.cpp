@@ -87,6 +87,7 @@ struct RenderContext {
   bool transparency;
   SampledGeometryPass &geometry; // set up once for all the samples
   ForwardPassWorkspace &forward;
+  RenderProgress *progress; // may be null
 };
 
 // The whole pipeline at one sample position (settings.sample_x, sample_y): G-buffer, culling,
@@ -124,7 +125,12 @@ void render_sample(const RenderContext &ctx, const RenderSettings &settings, GBu
   {
     StageTimer timer(stats, "shading");
     LightingCounters lighting;
-    shade(ctx.scene, gbuffer, ctx.camera, ctx.lights, grid, shadows, settings.lighting, beauty, lighting);
+    if (ctx.progress) {
+      ctx.progress->tiles_done = 0;
+      ctx.progress->tiles = uint64_t(grid.tiles_x) * uint64_t(grid.tiles_y);
+    }
+    shade(ctx.scene, gbuffer, ctx.camera, ctx.lights, grid, shadows, settings.lighting, beauty, lighting,
+          ctx.progress ? &ctx.progress->tiles_done : nullptr);
     add_lighting_counters(stats, lighting);
     stats.measures["lights_per_tile_avg"] = lighting.lights_per_tile_avg; // the first sample's: it renders last
     stats.counters["lights_per_tile_max"] =
@@ -167,7 +173,7 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, uin
 }
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
-                    std::unique_ptr<RayScene> *bvh, const RenderProgress &progress) {
+                    std::unique_ptr<RayScene> *bvh, RenderProgress *progress) {
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
   // One sample: where the settings put it (the pixel centre unless a caller moved it).
   const std::vector<SamplePosition> samples = settings.spp == 1
@@ -178,6 +184,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
   out.sampling = sampling_description(settings.spp, settings.filter);
   out.sample_count = int(samples.size());
   out.first_sample = "(" + std::to_string(samples[0].x / 256.0) + ", " + std::to_string(samples[0].y / 256.0) + ")";
+  if (progress) progress->samples = int(samples.size());
   arena.execute([&] {
     out.camera = make_camera(scene, settings.camera, settings.width, settings.height);
     out.lights = resolve_lights(scene, out.camera, settings.lights_file ? &*settings.lights_file : nullptr,
@@ -197,12 +204,12 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       geometry.emplace(scene, out.camera, settings, layers, settings.aovs, span, workspace);
     }
     const RenderContext ctx{
-        scene,     settings, stats, bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene),
-        *geometry, forward};
+        scene,     settings, stats,   bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene),
+        *geometry, forward,  progress};
     std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
       render_sample(ctx, settings, out.gbuffer, out.beauty, layers);
-      if (progress) progress(1, 1);
+      if (progress) progress->samples_done = 1;
       return;
     }
     // Every sample renders into the output's G-buffer and image, the first sample last: its
@@ -217,7 +224,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       render_sample(ctx, at, out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
       StageTimer timer(stats, "resolve");
       accumulator.add(out.beauty, samples[s]);
-      if (progress) progress(int(k), int(samples.size()));
+      if (progress) progress->samples_done = int(k);
     }
     StageTimer timer(stats, "resolve");
     accumulator.resolve(out.beauty);

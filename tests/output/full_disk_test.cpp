@@ -149,7 +149,12 @@ TEST(Progress, ABarOnATerminalOnly) {
                              (test::temp_dir("full_disk") / "p.exr").string();
   const std::string on_terminal = output_of("script -qec '" + render + "' /dev/null");
   EXPECT_NE(on_terminal.find("samples 16/16"), std::string::npos) << on_terminal;
-  EXPECT_NE(on_terminal.find("samples 8/16"), std::string::npos) << on_terminal;
+  // A one-sample render with many lights: the bar moves with the shaded tiles.
+  const std::string one_sample = "DSR_PROGRESS_DELAY_MS=0 " + std::string(DSR_CLI) + " render " + kRoom +
+                                 " --camera view --width 1920 --height 1080 --shadows none -o " +
+                                 (test::temp_dir("full_disk") / "q.exr").string();
+  const std::string tiles = output_of("script -qec '" + one_sample + "' /dev/null");
+  EXPECT_NE(tiles.find("samples 1/1"), std::string::npos) << tiles;
   EXPECT_EQ(output_of(render).find("samples"), std::string::npos);
   EXPECT_EQ(output_of("script -qec '" + render + " --quiet' /dev/null").find("samples"), std::string::npos);
 }
