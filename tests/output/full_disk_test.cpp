@@ -144,7 +144,8 @@ std::string output_of(const std::string &command) {
 // A long render shows a progress bar on a terminal (script(1) gives it one), nothing when stderr
 // is a file or with --quiet. DSR_PROGRESS_DELAY_MS=0 shows it at once, for the test's speed.
 TEST(Progress, ABarOnATerminalOnly) {
-  if (output_of("(script -qec 'test -t 2 && echo terminal' /dev/null || true)").find("terminal") == std::string::npos)
+  if (output_of("(script -qec 'test -t 2 && echo dsr-has-a-tty' /dev/null || true)").find("dsr-has-a-tty") ==
+      std::string::npos)
     GTEST_SKIP() << "script(1) cannot make a pseudo-terminal here (no /dev/pts)";
   const std::string render = "DSR_PROGRESS_DELAY_MS=0 " + std::string(DSR_CLI) + " render " + kRoom +
                              " --camera view --width 32 --height 24 --spp 16 -o " +
