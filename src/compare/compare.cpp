@@ -243,11 +243,13 @@ CompareReport compare_images(const std::filesystem::path &test_file, const std::
   Accumulator pixel_error;
   pixel_error.stats.name = "pixel";
   pixel_error.errors.reserve(n);
+  std::vector<Accumulator *> layer_of_channel(K); // looked up once, not per pixel (std::map keeps them in place)
   for (size_t k = 0; k < K; ++k) {
     per_channel[k].stats.name = names[k];
     per_channel[k].errors.reserve(n);
     const std::string layer = layer_of(names[k]);
-    per_layer[layer].stats.name = layer.empty() ? "RGBA" : layer;
+    layer_of_channel[k] = &per_layer[layer];
+    layer_of_channel[k]->stats.name = layer.empty() ? "RGBA" : layer;
   }
   const std::optional<double> abs_tolerance = display ? o.max_codes : o.max_abs;
   uint64_t pixels_over_abs = 0, pixels_over_rel = 0;
@@ -272,7 +274,7 @@ CompareReport compare_images(const std::filesystem::path &test_file, const std::
       for (size_t k = 0; k < K; ++k) {
         const double t = test_values[k][i], r = ref_values[k][i];
         Accumulator &ch = per_channel[k];
-        Accumulator &layer = per_layer[layer_of(names[k])];
+        Accumulator &layer = *layer_of_channel[k];
         for (Accumulator *acc : {&ch, &layer}) {
           acc->stats.test_nan += std::isnan(t);
           acc->stats.test_inf += std::isinf(t);
