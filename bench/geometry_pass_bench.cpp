@@ -41,7 +41,7 @@ const dsr::LayerSet kDeferredLayers{dsr::Layer::Z,         dsr::Layer::N,       
 void BM_GeometryPass(benchmark::State &state, const std::string &name) {
   const dsr::Scene *s = scene(name);
   if (!s) {
-    state.SkipWithError(("scene not found under " + dsr::bench::scenes_dir().string()).c_str());
+    state.SkipWithError(("scene " + name + " not found under scenes/ or $DSR_SCENES").c_str());
     return;
   }
   const int threads = int(state.range(0));

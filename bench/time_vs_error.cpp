@@ -261,8 +261,7 @@ int main(int argc, char **argv) {
     for (const std::string &name : scenes) {
       const auto file = dsr::bench::scene_file(name);
       if (!file) {
-        std::cerr << "time_vs_error: " << name << " not found under " << dsr::bench::scenes_dir()
-                  << " (set DSR_SCENES); skipped\n";
+        std::cerr << "time_vs_error: " << name << " not found under scenes/ or $DSR_SCENES; skipped\n";
         continue;
       }
       const dsr::Scene scene = dsr::load_gltf(*file);

@@ -1,5 +1,5 @@
 # libFuzzer targets (DSR_FUZZ=ON, clang). tools/fuzz.sh builds them with ASan and UBSan, makes the
-# seed corpus from ../shared/scenes and runs a timed campaign. fuzz/regression/<target>/ holds
+# seed corpus from the scenes under scenes/ and runs a timed campaign. fuzz/regression/<target>/ holds
 # every input that once failed (and, for gltf, the bombs the memory limits refuse), replayed by
 # tools/fuzz.sh --regression and, without sanitizers, by the BadInput and Compare tests.
 function(dsr_fuzz_target name)

@@ -1,5 +1,5 @@
 // Packs a .gltf with external buffers and images into one self-contained .glb (glTF 2.0 §4.4):
-// the fuzzers take one input, so their seeds from ../shared/scenes are packed at run time by
+// the fuzzers take one input, so their seeds from the repository's scenes are packed at run time by
 // tools/fuzz.sh. Usage: pack_glb IN.gltf OUT.glb. Written here because tinygltf's writer would
 // re-encode the images instead of keeping their bytes; the GLB container is the tests' own
 // (tests/scene/gltf_fixture.hpp).

@@ -4,7 +4,6 @@ include(GoogleTest)
 add_library(dsr_test_util INTERFACE)
 target_include_directories(dsr_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(dsr_test_util INTERFACE
-  DSR_DEFAULT_SCENES_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes"
   DSR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DSR_CLI="$<TARGET_FILE:dsr_cli>"
   DSR_GEN="$<TARGET_FILE:dsr-gen>")

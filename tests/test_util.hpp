@@ -1,4 +1,4 @@
-// Helpers shared by dsr's tests: the shared scene folder, and scenes built in code.
+// Helpers of dsr's tests: the repository's scenes, and scenes built in code.
 #pragma once
 
 #include <algorithm>
@@ -13,21 +13,16 @@
 #include "dsr/geometry_pass.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
+#include "scene_files.hpp"
 
 namespace dsr::test {
 
-// ../shared/scenes, or $DSR_SCENES when set.
-inline std::filesystem::path scenes_dir() {
-  if (const char *env = std::getenv("DSR_SCENES")) return env;
-  return DSR_DEFAULT_SCENES_DIR;
+// The glTF file of scene `name` (scene_files.hpp); a test fails, not skips, when it is missing.
+inline std::filesystem::path scene_file(const std::string &name) {
+  const auto file = find_scene(name);
+  if (!file) ADD_FAILURE() << "scene " << name << " not found under scenes/ or $DSR_SCENES";
+  return file.value_or(std::filesystem::path(name));
 }
-
-#define DSR_REQUIRE_SCENES()                                                                                           \
-  if (!std::filesystem::is_directory(::dsr::test::scenes_dir()))                                                       \
-  GTEST_SKIP() << "shared scenes not found at " << ::dsr::test::scenes_dir()                                           \
-               << " (set DSR_SCENES to the folder of third-party glTF scenes)"
-
-inline std::filesystem::path scene_file(const std::string &name) { return scenes_dir() / name / (name + ".gltf"); }
 
 // The committed inputs a fuzzer once failed on (fuzz/regression/KIND, see tools/fuzz.sh), in name order.
 inline std::vector<std::filesystem::path> fuzz_regression_inputs(const std::string &kind) {

@@ -6,7 +6,7 @@ their numbers comparable when the machine's load swings by 2x.
 
   tools/bench_ab.py ROUNDS FILTER BINARY... [--counters cpu_ms,cull_share]
 
-Scenes are read from $DSR_SCENES (default ../shared/scenes)."""
+The benchmarks read the repository's scenes/ (and $DSR_SCENES, when set, for more)."""
 import argparse
 import collections
 import json
@@ -22,7 +22,6 @@ parser.add_argument("--counters", default="cpu_ms", help="comma-separated counte
 args = parser.parse_args()
 
 env = dict(os.environ)
-env.setdefault("DSR_SCENES", os.path.join(os.path.dirname(__file__), "..", "..", "shared", "scenes"))
 counters = args.counters.split(",")
 samples = collections.defaultdict(lambda: collections.defaultdict(list))  # (benchmark, binary) -> counter -> values
 order = []

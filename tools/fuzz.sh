@@ -4,8 +4,8 @@
 #   tools/fuzz.sh [--target gltf|exr|all] [--minutes N]   a campaign of N minutes per target (default 15)
 #   tools/fuzz.sh --regression                            replays fuzz/regression/<target>/* once (fails on a crash)
 #
-# Seeds are made at run time, never committed: every scene of $DSR_SCENES (default ../shared/scenes)
-# and of scenes/ packed into one .glb (fuzz/pack_glb.cpp), and small EXRs that dsr renders itself.
+# Seeds are made at run time, never committed: every scene under scenes/ (and of $DSR_SCENES, when
+# set) packed into one .glb (fuzz/pack_glb.cpp), and small EXRs that dsr renders itself.
 # Work (corpus, crashes as crash-*, oom-*, timeout-*, logs) goes to build-fuzz/work/<target>/.
 # A finding, once fixed, is copied into fuzz/regression/<target>/ (small files only).
 set -euo pipefail
@@ -20,7 +20,7 @@ while [ $# -gt 0 ]; do
   *) echo "usage: tools/fuzz.sh [--target gltf|exr|all] [--minutes N] [--regression]" >&2; exit 2 ;;
   esac
 done
-scenes=${DSR_SCENES:-$root/../shared/scenes}
+extra_scenes=${DSR_SCENES:-}
 build=$root/build-fuzz
 
 if ! command -v clang++ > /dev/null || ! ls /usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a > /dev/null 2>&1; then
@@ -49,8 +49,7 @@ make_seeds() {
   local t=$1 seed=$2
   rm -rf "$seed" && mkdir -p "$seed"
   if [ "$t" = gltf ]; then
-    [ -d "$scenes" ] || echo "fuzz: no scenes at $scenes (set DSR_SCENES); seeding from scenes/ only"
-    for f in "$scenes"/*/*.gltf "$root"/scenes/*/*.gltf; do
+    for f in "$root"/scenes/*/*.gltf "$root"/scenes/*/*/*.gltf ${extra_scenes:+"$extra_scenes"/*/*.gltf}; do
       [ -e "$f" ] || continue
       local out="$seed/$(basename "${f%.gltf}").glb"
       "$build/fuzz/pack_glb" "$f" "$out" || continue

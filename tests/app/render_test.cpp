@@ -1,4 +1,4 @@
-// Whole renders of real scenes: determinism across thread counts, every shared scene renders,
+// Whole renders of real scenes: determinism across thread counts, every test scene renders,
 // and the command line (exit codes, outputs) as a user runs it.
 #include <algorithm>
 #include <cmath>
@@ -38,7 +38,6 @@ void expect_identical(const GBuffer &a, const GBuffer &b) {
 }
 
 TEST(Render, IdenticalPixelsForOneAndTwoThreads) {
-  DSR_REQUIRE_SCENES();
   for (const char *name : {"DamagedHelmet", "MetalRoughSpheresNoTextures", "AlphaBlendModeTest"}) {
     SCOPED_TRACE(name);
     const Scene scene = load_gltf(test::scene_file(name));
@@ -49,11 +48,8 @@ TEST(Render, IdenticalPixelsForOneAndTwoThreads) {
   }
 }
 
-TEST(Render, EverySharedSceneRendersFiniteValues) {
-  DSR_REQUIRE_SCENES();
-  for (const auto &dir : std::filesystem::directory_iterator(test::scenes_dir())) {
-    const auto file = dir.path() / (dir.path().filename().string() + ".gltf");
-    if (!std::filesystem::exists(file)) continue;
+TEST(Render, EveryTestSceneRendersFiniteValues) {
+  for (const auto &file : test::all_scene_files()) {
     SCOPED_TRACE(file.string());
     const Scene scene = load_gltf(file);
     RenderSettings s = test::settings(160, 90, 16);
@@ -107,7 +103,6 @@ TEST(Cli, DefaultSceneRendersToExrPngAndStats) {
 }
 
 TEST(Cli, ThreadCountDoesNotChangeTheFile) {
-  DSR_REQUIRE_SCENES();
   const auto dir = test::temp_dir("cli_threads");
   const std::string scene = test::scene_file("DamagedHelmet").string();
   for (int t : {1, 2})
@@ -133,7 +128,6 @@ TEST(Cli, UsageErrorsExitTwo) {
 }
 
 TEST(Cli, MultiSampleTransparentRenderRecordsHowItSampled) {
-  DSR_REQUIRE_SCENES();
   const auto dir = test::temp_dir("cli_spp");
   const auto file = dir / "blend.exr";
   ASSERT_EQ(run("render " + test::scene_file("AlphaBlendModeTest").string() + " -o " + file.string() +

@@ -14,16 +14,12 @@ namespace {
 
 const std::filesystem::path kFixtures = std::filesystem::path(DSR_SOURCE_DIR) / "tests/data/gpu-images";
 
-std::filesystem::path scene_of(const std::string &name) {
-  return std::filesystem::path(DSR_SOURCE_DIR) / "scenes/khronos" / name / (name + ".gltf");
-}
-
 // Renders `scene` with its fixture setup (or `setup`) and `options`; returns the EXR.
 std::filesystem::path render(const std::string &scene, const std::string &tag, const std::string &options,
                              std::filesystem::path setup = {}) {
   if (setup.empty()) setup = kFixtures / scene / "setup.json";
   const auto out = test::temp_dir("gpu_fixtures") / (scene + "_" + tag + ".exr");
-  const std::string cmd = std::string(DSR_CLI) + " render " + scene_of(scene).string() + " --setup " + setup.string() +
+  const std::string cmd = std::string(DSR_CLI) + " render " + test::scene_file(scene).string() + " --setup " + setup.string() +
                           " --shadows none --aov id,Z " + options + " -o " + out.string() + " 2> /dev/null";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   return out;

@@ -146,7 +146,6 @@ TEST(CompareVerdict, TenTimesBrighterDenseMeshFailsUnderEveryMask) {
 // mask left out every triangle edge. Now the silhouette mask compares its interior and fails, and
 // the triangle mask fails by min_compared.
 TEST(CompareVerdict, TenTimesBrighterIgeaFails) {
-  DSR_REQUIRE_SCENES();
   const auto dir = test::temp_dir("verdict");
   const std::string ref = (dir / "igea.exr").string(), bright = (dir / "igea_bright.exr").string();
   ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + test::scene_file("Igea").string() +

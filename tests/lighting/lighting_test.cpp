@@ -116,7 +116,6 @@ RenderOutput render_with(const Scene &scene, const std::vector<Light> &lights, b
 }
 
 TEST(Lighting, TiledCullingEqualsBruteForceWithFiniteRanges) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 256, true);
   RenderStats tiled_stats, none_stats;
@@ -154,7 +153,6 @@ TEST(Lighting, TiledCullingEqualsBruteForceInTheAtrium) {
 }
 
 TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 64, false); // no ranges: threshold cut-off
   RenderSettings s = test::settings(160, 120);
@@ -204,7 +202,6 @@ TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
 }
 
 TEST(Lighting, RadianceRecomputedFromTheWrittenLayers) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 16, true);
   const RenderOutput out = render_with(scene, lights, true, 2, nullptr, false); // the BRDF alone, unshadowed
@@ -302,7 +299,6 @@ TEST(Lighting, DefaultLightAndLightsFiles) {
 }
 
 TEST(Lighting, CullingWorksForReversedAndInfiniteProjections) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 64, true);
   for (bool reversed : {false, true})
@@ -325,7 +321,6 @@ TEST(Lighting, CullingWorksForReversedAndInfiniteProjections) {
 }
 
 TEST(Lighting, IdenticalForOneAndTwoThreads) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 32, true);
   const RenderOutput a = render_with(scene, lights, true, 1), b = render_with(scene, lights, true, 2);
@@ -356,7 +351,6 @@ void expect_same_grid(const LightGrid &a, const LightGrid &b, const std::string 
 // lists with them as without them (it then reads every pixel of Z). The image's size leaves partial
 // tiles and blocks at its edges, which the atrium's walls cover.
 TEST(LightCulling, GeometryPassRecordsTheDepthBoundsOfEachBlock) {
-  DSR_REQUIRE_SCENES();
   const auto atrium_file = test::temp_dir("atrium_bounds") / "atrium.gltf";
   gen::write_atrium(atrium_file, 3, 0.2);
   RenderSettings s = test::settings(250, 190);

@@ -53,7 +53,6 @@ RenderOutput render_helmet(const Scene &scene, RenderSettings s) {
 // surface; on a slope that moves depth by s / |N.V|) + 1e-6 (|eye| + d) (the float transform), at
 // 99% of the pixels and within 4 times that everywhere.
 TEST(GBufferFormat, PositionFromDepthAndOctahedralNormalsStayNearTheStoredValues) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = load_gltf(test::scene_file("DamagedHelmet"));
   RenderSettings s;
   s.height = 120; // render_helmet's
@@ -93,7 +92,6 @@ TEST(GBufferFormat, PositionFromDepthAndOctahedralNormalsStayNearTheStoredValues
 // textures, 16 point lights and shadows: within 1e-4 relative per pixel where the pixel is not
 // near black.
 TEST(Precision, FloatShadingIsWithinItsToleranceOfDouble) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = load_gltf(test::scene_file("DamagedHelmet"));
   RenderSettings s;
   s.width = 96;

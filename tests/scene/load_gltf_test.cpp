@@ -1,4 +1,4 @@
-// Loading: every shared scene loads with counts equal to an independent count from its JSON;
+// Loading: every test scene loads with counts equal to an independent count from its JSON;
 // primitive modes, sparse and normalized accessors, instancing, negative scale, cameras, lights.
 #include <fstream>
 #include <functional>
@@ -13,7 +13,7 @@
 namespace dsr {
 namespace {
 
-// Counts straight from the JSON, as shared/scenes/README.md defines them: every node reached
+// Counts straight from the JSON, as scenes/README.md counts them: every node reached
 // from the default scene's roots, each (node, triangle primitive) pair once.
 struct JsonCounts {
   uint64_t triangles = 0, instances = 0, cameras = 0, lights = 0, points_and_lines = 0;
@@ -49,33 +49,28 @@ JsonCounts count_from_json(const std::filesystem::path &file) {
   return c;
 }
 
-TEST(LoadGltf, EverySharedSceneLoadsWithIndependentCounts) {
-  DSR_REQUIRE_SCENES();
+TEST(LoadGltf, EveryTestSceneLoadsWithIndependentCounts) {
   int scenes = 0;
-  for (const auto &dir : std::filesystem::directory_iterator(test::scenes_dir())) {
-    if (!dir.is_directory()) continue;
-    for (const auto &entry : std::filesystem::directory_iterator(dir.path())) {
-      if (entry.path().extension() != ".gltf") continue;
-      SCOPED_TRACE(entry.path().string());
-      const JsonCounts expected = count_from_json(entry.path());
-      const Scene scene = load_gltf(entry.path());
-      EXPECT_EQ(scene.triangle_count(), expected.triangles);
-      EXPECT_EQ(scene.instances.size(), expected.instances);
-      EXPECT_EQ(scene.cameras.size(), expected.cameras);
-      EXPECT_EQ(scene.lights.size(), expected.lights);
-      EXPECT_EQ(scene.counters.point_primitives_skipped + scene.counters.line_primitives_skipped,
-                expected.points_and_lines);
-      EXPECT_FALSE(scene.bounds.empty());
-      ++scenes;
-    }
+  for (const auto &file : test::all_scene_files()) {
+    if (file.extension() != ".gltf") continue;
+    SCOPED_TRACE(file.string());
+    const JsonCounts expected = count_from_json(file);
+    const Scene scene = load_gltf(file);
+    EXPECT_EQ(scene.triangle_count(), expected.triangles);
+    EXPECT_EQ(scene.instances.size(), expected.instances);
+    EXPECT_EQ(scene.cameras.size(), expected.cameras);
+    EXPECT_EQ(scene.lights.size(), expected.lights);
+    EXPECT_EQ(scene.counters.point_primitives_skipped + scene.counters.line_primitives_skipped,
+              expected.points_and_lines);
+    EXPECT_FALSE(scene.bounds.empty());
+    ++scenes;
   }
-  EXPECT_GE(scenes, 20);
+  EXPECT_GE(scenes, 30); // scenes/README.md
 }
 
 TEST(LoadGltf, KnownSceneFacts) {
-  DSR_REQUIRE_SCENES();
   const Scene spheres = load_gltf(test::scene_file("MetalRoughSpheresNoTextures"));
-  EXPECT_EQ(spheres.triangle_count(), 1040409u); // shared/scenes/README.md
+  EXPECT_EQ(spheres.triangle_count(), 1040409u); // scenes/README.md
   const Scene igea = load_gltf(test::scene_file("Igea"));
   EXPECT_EQ(igea.triangle_count(), 268686u);
   // MultipleScenes: its default scene is 1; --scene 0 picks the other one.

@@ -9,7 +9,6 @@ namespace dsr {
 namespace {
 
 TEST(Tangents, MatchTheStoredMikkTSpaceTangentsOfNormalTangentMirrorTest) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = load_gltf(test::scene_file("NormalTangentMirrorTest"));
   ASSERT_EQ(scene.primitives.size(), 1u);
   const Primitive &stored = scene.primitives[0];
@@ -45,7 +44,6 @@ TEST(Tangents, MatchTheStoredMikkTSpaceTangentsOfNormalTangentMirrorTest) {
 }
 
 TEST(Tangents, AreUnitPerpendicularToTheNormalAndGeneratedOnLoad) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = load_gltf(test::scene_file("NormalTangentTest")); // no TANGENT in the file
   EXPECT_GE(scene.counters.tangents_generated, 1u);
   EXPECT_EQ(scene.counters.normal_maps_without_tangents, 0u);

@@ -165,7 +165,6 @@ TEST(Transparency, SortedByObjectFollowsObjectOrderNotDepth) {
 }
 
 TEST(Transparency, SameBytesForAnyThreadCount) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = load_gltf(test::scene_file("AlphaBlendModeTest"), {});
   RenderSettings settings = test::settings(160, 90);
   settings.transparency.layers_layer = true;
@@ -200,7 +199,6 @@ TEST(Transparency, FragmentMemoryLimitIsAClearError) {
 // read by OIIO from the texture at the pixel's uv; a MASK box shows exactly where the texture's
 // alpha is above its cutoff.
 TEST(Transparency, AlphaBlendModeTestMatchesIndependentExpectations) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = load_gltf(test::scene_file("AlphaBlendModeTest"), {});
   RenderSettings settings = test::settings(960, 540);
   settings.aovs = {Layer::Id, Layer::UV, Layer::Z};
@@ -225,7 +223,7 @@ TEST(Transparency, AlphaBlendModeTestMatchesIndependentExpectations) {
   without.instances.erase(without.instances.begin() + std::ptrdiff_t(blend_box));
   const RenderOutput behind = render(without, settings, stats);
 
-  OIIO::ImageBuf texture((test::scenes_dir() / "AlphaBlendModeTest" / "AlphaBlendLabels.png").string());
+  OIIO::ImageBuf texture((test::scene_file("AlphaBlendModeTest").parent_path() / "AlphaBlendLabels.png").string());
   ASSERT_TRUE(texture.read(0, 0, true, OIIO::TypeDesc::FLOAT)) << texture.geterror();
   auto texture_alpha = [&](float u, float v) {
     float px[4];

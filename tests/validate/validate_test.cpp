@@ -1,4 +1,4 @@
-// dsr validate: the rasterizer agrees with Embree ray casting on every shared scene, and the
+// dsr validate: the rasterizer agrees with Embree ray casting on every test scene, and the
 // comparison does catch a rasterizer that is off.
 #include <filesystem>
 
@@ -14,14 +14,9 @@
 namespace dsr {
 namespace {
 
-TEST(Validate, EverySharedSceneHasNoInteriorDisagreement) {
-  DSR_REQUIRE_SCENES();
+TEST(Validate, EveryTestSceneHasNoInteriorDisagreement) {
   int scenes = 0;
-  for (const auto &entry : std::filesystem::directory_iterator(test::scenes_dir())) {
-    if (!entry.is_directory()) continue;
-    std::filesystem::path file = entry.path() / (entry.path().filename().string() + ".gltf");
-    if (!std::filesystem::exists(file)) file.replace_extension(".glb");
-    if (!std::filesystem::exists(file)) continue;
+  for (const auto &file : test::all_scene_files()) {
     const Scene scene = load_gltf(file);
     RaySceneStats stats;
     const RayScene rays(scene, stats);
@@ -32,11 +27,10 @@ TEST(Validate, EverySharedSceneHasNoInteriorDisagreement) {
     EXPECT_EQ(r.agree + r.edge + r.interior, 160u * 120u) << file;
     ++scenes;
   }
-  EXPECT_GE(scenes, 25);
+  EXPECT_GE(scenes, 30); // scenes/README.md
 }
 
 TEST(Validate, OrthographicAndReversedZCamerasAgreeToo) {
-  DSR_REQUIRE_SCENES();
   const Scene scene = load_gltf(test::scene_file("Cameras"));
   RaySceneStats stats;
   const RayScene rays(scene, stats);
