@@ -118,12 +118,13 @@ std::function<int()> add_compare_command(CLI::App &cli) {
                   "fail unless at least this share of the covered pixels was compared (default 50%)");
   cmd->add_flag("--all-pixels", args->options.all_pixels,
                 "count every pixel, background too (default: the pixels REF covers, A > 0)");
-  const std::map<std::string, DisplayEncoding> displays = {
+  static const std::map<std::string, DisplayEncoding> displays = {
       {"linear", DisplayEncoding::Linear}, {"srgb", DisplayEncoding::Srgb}, {"gamma2.2", DisplayEncoding::Gamma22}};
-  cmd->add_option("--display", args->options.display,
-                  "compare as: linear (float values; an 8-bit image is refused), srgb or gamma2.2 (display code "
-                  "values: float clamped to [0, 1], encoded, rounded; an 8-bit image taken as encoded)")
-      ->transform(CLI::CheckedTransformer(displays));
+  cmd->add_option_function<std::string>(
+         "--display", [args](const std::string &name) { args->options.display = displays.at(name); },
+         "compare as: linear (float values; an 8-bit image is refused), srgb or gamma2.2 (display code "
+         "values: float clamped to [0, 1], encoded, rounded; an 8-bit image taken as encoded) (default linear)")
+      ->check(CLI::IsMember({"linear", "srgb", "gamma2.2"}));
   cmd->add_option("--bits", args->options.display_bits, "bits per display code value: 8, 10 or 16 (default 8)")
       ->check(CLI::IsMember({8, 10, 16}));
   cmd->add_option("--report", args->report_file, "write every metric as JSON");
@@ -134,12 +135,13 @@ std::function<int()> add_compare_command(CLI::App &cli) {
   cmd->add_option("--html", args->html_file,
                   "write one self-contained page for a reviewer: TEST, REF and the heat map, wipe and flip, zoom "
                   "with pixel values, the checks and tables, the verdict");
-  const std::map<std::string, HeatmapScale> scales = {
+  static const std::map<std::string, HeatmapScale> scales = {
       {"linear", HeatmapScale::Linear}, {"log", HeatmapScale::Log}, {"p99", HeatmapScale::P99}};
-  cmd->add_option("--heatmap-scale", args->heatmap_scale,
-                  "heat map colours: linear (0 to max), log (4 decades below max), p99 (0 to the 99th percentile; "
-                  "default)")
-      ->transform(CLI::CheckedTransformer(scales));
+  cmd->add_option_function<std::string>(
+         "--heatmap-scale", [args](const std::string &name) { args->heatmap_scale = scales.at(name); },
+         "heat map colours: linear (0 to max), log (4 decades below max), p99 (0 to the 99th percentile; "
+         "default)")
+      ->check(CLI::IsMember({"linear", "log", "p99"}));
   return [args] { return run_compare(*args); };
 }
 
