@@ -1,4 +1,4 @@
-// The render camera: Direct3D clip space (z in [0, w]), NDC +y up, image row 0 at the top (DESIGN.md §2).
+// The render camera: Direct3D clip space (z in [0, w]), NDC +y up, image row 0 at the top (docs/design.md §2).
 #pragma once
 
 #include <optional>

@@ -1,4 +1,4 @@
-// The forward pass (DESIGN.md §1, §4): alpha-BLEND surfaces are kept out of the G-buffer,
+// The forward pass (docs/design.md §7): alpha-BLEND surfaces are kept out of the G-buffer,
 // rasterized with the same rules against the opaque depth, shaded with the same lights, shadows
 // and BRDF as opaque surfaces (the lighting stage's own functions), and composited over the
 // shaded opaque image with the glTF blend, out = color * alpha + behind * (1 - alpha).

@@ -1,5 +1,5 @@
 // The G-buffer: one structure-of-arrays plane per channel, allocated only for the layers a
-// render needs (DESIGN.md §6 names the layers and channels).
+// render needs (docs/formats.md names the layers and channels).
 #pragma once
 
 #include <array>
@@ -73,7 +73,7 @@ struct GBuffer {
   // values there (render_gbuffer's sky_layers). Z and the ids always mark the sky.
   LayerSet sky_cleared;
   bool reversed_z = false;
-  // The depth buffer (window z, DESIGN.md §3). Always present: it is what the depth test uses.
+  // The depth buffer (window z, docs/design.md §3). Always present: it is what the depth test uses.
   std::vector<float> depth;
   // Float planes, indexed [layer][channel]; empty vectors for layers not allocated.
   std::array<std::array<std::vector<float>, 3>, kLayerCount> planes;

@@ -1,5 +1,5 @@
 // The geometry pass: Scene + Camera -> G-buffer, through the conformant tile rasterizer of
-// DESIGN.md §3 (clipping, 8-bit sub-pixel snapping, top-left rule, float32 depth).
+// docs/design.md §3 (clipping, 8-bit sub-pixel snapping, top-left rule, float32 depth).
 #pragma once
 
 #include <cstdint>
@@ -94,7 +94,7 @@ private:
   std::unique_ptr<Impl> impl_;
 };
 
-// The forward pass's fragments (DESIGN.md §1, §4): every sample of every alpha-BLEND triangle
+// The forward pass's fragments (docs/design.md §7): every sample of every alpha-BLEND triangle
 // that lies in front of the opaque depth, rasterized with the geometry pass's rules, kept per
 // pixel in compositing order (settings.transparency.mode). Memory is bounded by
 // settings.transparency.max_fragment_bytes (an Error beyond it). Keeps references to scene and

@@ -1,5 +1,5 @@
 // The lighting stage: tiled light culling over the G-buffer, then Cook-Torrance shading
-// (include/dsr/shading.hpp) of every visible pixel by the lights of its tile (DESIGN.md §5).
+// (include/dsr/shading.hpp) of every visible pixel by the lights of its tile (docs/design.md §5).
 #pragma once
 
 #include <array>

@@ -1,5 +1,5 @@
 // The lights a render uses: the scene's KHR_lights_punctual lights, a lights file, or dsr's
-// default light (DESIGN.md §5).
+// default light (docs/design.md §5).
 #pragma once
 
 #include <filesystem>

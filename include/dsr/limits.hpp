@@ -1,4 +1,4 @@
-// Limits that make a hostile input harmless (DESIGN.md §8): every large allocation a file or a
+// Limits that make a hostile input harmless (docs/design.md §9): every large allocation a file or a
 // setting asks for is counted against a budget before it is made, and passing the budget is a
 // dsr::Error that names the limit and how to raise it.
 #pragma once

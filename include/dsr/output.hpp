@@ -1,4 +1,4 @@
-// Writing a render: the multi-layer OpenEXR file (DESIGN.md §6) and the PNG preview.
+// Writing a render: the multi-layer OpenEXR file (docs/formats.md) and the PNG preview.
 #pragma once
 
 #include <filesystem>

@@ -1,4 +1,4 @@
-// Embree's view of a scene (DESIGN.md §1): built from the same triangles as the rasterizer, one
+// Embree's view of a scene (docs/design.md §1): built from the same triangles as the rasterizer, one
 // Embree mesh per primitive sharing dsr's vertex and index buffers, placed by one Embree instance
 // per dsr instance; alpha-MASK materials are honoured by a filter function. Serves shadow rays
 // (the lighting stage) and primary rays (`dsr validate`). Embree types stay out of this header.

@@ -1,4 +1,4 @@
-// The scene as plain data, independent of the file format it came from (DESIGN.md §1).
+// The scene as plain data, independent of the file format it came from (docs/design.md §1).
 #pragma once
 
 #include <array>

@@ -14,7 +14,7 @@
 
 namespace dsr {
 
-// How alpha-BLEND fragments are ordered before they are composited (DESIGN.md §4):
+// How alpha-BLEND fragments are ordered before they are composited (docs/design.md §7):
 // Exact: every fragment of a pixel, farthest first, ties in submission order (the reference);
 // SortedByObject: objects back to front by the view depth of their bounds' centre, each object's
 // fragments in submission order (what a renderer that sorts draws does);

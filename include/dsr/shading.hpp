@@ -1,5 +1,5 @@
 // dsr's shading math: the glTF 2.0 metallic-roughness BRDF and KHR_lights_punctual light terms of
-// DESIGN.md §5, one small function per term, for float and double over GLM vectors.
+// docs/design.md §5, one small function per term, for float and double over GLM vectors.
 //
 // Header-only, depends on GLM alone: include it in your own tests to check a GPU shader's terms
 // against the reference. Numerical rules (identical in every dsr code path, so a GPU port can copy

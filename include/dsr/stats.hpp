@@ -1,5 +1,5 @@
 // Render statistics: stage timings (wall and CPU summed over threads) and named counters,
-// written as the `--stats` JSON of DESIGN.md §6.
+// written as the `--stats` JSON of docs/formats.md.
 #pragma once
 
 #include <chrono>

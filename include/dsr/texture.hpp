@@ -1,6 +1,6 @@
 // Texture sampling with glTF sampler state, level of detail per the Vulkan specification
 // (§16 "Texel Filtering": rho = max of the two screen-space derivative lengths in texels,
-// lambda = log2 rho), mip chains made with a 2x2 box filter in linear space (DESIGN.md §4).
+// lambda = log2 rho), mip chains made with a 2x2 box filter in linear space (docs/design.md §4).
 #pragma once
 
 #include <glm/glm.hpp>

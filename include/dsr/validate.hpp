@@ -22,7 +22,7 @@ struct ValidationReport {
   uint64_t agree = 0, edge = 0, interior = 0;
   uint64_t both_sky = 0;
   // On agreeing surface pixels: |z_raster - z_ray| / z_ray, the angle between the normals, and how
-  // many exceed their per-pixel tolerance (DESIGN.md §3's 1/256-pixel snapping plus float32
+  // many exceed their per-pixel tolerance (docs/design.md §3's 1/256-pixel snapping plus float32
   // rounding; see README).
   double max_relative_depth_error = 0.0;
   double max_ng_angle_deg = 0.0, max_n_angle_deg = 0.0;

@@ -1,4 +1,4 @@
-// dsr batch MANIFEST.json: many renders, resumable, shardable across machines (DESIGN.md §7).
+// dsr batch MANIFEST.json: many renders, resumable, shardable across machines (docs/design.md §10).
 #include <algorithm>
 #include <atomic>
 #include <chrono>

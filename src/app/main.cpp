@@ -1,4 +1,4 @@
-// dsr command line: exit 0 on success, 1 when a check fails, 2 on bad input or usage (DESIGN.md §7).
+// dsr command line: exit 0 on success, 1 when a check fails, 2 on bad input or usage (docs/design.md §9).
 #include <iostream>
 
 #include <CLI/CLI.hpp>

@@ -1,4 +1,4 @@
-// Homogeneous clipping of one triangle against the depth range and the guard band (DESIGN.md §3).
+// Homogeneous clipping of one triangle against the depth range and the guard band (docs/design.md §3).
 #pragma once
 
 #include <array>

@@ -130,7 +130,7 @@ void zero_row(float *row, size_t n) {
 // so a packet of 16 consecutive samples is one block when the block is fully lit: its origins are
 // close, and Embree traverses the same nodes for the whole packet. The origin is offset along the
 // geometric normal (facing the viewer), the segment starts one offset further and stops short of the
-// light by the light's offset (DESIGN.md §5). A light's packets over the tile are traced in one
+// light by the light's offset (docs/design.md §6). A light's packets over the tile are traced in one
 // call, back to back. Time inside Embree is counted in time-stamp counter ticks
 // (`shadow_trace_ticks`): a steady_clock read cost 28-58 ns on this project's virtual machines, a
 // counter read 16 ns, and two are made per light and tile.

@@ -84,7 +84,7 @@ size_t cast_lanes(size_t count, const float *reached, const RayPackets &rays, ui
 
 // The rays of one light in the lanes cast_lanes() set (packets without any are left as they are):
 // direction and tfar toward a point or spot light, ending short of it by the light's own
-// offset_ray_origin() (DESIGN.md §5), or along -direction without end for a directional light. The
+// offset_ray_origin() (docs/design.md §6), or along -direction without end for a directional light. The
 // scalar float operations of glm::normalize, offset_ray_origin and glm::dot in the same order (no
 // FMA), so the rays are the same on every target and as a scalar loop would make them.
 void shadow_rays(size_t count, const KernelLight &light, const uint32_t *lanes, const RayPackets &rays);

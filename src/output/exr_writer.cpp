@@ -61,7 +61,7 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
   Imf::Header header(w, h);
   header.compression() = Imf::ZIP_COMPRESSION;
   Imf::addWorldToCamera(header, to_imath(render.camera.world_to_camera));
-  // dsr's NDC is Direct3D clip space divided by w (DESIGN.md §2), not OpenEXR's screen-window NDC.
+  // dsr's NDC is Direct3D clip space divided by w (docs/design.md §2), not OpenEXR's screen-window NDC.
   Imf::addWorldToNDC(header, to_imath(render.camera.world_to_clip()));
   header.insert("dsr:projection", Imf::M44fAttribute(to_imath(render.camera.projection)));
   header.insert("dsr:version", Imf::StringAttribute(dsr_version()));

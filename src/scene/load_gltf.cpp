@@ -424,7 +424,7 @@ private:
   }
 
   // A triangle with a NaN or infinite vertex position cannot be rasterized meaningfully: drop it
-  // and count it (DESIGN.md §8). The primitive's triangle ids then skip nothing: dropped triangles
+  // and count it (docs/design.md §9). The primitive's triangle ids then skip nothing: dropped triangles
   // are replaced by degenerate ones so that id.prim keeps indexing the file's triangle list.
   void drop_nonfinite_triangles(Primitive &prim) {
     auto finite = [&](uint32_t i) {

@@ -1,4 +1,4 @@
-// Rasterization rules of DESIGN.md §3: coverage, the top-left rule, snapping, clipping, culling.
+// Rasterization rules of docs/design.md §3: coverage, the top-left rule, snapping, clipping, culling.
 #include <cmath>
 #include <functional>
 

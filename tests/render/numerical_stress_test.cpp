@@ -3,7 +3,7 @@
 // far from the origin or a micrometre across, extreme near/far, sliver triangles, zero-length and
 // non-finite attributes). Invariants: no NaN or infinity in any output for finite input; every
 // replaced or dropped value is counted; the float path stays within its documented tolerance of
-// the double-precision one (DESIGN.md §5: 1e-4 relative per light, see ShadeKernel tests).
+// the double-precision one (docs/design.md §5: 1e-4 relative per light, see ShadeKernel tests).
 #include <cmath>
 #include <limits>
 
@@ -77,7 +77,7 @@ Rendered render_scene(const Scene &scene, const RenderSettings &settings) {
 }
 
 // No NaN or infinity in the beauty or in any G-buffer plane (Z is +infinity at sky pixels by
-// DESIGN.md §6, and only there).
+// docs/design.md §8, and only there).
 void expect_all_finite(const RenderOutput &out) {
   for (int c = 0; c < 4; ++c)
     for (size_t i = 0; i < out.beauty.rgba[size_t(c)].size(); ++i)
