@@ -58,3 +58,8 @@ add_test(NAME InstalledPackage.FindPackageAndLink
   COMMAND ${CMAKE_COMMAND} -D BUILD_DIR=${PROJECT_BINARY_DIR} -D SOURCE_DIR=${PROJECT_SOURCE_DIR} -D CTEST=${CMAKE_CTEST_COMMAND}
           -D WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
 set_tests_properties(InstalledPackage.FindPackageAndLink PROPERTIES TIMEOUT 600)
+
+# The documentation: docs/cli.md against --help, the docs' code blocks against docs/examples/,
+# their shell blocks run; and the library guide's shading example, compiled as written.
+dsr_test(docs_test docs/docs_test.cpp)
+dsr_test(ggx_port_example ${PROJECT_SOURCE_DIR}/docs/examples/ggx_port_test.cpp)

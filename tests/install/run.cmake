@@ -2,17 +2,19 @@
 # find_package(dsr), links dsr::dsr and registers image tests with dsr_add_image_test.  -D BUILD_DIR=... -D SOURCE_DIR=... -D WORK_DIR=...
 file(REMOVE_RECURSE "${WORK_DIR}")
 file(MAKE_DIRECTORY "${WORK_DIR}/consumer")
-configure_file("${SOURCE_DIR}/tests/install/consumer_CMakeLists.txt" "${WORK_DIR}/consumer/CMakeLists.txt" COPYONLY)
-configure_file("${SOURCE_DIR}/tests/install/consumer_main.cpp" "${WORK_DIR}/consumer/consumer_main.cpp" COPYONLY)
+# The consumer is docs/examples/, so the library guide's examples are the ones built and run here.
+foreach(file CMakeLists.txt render_scene.cpp)
+  configure_file("${SOURCE_DIR}/docs/examples/${file}" "${WORK_DIR}/consumer/${file}" COPYONLY)
+endforeach()
 set(scene "${SOURCE_DIR}/scenes/default/room.gltf")
 set(dsr "${WORK_DIR}/prefix/bin/dsr")
 foreach(step
     "${CMAKE_COMMAND};--install;${BUILD_DIR};--prefix;${WORK_DIR}/prefix"
     "${dsr};render;${scene};--camera;view;--width;64;--height;48;--aov;id;-o;${WORK_DIR}/ref.exr"
     "${dsr};render;${scene};--camera;view;--width;64;--height;48;--aov;id;--shadows;none;-o;${WORK_DIR}/other.exr"
-    "${CMAKE_COMMAND};-S;${WORK_DIR}/consumer;-B;${WORK_DIR}/build;-DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix;-DDSR_TEST_REF=${WORK_DIR}/ref.exr;-DDSR_TEST_OTHER=${WORK_DIR}/other.exr"
+    "${CMAKE_COMMAND};-S;${WORK_DIR}/consumer;-B;${WORK_DIR}/build;-DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix;-DREFERENCE=${WORK_DIR}/ref.exr;-DUNSHADOWED=${WORK_DIR}/other.exr"
     "${CMAKE_COMMAND};--build;${WORK_DIR}/build"
-    "${WORK_DIR}/build/consumer;${scene}"
+    "${WORK_DIR}/build/render_scene;${scene};${WORK_DIR}/library.exr"
     "${CTEST};--test-dir;${WORK_DIR}/build;--output-on-failure")
   execute_process(COMMAND ${step} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
