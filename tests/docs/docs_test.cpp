@@ -195,6 +195,22 @@ INSTANTIATE_TEST_SUITE_P(Docs, DocShellExamples,
                            return name;
                          });
 
+// CONTRIBUTING.md's commit convention, as tools/hooks/commit-msg enforces it.
+TEST(Docs, CommitHookRefusesWhatTheConventionForbids) {
+  const auto hook_accepts = [](const std::string &message) {
+    const fs::path file = test::temp_dir("commit_msg") / "message";
+    std::ofstream(file) << message;
+    int status = -1;
+    run_and_capture((kSource / "tools/hooks/commit-msg").string() + " '" + file.string() + "' 2>&1", &status);
+    return status == 0;
+  };
+  EXPECT_TRUE(hook_accepts("Cull lights per tile row\n\nBody with the numbers.\n"));
+  EXPECT_TRUE(hook_accepts(std::string(72, 'x') + "\n"));
+  EXPECT_FALSE(hook_accepts(std::string(73, 'x') + "\n"));
+  EXPECT_FALSE(hook_accepts("Subject\nno blank line before the body\n"));
+  EXPECT_FALSE(hook_accepts("\n\nBody without a subject\n"));
+}
+
 TEST(Docs, EveryDesignCitationNamesASection) {
   std::set<std::string> sections;
   const std::regex heading(R"(^## ([0-9]+)\. )");
