@@ -8,6 +8,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include "dsr/camera.hpp"
 #include "dsr/geometry_pass.hpp"
@@ -85,11 +87,35 @@ inline RenderSettings settings(int width, int height, int tile = 16) {
   return s;
 }
 
+// The "every SIMD target" tests compare the targets this CPU runs, so on a CPU with one of them
+// (AVX2 without AVX-512) they skip; DSR_REQUIRE_SIMD_TARGETS=2 makes that a failure, for machines
+// that are meant to check both.
+inline int required_simd_targets() {
+  const char *value = std::getenv("DSR_REQUIRE_SIMD_TARGETS");
+  return value ? std::atoi(value) : 0;
+}
+
+#define DSR_NEED_TWO_SIMD_TARGETS(count, name)                                                                         \
+  if ((count) < 2) {                                                                                                   \
+    if (::dsr::test::required_simd_targets() >= 2)                                                                     \
+      FAIL() << "DSR_REQUIRE_SIMD_TARGETS asks for 2 SIMD targets; this CPU runs " << (count) << " (" << (name)        \
+             << ")";                                                                                                   \
+    GTEST_SKIP() << "this CPU supports one SIMD target only (" << (name) << ")";                                       \
+  }
+
+// TBB caps every arena at the machine's hardware threads unless told otherwise: a test that asks
+// for 3 or 8 threads on a 2-core machine holds one of these so that they really run.
+inline tbb::global_control allow_threads(int threads) {
+  return tbb::global_control(tbb::global_control::max_allowed_parallelism, size_t(threads));
+}
+
+// The geometry pass alone, on s.threads worker threads (0: all).
 inline GBuffer rasterize(const Scene &scene, const Camera &camera, const RenderSettings &s, LayerSet layers,
                          GeometryCounters *counters_out = nullptr) {
   GBuffer gb;
   GeometryCounters counters;
-  render_gbuffer(scene, camera, s, layers, gb, counters);
+  tbb::task_arena arena(s.threads > 0 ? s.threads : tbb::task_arena::automatic);
+  arena.execute([&] { render_gbuffer(scene, camera, s, layers, gb, counters); });
   if (counters_out) *counters_out = counters;
   return gb;
 }

@@ -37,14 +37,17 @@ void expect_identical(const GBuffer &a, const GBuffer &b) {
     EXPECT_EQ(a.id[size_t(c)], b.id[size_t(c)]);
 }
 
-TEST(Render, IdenticalPixelsForOneAndTwoThreads) {
+TEST(Render, IdenticalPixelsForOneTwoThreeAndEightThreads) {
   for (const char *name : {"DamagedHelmet", "MetalRoughSpheresNoTextures", "AlphaBlendModeTest"}) {
     SCOPED_TRACE(name);
     const Scene scene = load_gltf(test::scene_file(name));
+    const auto allowed = test::allow_threads(8);
     const RenderOutput one = render_with_threads(scene, 1, 320, 180);
-    const RenderOutput two = render_with_threads(scene, 2, 320, 180);
-    expect_identical(one.gbuffer, two.gbuffer);
-    EXPECT_EQ(one.beauty.rgba, two.beauty.rgba);
+    for (int threads : {2, 3, 8}) {
+      const RenderOutput many = render_with_threads(scene, threads, 320, 180);
+      expect_identical(one.gbuffer, many.gbuffer);
+      EXPECT_EQ(one.beauty.rgba, many.beauty.rgba) << threads << " threads";
+    }
   }
 }
 

@@ -218,21 +218,69 @@ TEST(Compare, TriangleEdgesLeaveOutPixelsAtIdChanges) {
   EXPECT_EQ(r.pixels_compared, uint64_t(96) * 64 - expected);
 }
 
-TEST(Compare, FilesWrittenByOiiotool) {
-  // oiiotool (Debian's openimageio-tools) pulls in Qt, so it is not among the build's packages; the
-  // test runs where it is installed.
-  if (std::system("command -v oiiotool > /dev/null 2>&1") != 0)
-    GTEST_SKIP() << "oiiotool not installed (Debian package openimageio-tools)";
+// Files as an image tool writes them: OpenImageIO's own pattern fill (what `oiiotool --pattern
+// constant` does), saved as float EXR and TIFF.
+TEST(Compare, FilesWrittenByOpenImageIOsPatternFill) {
   const auto dir = test::temp_dir("compare");
-  const std::string a = (dir / "oiio_a.exr").string(), b = (dir / "oiio_b.exr").string();
-  ASSERT_EQ(std::system(("oiiotool --pattern constant:color=0.5,0.25,0.125 32x16 3 -d float -o " + a).c_str()), 0);
-  ASSERT_EQ(std::system(("oiiotool --pattern constant:color=0.5,0.375,0.125 32x16 3 -d float -o " + b).c_str()), 0);
+  const auto fill = [&](const std::string &name, std::initializer_list<float> colour, OIIO::TypeDesc type) {
+    OIIO::ImageBuf buf(OIIO::ImageSpec(32, 16, 3, type));
+    const std::vector<float> values(colour);
+    EXPECT_TRUE(OIIO::ImageBufAlgo::fill(buf, values));
+    const std::string file = (dir / name).string();
+    EXPECT_TRUE(buf.write(file)) << buf.geterror();
+    return std::filesystem::path(file);
+  };
+  const auto a = fill("oiio_a.exr", {0.5f, 0.25f, 0.125f}, OIIO::TypeDesc::FLOAT);
+  const auto b = fill("oiio_b.exr", {0.5f, 0.375f, 0.125f}, OIIO::TypeDesc::FLOAT);
   const CompareReport r = compare_images(b, a, {});
   EXPECT_EQ(channel(r, "R").max_abs, 0.0);
   EXPECT_EQ(channel(r, "G").max_abs, 0.125);
   EXPECT_EQ(channel(r, "G").rmse, 0.125);
   EXPECT_EQ(channel(r, "G").max_rel, 0.5);
   EXPECT_EQ(r.pixels_compared, 32u * 16u);
+  // A float TIFF reads the same; a 16-bit one holds display codes and is refused as linear.
+  const CompareReport rt = compare_images(fill("oiio_b.tif", {0.5f, 0.375f, 0.125f}, OIIO::TypeDesc::FLOAT), a, {});
+  EXPECT_EQ(channel(rt, "G").max_abs, 0.125);
+  EXPECT_THROW(compare_images(fill("oiio_c.tif", {0.5f, 0.375f, 0.125f}, OIIO::TypeDesc::UINT16), a, {}), Error);
+}
+
+// The relative error is |t - r| / max(|r|, rel_floor): near-zero references are judged by the
+// floor, and the floor is the option's, not a constant.
+TEST(Compare, RelativeErrorUsesTheGivenFloor) {
+  std::vector<float> ref(size_t(W) * H, 1e-5f), test = ref;
+  test[7] = 2e-5f; // |t - r| = 1e-5
+  const auto rf = write_exr("floor_ref", {"Y"}, ref), tf = write_exr("floor_test", {"Y"}, test);
+  CompareOptions o;
+  o.max_rel = 0.1;
+  const CompareReport by_default = compare_images(tf, rf, o); // floor 1e-3: 1e-5 / 1e-3 = 0.01
+  EXPECT_TRUE(by_default.passed());
+  EXPECT_NEAR(channel(by_default, "Y").max_rel, 0.01, 1e-4);
+  o.rel_floor = 1e-6; // the reference itself: 1e-5 / 1e-5 = 1
+  const CompareReport fine = compare_images(tf, rf, o);
+  EXPECT_FALSE(fine.passed());
+  EXPECT_NEAR(channel(fine, "Y").max_rel, 1.0, 1e-3);
+  o.rel_floor = 1.0; // 1e-5 / 1
+  EXPECT_NEAR(channel(compare_images(tf, rf, o), "Y").max_rel, 1e-5, 1e-8);
+}
+
+// A pixel is over a tolerance when any of its channels is, whichever channel that is; the RMSE
+// check takes the worst channel.
+TEST(Compare, APixelIsOverWhenAnyChannelIsOver) {
+  const std::vector<float> ref = ramp(3);
+  for (int over_channel = 0; over_channel < 3; ++over_channel) {
+    std::vector<float> test = ref;
+    test[size_t(5 * 3 + over_channel)] += 0.5f;
+    const auto rf = write_exr("any_ref", {"R", "G", "B"}, ref);
+    const auto tf = write_exr("any_test_" + std::to_string(over_channel), {"R", "G", "B"}, test);
+    CompareOptions o;
+    o.max_abs = 0.1;
+    const CompareReport r = compare_images(tf, rf, o);
+    EXPECT_FALSE(r.passed()) << "channel " << over_channel;
+    EXPECT_EQ(r.pixels_over, 1u) << "channel " << over_channel;
+    CompareOptions by_rmse;
+    by_rmse.rmse = 0.5 / std::sqrt(double(W) * H) * 0.9; // the over channel's RMSE is 0.5 / sqrt(n)
+    EXPECT_FALSE(compare_images(tf, rf, by_rmse).passed()) << "channel " << over_channel;
+  }
 }
 
 TEST(Compare, CliExitsOneWhenAToleranceIsExceeded) {

@@ -152,6 +152,31 @@ TEST(Lighting, TiledCullingEqualsBruteForceInTheAtrium) {
             500);
 }
 
+// A wall whose nearest point is 0.995 of a light's range from it: the range window leaves it lit
+// (1 - 0.995^4 = 0.0199), so tiled culling must keep the light for the wall's tiles. A sphere a
+// percent short would drop every one of them.
+TEST(Lighting, AWallJustInsideALightsRangeStaysLitUnderTiledCulling) {
+  Scene scene = test::make_scene({{-1, -1, 0}, {1, -1, 0}, {-1, 1, 0}, {1, 1, 0}}, {0, 1, 2, 1, 3, 2});
+  scene.primitives[0].normals.assign(4, glm::vec3(0, 0, 1));
+  Light light;
+  light.position = glm::vec3(0.0f, 0.0f, 2.0f);
+  light.range = 2.0f / 0.995f;
+  light.intensity = 100.0f;
+  RenderSettings s = test::settings(64, 64);
+  s.camera.eye = glm::vec3(0, 0, 3);
+  s.camera.target = glm::vec3(0, 0, 0);
+  s.lights_file = std::vector<Light>{light};
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.shadows = false;
+  RenderStats stats;
+  const RenderOutput tiled = render(scene, s, stats);
+  s.lighting.tiled_culling = false;
+  const RenderOutput none = render(scene, s, stats);
+  const auto lit = std::count_if(none.beauty.rgba[0].begin(), none.beauty.rgba[0].end(), [](float v) { return v > 0; });
+  EXPECT_GT(lit, 4);
+  EXPECT_EQ(tiled.beauty.rgba[0], none.beauty.rgba[0]);
+}
+
 TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 64, false); // no ranges: threshold cut-off
@@ -183,7 +208,10 @@ TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
     for (const Light &l : lights) {
       const glm::dvec3 to = glm::dvec3(l.position) - p;
       const double d = glm::length(to);
-      if (d <= light_cull_radius(l, s.lighting.light_threshold)) continue; // not dropped
+      // Dropped beyond where its illuminance falls to the threshold: computed here, not by dsr.
+      const double reach =
+          std::sqrt(l.intensity * std::max({l.color.r, l.color.g, l.color.b}) / double(s.lighting.light_threshold));
+      if (d <= reach) continue; // not dropped
       const glm::dvec3 ld = to / d;
       if (glm::dot(n, ld) <= 0) continue;
       bound += double(reference_brdf(n, v, ld, base, metallic, roughness)) * glm::dot(n, ld) * l.intensity *
@@ -198,6 +226,8 @@ TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
     if (bound > 0) max_ratio = std::max(max_ratio, error / bound);
   }
   EXPECT_GT(max_error, 0.0); // the threshold did drop something
+  EXPECT_GT(max_ratio, 0.0);
+  EXPECT_LE(max_ratio, 1.001);
   RecordProperty("max_error", std::to_string(max_error));
 }
 
@@ -273,7 +303,15 @@ TEST(Lighting, DefaultLightAndLightsFiles) {
   EXPECT_TRUE(with_default.lights.default_added);
   ASSERT_EQ(with_default.lights.lights.size(), 1u);
   const size_t centre = 16 * 32 + 16;
-  EXPECT_GT(with_default.beauty.rgba[1][centre], 0.0f); // lit: green comes from the light only
+  // The documented default: pi lux along normalize(forward - 0.8 up - 0.4 right) of the camera
+  // (here forward -z, up +y, right +x), shading the white triangle facing +z. Its green comes from
+  // the light only: f(l, v) NoL pi, with the specification's BRDF in long double.
+  const glm::dvec3 l = -glm::normalize(glm::dvec3(0, 0, -1) - 0.8 * glm::dvec3(0, 1, 0) - 0.4 * glm::dvec3(1, 0, 0));
+  const glm::dvec3 p(with_default.gbuffer.plane(Layer::P, 0)[centre], with_default.gbuffer.plane(Layer::P, 1)[centre],
+                     with_default.gbuffer.plane(Layer::P, 2)[centre]);
+  const glm::dvec3 n(0, 0, 1), v = glm::normalize(-p);
+  const LD expected = reference_brdf(n, v, l, 1.0L, 1.0L, 1.0L) * glm::dot(n, l) * kPiL;
+  EXPECT_NEAR(with_default.beauty.rgba[1][centre], double(expected), 1e-5 * double(expected));
   // An empty lights file that replaces: emission only.
   s.lights_file = std::vector<Light>{};
   s.lights_mode = LightsMode::Replace;
@@ -320,12 +358,16 @@ TEST(Lighting, CullingWorksForReversedAndInfiniteProjections) {
     }
 }
 
-TEST(Lighting, IdenticalForOneAndTwoThreads) {
+TEST(Lighting, IdenticalForOneThreeAndEightThreads) {
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 32, true);
-  const RenderOutput a = render_with(scene, lights, true, 1), b = render_with(scene, lights, true, 2);
-  for (int c = 0; c < 4; ++c)
-    EXPECT_EQ(a.beauty.rgba[size_t(c)], b.beauty.rgba[size_t(c)]);
+  const auto allowed = test::allow_threads(8);
+  const RenderOutput a = render_with(scene, lights, true, 1);
+  for (int threads : {3, 8}) {
+    const RenderOutput b = render_with(scene, lights, true, threads);
+    for (int c = 0; c < 4; ++c)
+      EXPECT_EQ(a.beauty.rgba[size_t(c)], b.beauty.rgba[size_t(c)]) << threads << " threads";
+  }
 }
 
 // The camera and the G-buffer of the layers lighting reads, as render() makes them.
@@ -432,7 +474,7 @@ TEST(LightCulling, SameListsInLightOrderOnEverySimdTarget) {
   }
   EXPECT_EQ(with_sun, size_t(std::count(grid.visible.begin(), grid.visible.end(), 1)));
   EXPECT_GT(grid.lights.size(), 2 * with_sun); // the point and spot lights are culled, not listed everywhere
-  if (targets.size() < 2) GTEST_SKIP() << "this CPU supports one SIMD target only (" << shading_simd_target() << ")";
+  DSR_NEED_TWO_SIMD_TARGETS(targets.size(), shading_simd_target());
 }
 
 } // namespace

@@ -19,6 +19,7 @@
 
 #include "dsr/lighting_pass.hpp"
 #include "lighting/shade_kernel.hpp"
+#include "test_util.hpp"
 
 namespace dsr {
 namespace {
@@ -184,7 +185,7 @@ TEST(ShadeKernelNumerics, EverySimdTargetGivesTheSameBytes) {
   std::vector<int64_t> targets;
   for (int64_t target : hwy::SupportedAndGeneratedTargets())
     if (target <= HWY_AVX2) targets.push_back(target);
-  if (targets.size() < 2) GTEST_SKIP() << "this CPU supports one SIMD target only (" << shading_simd_target() << ")";
+  DSR_NEED_TWO_SIMD_TARGETS(targets.size(), shading_simd_target());
   std::vector<ShadedImage> images;
   std::vector<std::string> names;
   for (int64_t target : targets) {

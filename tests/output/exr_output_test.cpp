@@ -3,6 +3,7 @@
 #include <limits>
 #include <map>
 
+#include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfInputFile.h>
@@ -105,6 +106,16 @@ TEST(ExrOutput, HalfBeautyAndOnlyRequestedLayers) {
   const std::map<std::string, Imf::PixelType> expected = {
       {"R", Imf::HALF}, {"G", Imf::HALF}, {"B", Imf::HALF}, {"A", Imf::HALF}};
   EXPECT_EQ(channels_of(in), expected);
+  // The values are the float beauty's, rounded to half: the unlit base colour where covered.
+  const size_t centre = size_t(H / 2 * W + W / 2);
+  const float expected_rgba[4] = {0.25f, 0.5f, 0.75f, 1.0f};
+  const char *names[4] = {"R", "G", "B", "A"};
+  for (int c = 0; c < 4; ++c) {
+    Imf::InputFile again(file.c_str());
+    const auto values = read_channel<Imath::half>(again, names[c], Imf::HALF);
+    EXPECT_EQ(float(values[centre]), float(Imath::half(expected_rgba[c]))) << names[c];
+    EXPECT_EQ(float(values[0]), 0.0f) << names[c];
+  }
 }
 
 TEST(ExrOutput, ShadingLayersAddUpToTheBeauty) {

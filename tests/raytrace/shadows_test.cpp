@@ -1,5 +1,6 @@
 // Ray-traced shadows: an analytic shadow, no acne far from the origin or at millimetre scale,
 // lights on a surface and inside a closed mesh, an alpha-MASK cut-out, thread-count determinism.
+#include <bit>
 #include <cmath>
 #include <optional>
 
@@ -8,6 +9,7 @@
 
 #include "dsr/ray_scene.hpp"
 #include "dsr/render.hpp"
+#include "dsr/shading.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -34,7 +36,7 @@ struct SceneBuilder {
   }
 
   // A square in the plane y = height, facing +y, split into n x n cells.
-  Material &grid(glm::vec3 centre, float size, int n) {
+  Material &grid(glm::vec3 centre, float size, int n, glm::mat4 world = glm::mat4(1.0f)) {
     std::vector<glm::vec3> v;
     std::vector<uint32_t> idx;
     for (int j = 0; j <= n; ++j)
@@ -45,7 +47,7 @@ struct SceneBuilder {
         const uint32_t a = uint32_t(j * (n + 1) + i), b = a + 1, c = a + uint32_t(n + 1), d = c + 1;
         idx.insert(idx.end(), {a, c, b, b, c, d}); // counter-clockwise seen from +y
       }
-    return add(std::move(v), std::move(idx));
+    return add(std::move(v), std::move(idx), world);
   }
 
   Material &sphere(glm::vec3 centre, float radius, int slices, int stacks) {
@@ -181,6 +183,38 @@ TEST(Shadows, NoAcneOnAPlane100KilometresFromTheOrigin) {
   // Explicit near and far: 100 km out, float view depths are only good to about 1 cm, which an
   // auto-framed near plane of a few millimetres (far * 1e-5) cannot afford.
   expect_no_acne(b.scene, lights, centre + glm::vec3(0, 60, 80), centre, glm::vec2(1.0f, 1000.0f));
+}
+
+// A plane far from the origin along its own normal, tilted so that every coordinate of its points
+// is large: here the offset is the 256-ulp step in every coordinate, not the near-origin one.
+TEST(Shadows, NoAcneOnATiltedPlaneFarAlongItsNormal) {
+  const glm::vec3 normal = glm::normalize(glm::vec3(1, 2, 1));
+  const glm::vec3 centre = 2e4f * normal;
+  const glm::vec3 tangent = glm::normalize(glm::cross(normal, glm::vec3(0, 0, 1)));
+  const glm::mat4 world(glm::vec4(tangent, 0), glm::vec4(normal, 0), glm::vec4(glm::cross(tangent, normal), 0),
+                        glm::vec4(centre, 1));
+  SceneBuilder b;
+  b.grid({0, 0, 0}, 200.0f, 64, world);
+  const float elevation = 5.0f * 3.14159265f / 180.0f;
+  const std::vector<Light> lights = {directional_light(-(std::sin(elevation) * normal + std::cos(elevation) * tangent)),
+                                     point_light(centre + 1.0f * normal + 3.0f * tangent, 50.0f)};
+  expect_no_acne(b.scene, lights, centre + 60.0f * normal + 80.0f * glm::cross(tangent, normal), centre,
+                 glm::vec2(1.0f, 1000.0f));
+}
+
+// offset_ray_origin against Wachter and Binder's rule written out in bits: int(256 n) ulps away
+// from the surface in integer space, or n / 65536 for a coordinate below 1/32.
+TEST(Shadows, RayOriginOffsetIsWachterAndBinders) {
+  const auto bits = [](float f) { return std::bit_cast<int32_t>(f); };
+  const glm::vec3 far = offset_ray_origin({1.0f, 2.0f, -3.0f}, {0.0f, 0.6f, 0.8f});
+  EXPECT_EQ(far.x, 1.0f);                    // n.x = 0: unchanged
+  EXPECT_EQ(bits(far.y), bits(2.0f) + 153);  // int(256 * 0.6) ulps up
+  EXPECT_EQ(bits(far.z), bits(-3.0f) - 204); // int(256 * 0.8) ulps towards +z
+  EXPECT_GT(far.z, -3.0f);
+  const glm::vec3 near = offset_ray_origin({0.01f, -0.02f, 0.03125f}, {1.0f, 0.0f, -1.0f});
+  EXPECT_EQ(near.x, 0.01f + 1.0f / 65536.0f); // below 1/32: a fixed step
+  EXPECT_EQ(near.y, -0.02f);
+  EXPECT_EQ(bits(near.z), bits(0.03125f) - 256); // 1/32 itself takes the ulp step
 }
 
 TEST(Shadows, NoAcneAtMillimetreScale) {
@@ -330,7 +364,7 @@ TEST(Shadows, IdenticalForEverySimdTarget) {
   std::vector<int64_t> targets;
   for (int64_t target : hwy::SupportedAndGeneratedTargets())
     if (target <= HWY_AVX2) targets.push_back(target);
-  if (targets.size() < 2) GTEST_SKIP() << "this CPU supports one SIMD target only (" << shading_simd_target() << ")";
+  DSR_NEED_TWO_SIMD_TARGETS(targets.size(), shading_simd_target());
   SceneBuilder b;
   b.grid({0, 0, 0}, 8.0f, 8);
   b.sphere({0, 1.5f, 0}, 0.5f, 48, 24);

@@ -237,21 +237,33 @@ TEST(Stress, TenThousandLightsCullWithinTheThresholdBoundAndMatchDouble) {
   RenderSettings r = view(48, 48, glm::vec3(0.0f, 0.0f, 5.0f), glm::vec3(0.0f), lights);
   r.lighting.shadows = false;
   r.lighting.light_threshold = 1e-3f;
+  r.aovs = {Layer::P};
   const Rendered tiled = render_scene(s, r);
   r.lighting.tiled_culling = false;
   const Rendered all = render_scene(s, r);
   expect_all_finite(tiled.out);
   EXPECT_EQ(tiled.stats.counters.at("lights_total"), 10000u);
   // Each culled light drops at most f * threshold = (albedo / pi + specular) * threshold; the
-  // specular half of a roughness-0.5 dielectric is below 1 / pi here, so 2 / pi bounds f.
-  const float bound = 10000.0f * (2.0f / 3.14159265f) * r.lighting.light_threshold;
+  // specular half of a roughness-0.5 dielectric is below 1 / pi here, so 2 / pi bounds f. A light
+  // is culled at a pixel beyond its reach sqrt(intensity / threshold), computed here: the bound
+  // is per pixel, over the lights actually beyond reach of it.
+  const double reach = std::sqrt(0.01 / double(r.lighting.light_threshold));
   float largest = 0.0f;
+  size_t with_dropped = 0;
   for (size_t i = 0; i < all.out.beauty.rgba[0].size(); ++i) {
+    if (!tiled.out.gbuffer.covered(i)) continue;
+    const glm::dvec3 p(tiled.out.gbuffer.plane(Layer::P, 0)[i], tiled.out.gbuffer.plane(Layer::P, 1)[i],
+                       tiled.out.gbuffer.plane(Layer::P, 2)[i]);
+    const auto beyond = std::count_if(lights.begin(), lights.end(),
+                                      [&](const Light &l) { return glm::distance(glm::dvec3(l.position), p) > reach; });
+    const double bound = double(beyond) * (2.0 / 3.14159265) * r.lighting.light_threshold;
     const float dropped = all.out.beauty.rgba[0][i] - tiled.out.beauty.rgba[0][i];
     EXPECT_GE(dropped, -1e-5f * all.out.beauty.rgba[0][i]) << i;
-    EXPECT_LE(dropped, bound) << i;
+    EXPECT_LE(dropped, bound * 1.0001 + 1e-7) << i;
     largest = std::max(largest, dropped);
+    with_dropped += dropped > 0.0f;
   }
+  EXPECT_GT(with_dropped, 100u);
   EXPECT_GT(largest, 0.0f) << "the cut-off culled nothing: the test does not test it";
   r.lighting.tiled_culling = true;
   expect_matches_double(s, r);

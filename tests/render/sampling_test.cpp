@@ -1,6 +1,7 @@
 // Multi-sample rendering: the sample patterns, the pixel filters, and convergence of an
 // edge-heavy image towards a many-sample reference.
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <set>
 
@@ -40,6 +41,60 @@ TEST(Sampling, Direct3DPatternsAndStratifiedGrids) {
   EXPECT_EQ(sample_pattern(1)[0].x, 128);
   EXPECT_THROW(sample_pattern(3), Error);
   EXPECT_THROW(sample_pattern(32), Error);
+}
+
+// Every entry of Direct3D 11's standard multisample patterns (D3D11_STANDARD_MULTISAMPLE_PATTERN,
+// in 1/16 pixel from the pixel centre, y down), copied from the specification's tables.
+TEST(Sampling, EveryEntryOfTheDirect3D11StandardPatterns) {
+  const std::map<int, std::vector<std::pair<int, int>>> d3d11 = {
+      {2, {{4, 4}, {-4, -4}}},
+      {4, {{-2, -6}, {6, -2}, {-6, 2}, {2, 6}}},
+      {8, {{1, -3}, {-1, 3}, {5, 1}, {-3, -5}, {-5, 5}, {-7, -1}, {3, 7}, {7, -7}}},
+      {16,
+       {{1, 1},
+        {-1, -3},
+        {-3, 2},
+        {4, -1},
+        {-5, -2},
+        {2, 5},
+        {5, 3},
+        {3, -5},
+        {-2, 6},
+        {0, -7},
+        {-4, -6},
+        {-6, 4},
+        {-8, 0},
+        {7, -4},
+        {6, 7},
+        {-7, -8}}}};
+  for (const auto &[spp, table] : d3d11) {
+    const std::vector<SamplePosition> p = sample_pattern(spp);
+    ASSERT_EQ(p.size(), table.size());
+    for (size_t i = 0; i < table.size(); ++i) {
+      EXPECT_EQ(p[i].x, 128 + 16 * table[i].first) << spp << "x, sample " << i;
+      EXPECT_EQ(p[i].y, 128 + 16 * table[i].second) << spp << "x, sample " << i;
+    }
+  }
+}
+
+// The filters' values against their closed forms: pbrt-v4's Gaussian (sigma 0.5 px, radius 1.5,
+// minus its value at the radius) and the 4-term Blackman-Harris window of radius 2.
+TEST(Sampling, FilterValuesMatchTheirClosedForms) {
+  const auto gaussian = [](double d) { return std::exp(-d * d / (2 * 0.25)) / std::sqrt(2 * std::numbers::pi * 0.25); };
+  const auto blackman_harris = [](double d) {
+    const double t = 2 * std::numbers::pi * (d + 2.0) / 4.0;
+    return 0.35875 - 0.48829 * std::cos(t) + 0.14128 * std::cos(2 * t) - 0.01168 * std::cos(3 * t);
+  };
+  for (double d = 0.0; d < 1.5; d += 0.125)
+    EXPECT_NEAR(filter_weight(PixelFilter::Gaussian, float(d)), gaussian(d) - gaussian(1.5), 2e-6) << d;
+  for (double d = 0.0; d < 2.0; d += 0.125)
+    EXPECT_NEAR(filter_weight(PixelFilter::BlackmanHarris, float(d)), blackman_harris(d), 2e-6) << d;
+  // The ratio of the Gaussian's weights a pixel apart fixes sigma whatever the normalization.
+  EXPECT_NEAR(filter_weight(PixelFilter::Gaussian, 1.0f) / filter_weight(PixelFilter::Gaussian, 0.0f),
+              (gaussian(1.0) - gaussian(1.5)) / (gaussian(0.0) - gaussian(1.5)), 1e-5);
+  EXPECT_EQ(filter_radius(PixelFilter::Box), 0.5f);
+  EXPECT_EQ(filter_radius(PixelFilter::Gaussian), 1.5f);
+  EXPECT_EQ(filter_radius(PixelFilter::BlackmanHarris), 2.0f);
 }
 
 TEST(Sampling, FiltersAreSymmetricAndVanishAtTheirRadius) {
@@ -147,6 +202,7 @@ TEST(Sampling, FilteredCoverageOfAFullyCoveredRegionIsExact) {
 
 TEST(Sampling, MultiSampleRendersAreTheSameForAnyThreadCount) {
   const Scene scene = star(24);
+  const auto allowed = test::allow_threads(3);
   RenderSettings one = star_settings(16, PixelFilter::Gaussian), three = one;
   one.threads = 1;
   three.threads = 3;

@@ -23,13 +23,14 @@ const std::array<glm::vec3, 3> kEmission = {glm::vec3(0.3f, 0.7f, 0.9f), glm::ve
                                             glm::vec3(0.25f, 0.6f, 0.05f)};
 
 // Three large quads facing the camera at z = 0, -1, -2 (quad 0 nearest), each an unlit-by-lights
-// emitter with alpha 0.5 in BLEND mode, placed in the file in the order `order` gives.
-Scene stacked_quads(const std::array<int, 3> &order) {
+// emitter with alpha 0.5 in BLEND mode, placed in the file in the order `order` gives; with
+// `coplanar`, all three at z = 0.
+Scene stacked_quads(const std::array<int, 3> &order, bool coplanar = false) {
   Scene s;
   for (int slot = 0; slot < 3; ++slot) {
     const int q = order[size_t(slot)];
     Primitive p;
-    const float z = -float(q);
+    const float z = coplanar ? 0.0f : -float(q);
     p.positions = {{-50, -50, z}, {50, -50, z}, {50, 50, z}, {-50, 50, z}};
     p.indices = {0, 1, 2, 0, 2, 3};
     p.normals.assign(4, glm::vec3(0, 0, 1));
@@ -77,6 +78,24 @@ void expect_everywhere(const RenderOutput &out, glm::dvec4 expected, uint32_t la
     for (int c = 0; c < 4; ++c)
       ASSERT_NEAR(out.beauty.rgba[size_t(c)][i], expected[c], 1e-6 * std::max(1.0, expected[c])) << "pixel " << i;
     ASSERT_EQ(out.transparent_layers[i], layers) << "pixel " << i;
+  }
+}
+
+// Two coplanar BLEND quads (equal depth at every sample): the documented tie rule composites them
+// in submission order, the later one over the earlier, whichever of the two comes first in the file.
+TEST(Transparency, CoplanarFragmentsCompositeInSubmissionOrder) {
+  for (const std::array<int, 3> order : {std::array<int, 3>{0, 1, 2}, std::array<int, 3>{1, 0, 2}}) {
+    const Scene scene = stacked_quads(order, true);
+    RenderStats stats;
+    const RenderOutput out = render(scene, emission_only(), stats);
+    // Back to front in submission order: slot 0 first, slot 2 last (on top).
+    glm::dvec3 c(0.0);
+    double a = 0.0;
+    for (int slot = 0; slot < 3; ++slot) {
+      c = glm::dvec3(kEmission[size_t(order[size_t(slot)])]) * double(kAlpha) + c * (1.0 - kAlpha);
+      a = kAlpha + a * (1.0 - kAlpha);
+    }
+    expect_everywhere(out, {c, a}, 3);
   }
 }
 
@@ -168,6 +187,7 @@ TEST(Transparency, SameBytesForAnyThreadCount) {
   const Scene scene = load_gltf(test::scene_file("AlphaBlendModeTest"), {});
   RenderSettings settings = test::settings(160, 90);
   settings.transparency.layers_layer = true;
+  const auto allowed = test::allow_threads(3);
   RenderStats stats;
   settings.threads = 1;
   const RenderOutput one = render(scene, settings, stats);
