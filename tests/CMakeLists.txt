@@ -50,6 +50,10 @@ target_link_libraries(verdict_test PRIVATE PkgConfig::OpenImageIO)
 dsr_test(sampling_test render/sampling_test.cpp)
 dsr_test(numerical_stress_test render/numerical_stress_test.cpp)
 dsr_test(fast_settings_test render/fast_settings_test.cpp)
+# Images pinned by SHA-256 (OpenSSL's libcrypto), blessed by tools/bless-hashes.
+find_package(OpenSSL REQUIRED)
+dsr_test(pinned_images_test render/pinned_images_test.cpp)
+target_link_libraries(pinned_images_test PRIVATE OpenSSL::Crypto)
 dsr_test(transparency_test transparency/transparency_test.cpp)
 target_link_libraries(transparency_test PRIVATE PkgConfig::OpenImageIO)
 

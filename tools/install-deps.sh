@@ -6,7 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libglm-dev libtbb-dev libopenexr-dev libopenimageio-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libhwy-dev libembree-dev fonts-dejavu-core
-  libgtest-dev libbenchmark-dev parallel chromium
+  libgtest-dev libbenchmark-dev libssl-dev parallel chromium
 )
 missing=()
 for p in "${packages[@]}"; do
