@@ -88,8 +88,6 @@ nlohmann::json scene_json(const std::filesystem::path &scene) {
   return nlohmann::json::parse(text, nullptr, false);
 }
 
-// The glTF file and the files it names (buffers, images, percent-decoded as the loader reads
-// them; data URIs are inside the file already), a .glb's external files included.
 // The files a scene names that the loader would read: its buffers and images (percent-decoded;
 // data URIs are inside it already), regular files inside the root, a .glb's included.
 std::vector<std::filesystem::path> scene_uri_files(const std::filesystem::path &scene, const LoadOptions &load) {
