@@ -113,6 +113,8 @@ TEST(RasterRules, VerticesSnapToOneTwoHundredFiftySixthPixel) {
     EXPECT_EQ(moved[size_t(y * W)], 0u);
     EXPECT_EQ(moved[size_t(y * W + 1)], 1u);
   }
+  // Three quarters of a step round to the nearest step, up: the same as one whole step.
+  EXPECT_EQ(coverage_of(square(3.0f / 1024.0f)), moved);
 }
 
 TEST(RasterRules, ZeroAreaAndSliverTriangles) {

@@ -14,6 +14,7 @@
 #include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/render.hpp"
+#include "dsr/texture.hpp"
 #include "scene_gen/scene_gen.hpp"
 #include "test_util.hpp"
 
@@ -290,6 +291,16 @@ TEST(Lighting, AmbientIsRadianceTimesOcclusionTimesDiffuseAlbedo) {
   EXPECT_FLOAT_EQ(out.beauty.rgba[1][centre], 4.0f * 0.25f * 0.5f);
   EXPECT_FLOAT_EQ(out.beauty.rgba[2][centre], 1.0f * 1.0f * 0.5f);
   EXPECT_EQ(out.beauty.rgba[0][0], 0.0f); // sky
+  // An occlusion texture of R = 0.2 at strength 0.5: occlusion = 1 + 0.5 (0.2 - 1) = 0.6 (glTF);
+  // a strength without a texture changes nothing.
+  scene.materials[0].occlusion_strength = 0.5f;
+  const RenderOutput no_texture = render(scene, s, stats);
+  EXPECT_FLOAT_EQ(no_texture.beauty.rgba[0][centre], 2.0f * 0.5f * 0.5f);
+  scene.mip_chains.push_back(build_mip_chain(1, 1, {glm::vec4(0.2f, 0.0f, 0.0f, 1.0f)}, false));
+  scene.materials[0].occlusion.mip_chain = 0;
+  scene.primitives[0].texcoords[0].assign(3, glm::vec2(0.5f));
+  const RenderOutput textured = render(scene, s, stats);
+  EXPECT_FLOAT_EQ(textured.beauty.rgba[0][centre], 2.0f * 0.5f * 0.5f * 0.6f);
 }
 
 TEST(Lighting, DefaultLightAndLightsFiles) {

@@ -316,6 +316,48 @@ TEST(Shadows, IdenticalForOneAndTwoThreadsAndWithoutPackets) {
 // directions and segments from the same origins: that relies on Embree writing tfar alone, so that
 // a traced packet keeps the time, mask, id and flags it was made with and answers a second
 // query as a new packet does.
+// Through BLEND surfaces a shadow ray's light is scaled by the product of (1 - alpha), multiplied
+// in increasing order of alpha whatever order Embree meets them in: for alphas 0.1, 0.3, 0.7 the
+// float products of the two orders differ in the last bit. Each lane's quads come in a different
+// order along its ray.
+TEST(Shadows, TransmittanceIsTheProductInIncreasingOrderOfAlpha) {
+  SceneBuilder b;
+  const float alphas[3] = {0.7f, 0.1f, 0.3f}; // the quads at x = 1, 2, 3
+  for (int k = 0; k < 3; ++k) {
+    const float x = float(k + 1);
+    Material &m = b.add({{x, -1, -1}, {x, 1, -1}, {x, 1, 1}, {x, -1, 1}}, {0, 1, 2, 0, 2, 3});
+    m.alpha_mode = AlphaMode::Blend;
+    m.double_sided = true;
+    m.base_color_factor.a = alphas[k];
+  }
+  RaySceneStats stats;
+  const RayScene rays(b.scene, stats, true);
+  RayScene::OcclusionPacket p;
+  for (int i = 0; i < 16; ++i) {
+    const bool backwards = i % 2 == 1; // from x = 4 towards -x: the quads in the other order
+    p.origin[0][i] = backwards ? 4.0f : 0.0f;
+    p.origin[1][i] = -0.5f + float(i) / 16.0f;
+    p.origin[2][i] = 0.3f; // off the quads' diagonals y = z (see below)
+    p.direction[0][i] = backwards ? -1.0f : 1.0f;
+    p.direction[1][i] = p.direction[2][i] = 0.0f;
+    p.tnear[i] = 0.0f;
+    p.tfar[i] = 4.0f;
+    p.valid[i] = -1;
+  }
+  RayScene::OcclusionPacket *packets[] = {&p};
+  rays.occluded(packets);
+  const float increasing = ((1.0f * (1.0f - 0.1f)) * (1.0f - 0.3f)) * (1.0f - 0.7f);
+  const float decreasing = ((1.0f * (1.0f - 0.7f)) * (1.0f - 0.3f)) * (1.0f - 0.1f);
+  ASSERT_NE(increasing, decreasing);
+  for (int i = 0; i < 16; ++i) {
+    EXPECT_EQ(p.occluded[i], 0) << "lane " << i;
+    EXPECT_EQ(p.transmittance[i], increasing) << "lane " << i;
+  }
+  // A known bug, not fixed yet: a ray exactly through the edge two triangles of one quad share
+  // meets both and is attenuated twice (0.189^2 instead of 0.189 on the diagonal y = z), where a
+  // rasterizer's fill rule would count the surface once.
+}
+
 TEST(Shadows, APacketTracedAgainAnswersAsANewOne) {
   SceneBuilder b;
   b.box({-1, -1, -1}, {1, 1, 1});

@@ -7,6 +7,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include "dsr/error.hpp"
+#include "dsr/limits.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/render.hpp"
 #include "scene/gltf_fixture.hpp"
@@ -42,6 +43,26 @@ void expect_cli_error(const std::filesystem::path &file) {
   std::getline(in, line);
   EXPECT_NE(line.find(file.filename().string()), std::string::npos) << line;
   EXPECT_FALSE(std::getline(in, extra)) << "more than one line: " << extra;
+}
+
+// The budget's arithmetic at its edge: exactly the limit fits, one byte more does not, and what
+// was charged before counts.
+TEST(BadInput, MemoryBudgetRefusesTheFirstBytePastItsLimit) {
+  MemoryBudget budget(1000, "--max-memory test");
+  EXPECT_NO_THROW(budget.charge(600, "a", "first"));
+  EXPECT_NO_THROW(budget.charge(400, "a", "second")); // exactly the limit
+  EXPECT_THROW(budget.charge(1, "a", "third"), Error);
+  MemoryBudget fresh(1000, "--max-memory test");
+  EXPECT_THROW(fresh.charge(1001, "a", "too much"), Error);
+  try {
+    MemoryBudget named(1 << 20, "--max-memory 1 MiB");
+    named.charge(600 << 10, "scene.gltf: buffers[0]", "a buffer");
+    named.charge(600 << 10, "scene.gltf: buffers[1]", "a buffer");
+    ADD_FAILURE() << "1.2 MiB passed a 1 MiB budget";
+  } catch (const Error &e) {
+    EXPECT_STREQ(e.what(), "scene.gltf: buffers[1]: a buffer needs 614400 bytes, which with the 614400 bytes "
+                           "already allocated passes the limit of 1 MiB (--max-memory 1 MiB)");
+  }
 }
 
 TEST(BadInput, TheFixtureItselfLoads) {

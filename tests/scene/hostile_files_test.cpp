@@ -10,6 +10,7 @@
 
 #include "dsr/error.hpp"
 #include "dsr/load_gltf.hpp"
+#include "limits/json_depth.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -64,6 +65,14 @@ TEST(HostileFiles, ANodeChainOfAHundredThousandLevelsLoads) {
                 &err),
             0)
       << err;
+}
+
+// The depth limit at its edge: 256 levels parse, 257 do not; brackets in strings do not count.
+TEST(HostileFiles, JsonDepthLimitIsTwoHundredFiftySixLevels) {
+  const auto nested = [](int levels) { return std::string(size_t(levels), '[') + std::string(size_t(levels), ']'); };
+  EXPECT_NO_THROW(check_json_depth(nested(256), "ok.json"));
+  EXPECT_THROW(check_json_depth(nested(257), "deep.json"), Error);
+  EXPECT_NO_THROW(check_json_depth("[\"" + std::string(1000, '[') + "\"]", "strings.json"));
 }
 
 // 10^5 nested arrays in a node's extras (40 kB would do to crash a recursive parser), and the same

@@ -270,6 +270,19 @@ TEST(ShadingProperties, RoughnessFloorIsAClampAndZeroIsAMirror) {
   EXPECT_EQ(floored.radiance.specular, at_floor.radiance.specular);
 }
 
+// docs/design.md §5's numerical rules as literal values, seen through the functions: a grazing
+// or back-facing view gives NoV = 1e-4, a light at the sample gives 1 / 1e-8, and F0 = 0.04.
+TEST(ShadingProperties, NumericalClampsAreTheDocumentedValues) {
+  const Vec3<double> n(0, 0, 1), l(0, 0, 1);
+  EXPECT_EQ(brdf_angles(n, glm::normalize(Vec3<double>(1, 0, 1e-7)), l).NoV, 1e-4);
+  EXPECT_EQ(brdf_angles(n, glm::normalize(Vec3<double>(1, 0, -0.5)), l).NoV, 1e-4);
+  EXPECT_EQ(brdf_angles(n, glm::normalize(Vec3<double>(1, 0, 1e-3)), l).NoV, glm::normalize(Vec3<double>(1, 0, 1e-3)).z);
+  EXPECT_EQ(inverse_square(0.0), 1e8);
+  EXPECT_EQ(inverse_square(1e-9f), 1e8f);
+  EXPECT_EQ(inverse_square(4.0), 0.25);
+  EXPECT_EQ(F_Schlick(kDielectricF0<double>, 1.0, 1.0), 0.04); // normal incidence
+}
+
 TEST(ShadingProperties, NoNanOrInfinityForFiniteInput) {
   const std::vector<Vec3<float>> vectors = {
       {0, 0, 0}, {0, 0, 1}, {0, 0, -1}, {1e-30f, 0, 0}, {1e30f, 1e30f, 1e30f}, {0.6f, 0.8f, 0}};

@@ -88,6 +88,26 @@ TEST(Texture, LevelOfDetailIsLog2OfTheLongerDerivative) {
   EXPECT_NEAR(sample_texture(chain, s, {u, 0.5f}, d25).r, 0.5f * (a + b), 1e-4f);
 }
 
+// Vulkan's nearest mip level: d = ceil(lambda + 1/2) - 1, so lambda exactly halfway between two
+// levels takes the finer one (lambda 2.5 -> level 2), just past it the coarser (level 3).
+TEST(Texture, NearestMipLevelRoundsAHalfDown) {
+  const MipChain chain = ramp(64);
+  Sampler s;
+  s.wrap_s = Wrap::ClampToEdge;
+  s.min = Filter::NearestMipmapNearest;
+  const float u = 0.3f;
+  const auto level_value = [&](int level) {
+    const MipLevel &l = chain.levels[size_t(level)];
+    return l.texels[size_t(std::floor(u * float(l.width)))].r;
+  };
+  ASSERT_NE(level_value(2), level_value(3));
+  const UvDerivatives halfway{{std::exp2(2.5f) / 64.0f, 0.0f}, {0.0f, 0.0f}};
+  ASSERT_EQ(texture_lod(chain, halfway), 2.5f);
+  EXPECT_EQ(sample_texture(chain, s, {u, 0.5f}, halfway).r, level_value(2));
+  const UvDerivatives past{{std::exp2(2.51f) / 64.0f, 0.0f}, {0.0f, 0.0f}};
+  EXPECT_EQ(sample_texture(chain, s, {u, 0.5f}, past).r, level_value(3));
+}
+
 // Horizontal stripes: texel (x, y) = y % 2 on a 64 x 64 texture, constant along u.
 MipChain stripes() {
   std::vector<glm::vec4> texels;
