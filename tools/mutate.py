@@ -97,8 +97,9 @@ for m in mutations:
                     cmd.append("--gtest_filter=" + m["filter"])
                 t = run(cmd, cwd=os.path.join(build, "tests"), timeout=1800)
                 if t.returncode != 0:
-                    names = [line.split("]", 1)[1].strip().split(" ")[0] for line in t.stdout.splitlines()
-                             if line.startswith("[  FAILED  ]") and "," not in line]
+                    names = [line.split("]", 1)[1].strip().split(",")[0].split(" ")[0] for line in t.stdout.splitlines()
+                             if line.startswith("[  FAILED  ]")]
+                    names = [n for n in names if n and not n[0].isdigit()]
                     failed += sorted(set(names)) or [f"{test} (exit {t.returncode})"]
             if failed:
                 outcome, detail = "caught", "by " + ", ".join(failed[:4]) + (" ..." if len(failed) > 4 else "")

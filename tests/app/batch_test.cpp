@@ -199,6 +199,17 @@ TEST(Batch, TwoShardsUnderGnuParallelProduceEveryOutputOnce) {
     EXPECT_TRUE(fs::exists(dir / ("out/r" + std::to_string(i) + ".exr")));
 }
 
+// Shard I of N runs exactly the jobs whose index in the expanded manifest is I - 1 modulo N (a
+// complement of them would also cover every output once across all shards).
+TEST(Batch, AShardRunsTheJobsOfItsResidue) {
+  const fs::path dir = test::temp_dir("batch_one_shard");
+  fs::remove_all(dir / "out");
+  const fs::path manifest = write_manifest(dir, 7);
+  EXPECT_NE(batch(manifest, "--jobs 1 --shard 2/3").err.find("2 rendered"), std::string::npos);
+  for (int i = 0; i < 7; ++i)
+    EXPECT_EQ(fs::exists(dir / ("out/r" + std::to_string(i) + ".exr")), i % 3 == 1) << "job " << i;
+}
+
 // The fingerprint holds the files the loader reads: a percent-encoded URI by its decoded name,
 // and a .glb's external buffer.
 TEST(Batch, EditedFilesBehindEncodedUrisAndGlbsMakeTheirJobsOutOfDate) {

@@ -193,7 +193,10 @@ TEST(CompareVerdict, SilhouetteRulesCountEachEdgeKind) {
   EXPECT_EQ(a.left_out.instance, 2u * 16u);
   EXPECT_EQ(a.left_out.depth, 2u * 16u);
   EXPECT_TRUE(a.left_out.depth_rule);
-  // A larger threshold than the jump keeps the depth step.
+  // The rule is |Z(x-1) + Z(x+1) - 2 Z(x)| > edge_depth Z(x): the 0.5 m step is 0.25 of Z = 2 and
+  // 0.2 of Z = 2.5, so 0.1 still leaves both columns out and 0.3 keeps them.
+  o.edge_depth = 0.1;
+  EXPECT_EQ(compare_images(r, r, o).left_out.depth, 2u * 16u);
   o.edge_depth = 0.3;
   EXPECT_EQ(compare_images(r, r, o).left_out.depth, 0u);
   // Per-material breakdown: material 1's pixels, all errors in material 1.
@@ -244,6 +247,17 @@ TEST(CompareVerdict, ShiftToleranceForgivesAMovedEdgeNotAWrongColour) {
       for (int c = 0; c < 3; ++c)
         two[(size_t(y) * W + size_t(x)) * 3 + size_t(c)] = 0.1f;
   EXPECT_EQ(compare_images(write_rgb("edge_two", two, ".exr"), r, o).pixels_over, uint64_t(H));
+  // The window is (2N+1)^2: a horizontal edge moved a row up or down is forgiven too.
+  std::vector<float> rows(size_t(W) * H * 3), up = rows, down = rows;
+  for (int y = 0; y < H; ++y)
+    for (size_t i = size_t(y) * W * 3; i < size_t(y + 1) * W * 3; ++i) {
+      rows[i] = y >= 10 ? 1.0f : 0.1f;
+      up[i] = y >= 9 ? 1.0f : 0.1f;
+      down[i] = y >= 11 ? 1.0f : 0.1f;
+    }
+  const auto rows_ref = write_rgb("rows_ref", rows, ".exr");
+  EXPECT_TRUE(compare_images(write_rgb("rows_up", up, ".exr"), rows_ref, o).passed());
+  EXPECT_TRUE(compare_images(write_rgb("rows_down", down, ".exr"), rows_ref, o).passed());
 }
 
 TEST(CompareVerdict, DisplayCodesAndEightBitInputs) {

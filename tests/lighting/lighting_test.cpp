@@ -178,6 +178,37 @@ TEST(Lighting, AWallJustInsideALightsRangeStaysLitUnderTiledCulling) {
   EXPECT_EQ(tiled.beauty.rgba[0], none.beauty.rgba[0]);
 }
 
+// A light without range reaches as far as its illuminance intensity * max(colour) / d^2 stays at
+// or above the threshold: sqrt(4 * 1 / 0.01) = 20 m. A wall at 0.995 of that stays lit under
+// tiled culling.
+TEST(Lighting, ARangelessLightReachesWhereItsIlluminanceIsTheThreshold) {
+  Light light;
+  light.intensity = 4.0f;
+  light.color = glm::vec3(0.25f, 1.0f, 0.5f);
+  EXPECT_FLOAT_EQ(light_cull_radius(light, 0.01f), 20.0f);
+  EXPECT_TRUE(std::isinf(light_cull_radius(light, 0.0f)));
+  light.range = 3.0f;
+  EXPECT_EQ(light_cull_radius(light, 0.01f), 3.0f);
+  light.type = LightType::Directional;
+  EXPECT_TRUE(std::isinf(light_cull_radius(light, 0.01f)));
+
+  Scene scene = test::make_scene({{-1, -1, 0}, {1, -1, 0}, {-1, 1, 0}, {1, 1, 0}}, {0, 1, 2, 1, 3, 2});
+  scene.primitives[0].normals.assign(4, glm::vec3(0, 0, 1));
+  Light far;
+  far.intensity = 4.0f; // 1e-4 lux (the default threshold) at 200 m
+  far.position = glm::vec3(0.0f, 0.0f, 0.995f * 200.0f);
+  RenderSettings s = test::settings(64, 64);
+  s.camera.eye = glm::vec3(0, 0, 3);
+  s.camera.target = glm::vec3(0, 0, 0);
+  s.lights_file = std::vector<Light>{far};
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.shadows = false;
+  RenderStats stats;
+  const RenderOutput tiled = render(scene, s, stats);
+  EXPECT_GT(std::count_if(tiled.beauty.rgba[0].begin(), tiled.beauty.rgba[0].end(), [](float v) { return v > 0; }),
+            100);
+}
+
 TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 64, false); // no ranges: threshold cut-off

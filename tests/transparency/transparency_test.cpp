@@ -144,6 +144,17 @@ TEST(Transparency, KLayersKeepsTheNearestAndCountsTheDropped) {
   EXPECT_EQ(stats.counters.at("transparent_fragments_dropped"), uint64_t(W * H));
 }
 
+// Objects at distinct depths: sorted-by-object draws the farthest first whatever the file order,
+// so parallel quads composite as exactly as per-pixel sorting does.
+TEST(Transparency, SortedByObjectDrawsTheFarthestObjectFirst) {
+  for (const std::array<int, 3> order : {std::array<int, 3>{0, 1, 2}, std::array<int, 3>{2, 0, 1}}) {
+    RenderSettings settings = emission_only();
+    settings.transparency.mode = TransparencyMode::SortedByObject;
+    RenderStats stats;
+    expect_everywhere(render(stacked_quads(order), settings, stats), closed_form(3), 3);
+  }
+}
+
 TEST(Transparency, SortedByObjectFollowsObjectOrderNotDepth) {
   // Two crossing quads: A tilted through B. Sorted by object (bounds centres at the same depth:
   // file order), A is drawn first everywhere, so where A is in front of B the result is wrong in
