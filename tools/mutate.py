@@ -64,6 +64,13 @@ for rel in filter(None, files):
         shutil.copy2(source, target)  # unchanged files keep their time stamps: no needless rebuilds
 
 
+def touch_later(path):
+    """A written file's time stamp set 2 s ahead: a write in the same clock tick as the last build of
+    its object would otherwise look up to date to ninja (seen once: a mutation built unmutated)."""
+    later = time.time() + 2
+    os.utime(path, (later, later))
+
+
 def run(cmd, **kw):
     return subprocess.run(cmd, capture_output=True, text=True, **kw)
 
@@ -86,6 +93,7 @@ for m in mutations:
     try:
         with open(path, "w") as f:
             f.write(original.replace(m["find"], m["replace"], 1))
+        touch_later(path)
         b = run(["cmake", "--build", build, "--target", *m["tests"], "--", f"-j{args.jobs}"])
         if b.returncode != 0:
             outcome, detail = "ERROR", "does not build: " + (b.stdout[-600:] + b.stderr[-600:]).strip().replace("\n", " | ")
@@ -108,6 +116,7 @@ for m in mutations:
     finally:
         with open(path, "w") as f:
             f.write(original)
+        touch_later(path)
     seconds = time.time() - start
     results.append(outcome)
     print(f"{outcome:10s} {m['id']:32s} {seconds:6.0f} s  {detail}", flush=True)

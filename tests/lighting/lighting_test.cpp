@@ -153,34 +153,42 @@ TEST(Lighting, TiledCullingEqualsBruteForceInTheAtrium) {
             500);
 }
 
-// A wall whose nearest point is 0.995 of a light's range from it: the range window leaves it lit
-// (1 - 0.995^4 = 0.0199), so tiled culling must keep the light for the wall's tiles. A sphere a
-// percent short would drop every one of them.
-TEST(Lighting, AWallJustInsideALightsRangeStaysLitUnderTiledCulling) {
+// A 2 m square wall at z = 0 facing +z, seen from z = 3, lit by `light` alone, unshadowed, with
+// tiled culling or without.
+RenderOutput lit_wall(const Light &light, bool tiled) {
   Scene scene = test::make_scene({{-1, -1, 0}, {1, -1, 0}, {-1, 1, 0}, {1, 1, 0}}, {0, 1, 2, 1, 3, 2});
   scene.primitives[0].normals.assign(4, glm::vec3(0, 0, 1));
-  Light light;
-  light.position = glm::vec3(0.0f, 0.0f, 2.0f);
-  light.range = 2.0f / 0.995f;
-  light.intensity = 100.0f;
   RenderSettings s = test::settings(64, 64);
   s.camera.eye = glm::vec3(0, 0, 3);
   s.camera.target = glm::vec3(0, 0, 0);
   s.lights_file = std::vector<Light>{light};
   s.lights_mode = LightsMode::Replace;
   s.lighting.shadows = false;
+  s.lighting.tiled_culling = tiled;
   RenderStats stats;
-  const RenderOutput tiled = render(scene, s, stats);
-  s.lighting.tiled_culling = false;
-  const RenderOutput none = render(scene, s, stats);
-  const auto lit = std::count_if(none.beauty.rgba[0].begin(), none.beauty.rgba[0].end(), [](float v) { return v > 0; });
-  EXPECT_GT(lit, 4);
+  return render(scene, s, stats);
+}
+
+long lit_pixels(const RenderOutput &out) {
+  return std::count_if(out.beauty.rgba[0].begin(), out.beauty.rgba[0].end(), [](float v) { return v > 0; });
+}
+
+// A wall whose nearest point is 0.995 of a light's range from it: the range window leaves it lit
+// (1 - 0.995^4 = 0.0199), so tiled culling must keep the light for the wall's tiles. A sphere a
+// percent short would drop every one of them.
+TEST(Lighting, AWallJustInsideALightsRangeStaysLitUnderTiledCulling) {
+  Light light;
+  light.position = glm::vec3(0.0f, 0.0f, 2.0f);
+  light.range = 2.0f / 0.995f;
+  light.intensity = 100.0f;
+  const RenderOutput tiled = lit_wall(light, true), none = lit_wall(light, false);
+  EXPECT_GT(lit_pixels(none), 4);
   EXPECT_EQ(tiled.beauty.rgba[0], none.beauty.rgba[0]);
 }
 
 // A light without range reaches as far as its illuminance intensity * max(colour) / d^2 stays at
-// or above the threshold: sqrt(4 * 1 / 0.01) = 20 m. A wall at 0.995 of that stays lit under
-// tiled culling.
+// or above the threshold: sqrt(4 * 1 / 0.01) = 20 m. A wall at 0.995 of such a reach stays lit
+// under tiled culling.
 TEST(Lighting, ARangelessLightReachesWhereItsIlluminanceIsTheThreshold) {
   Light light;
   light.intensity = 4.0f;
@@ -191,22 +199,10 @@ TEST(Lighting, ARangelessLightReachesWhereItsIlluminanceIsTheThreshold) {
   EXPECT_EQ(light_cull_radius(light, 0.01f), 3.0f);
   light.type = LightType::Directional;
   EXPECT_TRUE(std::isinf(light_cull_radius(light, 0.01f)));
-
-  Scene scene = test::make_scene({{-1, -1, 0}, {1, -1, 0}, {-1, 1, 0}, {1, 1, 0}}, {0, 1, 2, 1, 3, 2});
-  scene.primitives[0].normals.assign(4, glm::vec3(0, 0, 1));
   Light far;
   far.intensity = 4.0f; // 1e-4 lux (the default threshold) at 200 m
   far.position = glm::vec3(0.0f, 0.0f, 0.995f * 200.0f);
-  RenderSettings s = test::settings(64, 64);
-  s.camera.eye = glm::vec3(0, 0, 3);
-  s.camera.target = glm::vec3(0, 0, 0);
-  s.lights_file = std::vector<Light>{far};
-  s.lights_mode = LightsMode::Replace;
-  s.lighting.shadows = false;
-  RenderStats stats;
-  const RenderOutput tiled = render(scene, s, stats);
-  EXPECT_GT(std::count_if(tiled.beauty.rgba[0].begin(), tiled.beauty.rgba[0].end(), [](float v) { return v > 0; }),
-            100);
+  EXPECT_GT(lit_pixels(lit_wall(far, true)), 100);
 }
 
 TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
