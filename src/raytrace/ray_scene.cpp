@@ -53,7 +53,7 @@ struct Crossings {
   static constexpr int kMax = 64;
   struct Crossing {
     unsigned instance, triangle;
-    float alpha;
+    float t, alpha;
   };
   std::array<std::array<Crossing, kMax>, 16> lists; // per lane
 };
@@ -82,10 +82,13 @@ void transmittance_filter(const RTCFilterFunctionNArguments *args) {
     // More crossings than the list holds: treated as opaque (never silently lit).
     if (alpha >= 1.0f || count == Crossings::kMax) continue;
     args->valid[i] = 0;
+    // One crossing per surface: Embree may report a triangle more than once, and a ray through
+    // the edge two triangles of a mesh share meets both at the same distance.
+    const float t = RTCRayN_tfar(args->ray, args->N, i);
     auto &list = context.crossings->lists[lane];
     if (std::none_of(list.begin(), list.begin() + count,
-                     [&](const auto &c) { return c.instance == instance && c.triangle == tri; }))
-      list[size_t(count++)] = {instance, tri, alpha};
+                     [&](const auto &c) { return c.instance == instance && (c.triangle == tri || c.t == t); }))
+      list[size_t(count++)] = {instance, tri, t, alpha};
   }
 }
 

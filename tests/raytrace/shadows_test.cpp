@@ -319,7 +319,8 @@ TEST(Shadows, IdenticalForOneAndTwoThreadsAndWithoutPackets) {
 // Through BLEND surfaces a shadow ray's light is scaled by the product of (1 - alpha), multiplied
 // in increasing order of alpha whatever order Embree meets them in: for alphas 0.1, 0.3, 0.7 the
 // float products of the two orders differ in the last bit. Each lane's quads come in a different
-// order along its ray.
+// order along its ray; lane 12 crosses each quad through the edge its two triangles share, and
+// crosses each surface once all the same.
 TEST(Shadows, TransmittanceIsTheProductInIncreasingOrderOfAlpha) {
   SceneBuilder b;
   const float alphas[3] = {0.7f, 0.1f, 0.3f}; // the quads at x = 1, 2, 3
@@ -337,7 +338,7 @@ TEST(Shadows, TransmittanceIsTheProductInIncreasingOrderOfAlpha) {
     const bool backwards = i % 2 == 1; // from x = 4 towards -x: the quads in the other order
     p.origin[0][i] = backwards ? 4.0f : 0.0f;
     p.origin[1][i] = -0.5f + float(i) / 16.0f;
-    p.origin[2][i] = 0.3f; // off the quads' diagonals y = z (see below)
+    p.origin[2][i] = 0.25f; // lane 12 (y = 0.25) runs exactly along the quads' diagonals y = z
     p.direction[0][i] = backwards ? -1.0f : 1.0f;
     p.direction[1][i] = p.direction[2][i] = 0.0f;
     p.tnear[i] = 0.0f;
@@ -353,9 +354,19 @@ TEST(Shadows, TransmittanceIsTheProductInIncreasingOrderOfAlpha) {
     EXPECT_EQ(p.occluded[i], 0) << "lane " << i;
     EXPECT_EQ(p.transmittance[i], increasing) << "lane " << i;
   }
-  // A known bug, not fixed yet: a ray exactly through the edge two triangles of one quad share
-  // meets both and is attenuated twice (0.189^2 instead of 0.189 on the diagonal y = z), where a
-  // rasterizer's fill rule would count the surface once.
+  // One mesh (one instance) folded into two parallel sheets: a ray crosses it twice, at two
+  // distances, and is attenuated twice.
+  SceneBuilder folded;
+  Material &m =
+      folded.add({{1, -1, -1}, {1, 1, -1}, {1, 1, 1}, {1, -1, 1}, {2, -1, -1}, {2, 1, -1}, {2, 1, 1}, {2, -1, 1}},
+                 {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7});
+  m.alpha_mode = AlphaMode::Blend;
+  m.double_sided = true;
+  m.base_color_factor.a = 0.5f;
+  const RayScene twice(folded.scene, stats, true);
+  twice.occluded(packets);
+  for (int i = 0; i < 16; ++i)
+    EXPECT_EQ(p.transmittance[i], 0.25f) << "lane " << i;
 }
 
 TEST(Shadows, APacketTracedAgainAnswersAsANewOne) {
