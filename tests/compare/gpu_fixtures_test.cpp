@@ -19,8 +19,9 @@ std::filesystem::path render(const std::string &scene, const std::string &tag, c
                              std::filesystem::path setup = {}) {
   if (setup.empty()) setup = kFixtures / scene / "setup.json";
   const auto out = test::temp_dir("gpu_fixtures") / (scene + "_" + tag + ".exr");
-  const std::string cmd = std::string(DSR_CLI) + " render " + test::scene_file(scene).string() + " --setup " + setup.string() +
-                          " --shadows none --aov id,Z " + options + " -o " + out.string() + " 2> /dev/null";
+  const std::string cmd = std::string(DSR_CLI) + " render " + test::scene_file(scene).string() + " --setup " +
+                          setup.string() + " --shadows none --aov id,Z " + options + " -o " + out.string() +
+                          " 2> /dev/null";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   return out;
 }

@@ -276,7 +276,8 @@ TEST(ShadingProperties, NumericalClampsAreTheDocumentedValues) {
   const Vec3<double> n(0, 0, 1), l(0, 0, 1);
   EXPECT_EQ(brdf_angles(n, glm::normalize(Vec3<double>(1, 0, 1e-7)), l).NoV, 1e-4);
   EXPECT_EQ(brdf_angles(n, glm::normalize(Vec3<double>(1, 0, -0.5)), l).NoV, 1e-4);
-  EXPECT_EQ(brdf_angles(n, glm::normalize(Vec3<double>(1, 0, 1e-3)), l).NoV, glm::normalize(Vec3<double>(1, 0, 1e-3)).z);
+  EXPECT_EQ(brdf_angles(n, glm::normalize(Vec3<double>(1, 0, 1e-3)), l).NoV,
+            glm::normalize(Vec3<double>(1, 0, 1e-3)).z);
   EXPECT_EQ(inverse_square(0.0), 1e8);
   EXPECT_EQ(inverse_square(1e-9f), 1e8f);
   EXPECT_EQ(inverse_square(4.0), 0.25);
