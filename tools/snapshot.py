@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Fingerprints of everything dsr writes, for a change that must not change behaviour: renders
+every scene of the repository (and of $DSR_SCENES, when set) small, under variants that reach
+every pass (spp and filters, transparency modes, transparent shadows, reversed-Z, G-buffer
+formats, double precision, tile sizes), and validates each; prints one line per job with the
+SHA-256 of the EXR, of the stats JSON less its timings, and of the validate report less its
+CPU times. Two snapshots of the same tree are identical; `diff` two of them across a refactor.
+
+  tools/snapshot.py DSR_BINARY OUT.txt [--jobs 2]"""
+import argparse
+import concurrent.futures
+import hashlib
+import json
+import os
+import pathlib
+import re
+import subprocess
+import tempfile
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+SIZE = ["--width", "64", "--height", "36", "--threads", "2"]
+VARIANTS = {
+    "base": ["--aov", "all"],
+    "spp4-gaussian": ["--spp", "4", "--filter", "gaussian", "--aov", "all"],
+    "spp16-bh": ["--spp", "16", "--filter", "blackman-harris"],
+    "sorted": ["--transparency", "sorted-by-object", "--aov", "all"],
+    "klayers-transmittance": ["--transparency", "k-layers=2", "--transparent-shadows", "transmittance", "--aov",
+                              "all"],
+    "reversed-z": ["--reversed-z", "--aov", "all"],
+    "formats": ["--gbuffer-normals", "oct16", "--gbuffer-position", "depth", "--aov", "all"],
+    "double-nocull": ["--precision", "double", "--culling", "none", "--light-threshold", "0"],
+    "tiles": ["--raster-tile", "8", "--tile-size", "8", "--aov", "Z,N,id,coverage"],
+}
+VALIDATE_VARIANTS = {"validate": [], "validate-reversed-z": ["--reversed-z"]}
+
+
+def scenes():
+    roots = [REPO / "scenes"] + ([pathlib.Path(os.environ["DSR_SCENES"])] if "DSR_SCENES" in os.environ else [])
+    seen, out = set(), []
+    for root in roots:
+        for path in sorted(root.rglob("*.gl*")):
+            if path.suffix in (".gltf", ".glb") and path.name not in seen:
+                seen.add(path.name)
+                out.append(path)
+    return out
+
+
+def sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+def untimed_stats(text: str) -> bytes:
+    stats = json.loads(text)
+    stats.pop("timings_ms", None)
+    stats.pop("cpu_ms", None)
+    stats["counters"] = {k: v for k, v in stats.get("counters", {}).items() if not k.endswith("_ms")}
+    return json.dumps(stats, sort_keys=True).encode()
+
+
+def job(dsr, scene, name, args):
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        if name.startswith("validate"):
+            run = subprocess.run([dsr, "validate", str(scene), *SIZE, *args, "--report", str(tmp / "r.json")],
+                                 capture_output=True)
+            report = (tmp / "r.json").read_bytes() if (tmp / "r.json").exists() else b""
+            text = re.sub(rb"CPU:.*", b"", run.stdout)
+            if report:  # less its CPU times and their ratio
+                report = json.loads(report)
+                report = json.dumps({k: v for k, v in report.items() if not k.endswith("_ms") and
+                                     k != "ray_over_raster"}, sort_keys=True).encode()
+            return f"{scene.name} {name} rc={run.returncode} out={sha(text)} report={sha(report)}"
+        run = subprocess.run([dsr, "render", str(scene), *SIZE, *args, "-o", str(tmp / "o.exr"), "--stats",
+                              str(tmp / "s.json"), "--quiet"], capture_output=True)
+        exr = sha((tmp / "o.exr").read_bytes()) if (tmp / "o.exr").exists() else "-"
+        stats = sha(untimed_stats((tmp / "s.json").read_text())) if (tmp / "s.json").exists() else "-"
+        return f"{scene.name} {name} rc={run.returncode} exr={exr} stats={stats} stderr={sha(run.stderr)}"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("dsr")
+    parser.add_argument("out")
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args()
+    work = [(s, n, a) for s in scenes() for n, a in {**VARIANTS, **VALIDATE_VARIANTS}.items()]
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        lines = list(pool.map(lambda w: job(args.dsr, *w), work))
+    pathlib.Path(args.out).write_text("\n".join(lines) + "\n")
+    print(f"{len(lines)} jobs -> {args.out}")
+
+
+if __name__ == "__main__":
+    main()
