@@ -61,8 +61,11 @@ add_library(dsr
   src/camera/camera.cpp
   src/texture/texture.cpp
   src/gbuffer/gbuffer.cpp
-  src/geometry/geometry_pass.cpp
+  src/geometry/setup.cpp
   src/geometry/clip.cpp
+  src/geometry/resolve.cpp
+  src/geometry/geometry_pass.cpp
+  src/surface/surface_writer.cpp
   src/output/exr_writer.cpp
   src/output/png_preview.cpp
   src/output/stats.cpp
@@ -82,6 +85,7 @@ add_library(dsr
   src/compare/html_report.cpp
   src/render/render.cpp
   src/render/sampling.cpp
+  src/transparency/fragments.cpp
   src/transparency/forward_pass.cpp
 )
 add_library(dsr::dsr ALIAS dsr)

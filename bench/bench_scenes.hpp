@@ -49,7 +49,7 @@ inline const Frame *frame(const std::string &name) {
     if (name == "atrium") s.camera.gltf_camera = "0";
     slot->camera = make_camera(slot->scene, s.camera, s.width, s.height);
     GeometryCounters gc;
-    render_gbuffer(slot->scene, slot->camera, s, gbuffer_layers_needed(slot->scene, lighting_inputs({})), slot->gbuffer,
+    render_gbuffer(slot->scene, slot->camera, raster_params(s), gbuffer_layers_needed(slot->scene, lighting_inputs({})), slot->gbuffer,
                    gc);
   }
   return slot.get();

@@ -115,7 +115,7 @@ inline GBuffer rasterize(const Scene &scene, const Camera &camera, const RenderS
   GBuffer gb;
   GeometryCounters counters;
   tbb::task_arena arena(s.threads > 0 ? s.threads : tbb::task_arena::automatic);
-  arena.execute([&] { render_gbuffer(scene, camera, s, layers, gb, counters); });
+  arena.execute([&] { render_gbuffer(scene, camera, raster_params(s), layers, gb, counters); });
   if (counters_out) *counters_out = counters;
   return gb;
 }

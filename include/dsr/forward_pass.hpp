@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "dsr/camera.hpp"
@@ -29,22 +30,29 @@ struct TransparencyCounters {
 
 // The forward pass's memory, kept between the samples of a render (or between renders): the
 // rasterizer's workspace and fragment lists, the G-buffer of one layer and its shaded image.
-struct ForwardPassWorkspace {
-  GeometryWorkspace geometry;
-  GBuffer layer;
-  std::vector<float> alpha;
-  ShadedImage shaded;
+class ForwardPassWorkspace {
+public:
+  ForwardPassWorkspace();
+  ~ForwardPassWorkspace();
+  ForwardPassWorkspace(const ForwardPassWorkspace &) = delete;
+  ForwardPassWorkspace &operator=(const ForwardPassWorkspace &) = delete;
+  struct Buffers;
+  Buffers &buffers() { return *buffers_; }
+
+private:
+  std::unique_ptr<Buffers> buffers_;
 };
 
 // True when some instance of `scene` is alpha BLEND (the forward pass has work).
 bool has_transparency(const Scene &scene);
 
-// Composites every transparent fragment in front of `opaque` over `image` (the shaded opaque
-// surfaces; A becomes the composited coverage), in the order settings.transparency.mode gives;
-// `layers` (optional) gets the number of fragments composited per pixel.
+// Composites every transparent fragment in front of `opaque` (rendered at sample position
+// `sample`) over `image` (the shaded opaque surfaces; A becomes the composited coverage), in the
+// order settings.transparency.mode gives; `layers` (optional) gets the number of fragments
+// composited per pixel.
 void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
-                            const GBuffer &opaque, const std::vector<Light> &lights, const RayScene *shadows,
-                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters,
-                            ForwardPassWorkspace *workspace = nullptr);
+                            SamplePosition sample, const GBuffer &opaque, const std::vector<Light> &lights,
+                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *layers,
+                            TransparencyCounters &counters, ForwardPassWorkspace *workspace = nullptr);
 
 } // namespace dsr

@@ -41,6 +41,29 @@ struct GeometryCounters {
   uint64_t resolve_ns = 0;
 };
 
+// A sample position in 1/256 pixel from the pixel's top-left corner (window space, y down).
+struct SamplePosition {
+  int x = 128, y = 128;
+};
+
+// The box of sample positions a pass serves, in 1/256 pixel from the pixel's top-left corner.
+struct SampleSpan {
+  int x0 = 128, y0 = 128, x1 = 128, y1 = 128;
+  static SampleSpan of(SamplePosition p) { return {p.x, p.y, p.x, p.y}; }
+};
+
+// What the rasterizer needs to know of a render.
+struct RasterParams {
+  int width = 1280, height = 720; // pixels, 1..16384
+  int raster_tile = 32;           // pixels per side of a bin tile, 4..256
+  GBufferFormat gbuffer_format;
+  int anisotropy = 1;    // texture filtering's maximum anisotropy (1: isotropic)
+  SamplePosition sample; // where each pixel is sampled
+};
+
+// The rasterizer's parameters of a render with `settings`, sampled at `sample`.
+RasterParams raster_params(const RenderSettings &settings, SamplePosition sample = {});
+
 // The layers the G-buffer holds for a render that needs `requested` (the AOVs asked for plus what
 // shading reads), less what is meaningless for the scene (no uv without TEXCOORD_0, no emission
 // when nothing emits). The id planes are always allocated (GBuffer::allocate).
@@ -63,59 +86,38 @@ private:
 };
 
 // Rasterizes every opaque and alpha-MASK instance of `scene` into `gbuffer` (reallocated to
-// the settings' size and `layers`; its storage is reused when it already has them). Uses the
+// the parameters' size and `layers`; its storage is reused when it already has them). Uses the
 // calling thread's TBB arena; the output is identical for any thread count. Without a
 // workspace, one is made for this call. Sky pixels get the clear value in the planes of
 // `sky_layers` (and always in Z and the ids, which say where the sky is); the other planes are
 // left unwritten there, which saves clearing memory nothing reads (gbuffer.sky_cleared says which).
-void render_gbuffer(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
+void render_gbuffer(const Scene &scene, const Camera &camera, const RasterParams &params, LayerSet layers,
                     GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr,
                     LayerSet sky_layers = LayerSet::all());
 
-// The box of sample positions a pass serves, in 1/256 pixel from the pixel's top-left corner.
-struct SampleSpan {
-  int x0 = 128, y0 = 128, x1 = 128, y1 = 128;
-};
+// How a depth buffer stores window depth: as float32 (D32_FLOAT), or as unsigned normalized
+// integers of 16 or 24 bits (D16_UNORM, D24_UNORM), round(z * (2^n - 1)), to which the depth test
+// then applies.
+enum class DepthFormat : uint8_t { Float32, Unorm16, Unorm24 };
+
+// The depth-only pass: the window depth (row-major, `params` size) of the nearest opaque or
+// alpha-MASK surface at each pixel's sample, with the rasterizer's rules, stored and tested in
+// `format` (the stored value as a float: q / (2^n - 1) for the UNORM formats); the clear depth
+// (1, or 0 with reversed Z) where nothing is drawn. What a shadow map renders from a light's view.
+void render_depth(const Scene &scene, const Camera &camera, const RasterParams &params, DepthFormat format,
+                  std::vector<float> &depth, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr);
 
 // The geometry pass of a multi-sample render: triangle setup and binning once (with pixel bounds
 // that hold every position of `span`), then one rasterization per sample position. Each G-buffer
 // is the one render_gbuffer() makes at that position. Keeps references to its arguments.
 class SampledGeometryPass {
 public:
-  SampledGeometryPass(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
+  SampledGeometryPass(const Scene &scene, const Camera &camera, const RasterParams &params, LayerSet layers,
                       LayerSet sky_layers, SampleSpan span, GeometryWorkspace &workspace);
   ~SampledGeometryPass();
   SampledGeometryPass(const SampledGeometryPass &) = delete;
   SampledGeometryPass &operator=(const SampledGeometryPass &) = delete;
-  void render(int sample_x, int sample_y, GBuffer &gbuffer, GeometryCounters &counters);
-
-private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-
-// The forward pass's fragments (docs/design.md §7): every sample of every alpha-BLEND triangle
-// that lies in front of the opaque depth, rasterized with the geometry pass's rules, kept per
-// pixel in compositing order (settings.transparency.mode). Memory is bounded by
-// settings.transparency.max_fragment_bytes (an Error beyond it). Keeps references to scene and
-// camera, which must outlive it. The result is identical for any thread count.
-class TransparentFragments {
-public:
-  // `workspace` (optional) holds the fragment lists, so that they keep their memory between renders.
-  TransparentFragments(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
-                       const GBuffer &opaque, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr);
-  ~TransparentFragments();
-  TransparentFragments(const TransparentFragments &) = delete;
-  TransparentFragments &operator=(const TransparentFragments &) = delete;
-
-  // Fragments per pixel, row-major; and the most at one pixel.
-  const std::vector<uint32_t> &counts() const;
-  uint32_t max_count() const;
-
-  // The G-buffer (planes of `layers`) of the k-th fragment of every pixel's list, first
-  // composited first; pixels with k or fewer fragments are sky. alpha[pixel] gets the
-  // fragment's base-colour alpha there.
-  void resolve_layer(uint32_t k, GBuffer &gbuffer, std::vector<float> &alpha, GeometryCounters &counters) const;
+  void render(SamplePosition sample, GBuffer &gbuffer, GeometryCounters &counters);
 
 private:
   struct Impl;

@@ -7,15 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/settings.hpp"
 
 namespace dsr {
-
-// A sample position in 1/256 pixel from the pixel's top-left corner (window space, y down).
-struct SamplePosition {
-  int x = 128, y = 128;
-};
 
 // The sample pattern of `spp` samples per pixel, the same in every pixel:
 // 1: the pixel centre; 2, 4, 8, 16: the Direct3D 11 standard multisample patterns

@@ -43,11 +43,10 @@ enum class PixelFilter : uint8_t { Box, Gaussian, BlackmanHarris };
 struct RenderSettings {
   int width = 1280;
   int height = 720;
-  int threads = 0;                     // 0: all hardware threads
-  LayerSet aovs;                       // layers asked for in the EXR (beauty is always written)
-  bool half = false;                   // beauty as half instead of float
-  int raster_tile = 32;                // pixels per side of a rasterizer bin tile
-  uint32_t triangles_per_chunk = 8192; // setup work unit; fixed, so results do not depend on threads
+  int threads = 0;      // 0: all hardware threads
+  LayerSet aovs;        // layers asked for in the EXR (beauty is always written)
+  bool half = false;    // beauty as half instead of float
+  int raster_tile = 32; // pixels per side of a rasterizer bin tile
   CameraRequest camera;
   LightingSettings lighting;
   std::optional<std::vector<Light>> lights_file; // lights from --lights, in world space
@@ -59,9 +58,6 @@ struct RenderSettings {
   // Texture filtering's maximum anisotropy (EXT_texture_filter_anisotropic): 1 is isotropic
   // trilinear filtering, up to 16 probes along the footprint's major axis.
   int anisotropy = 1;
-  // Where the geometry pass samples each pixel, in 1/256 pixel from its top-left corner; render()
-  // sets it for each sample of a multi-sample render.
-  int sample_x = 128, sample_y = 128;
   // --max-memory: the image planes and the per-triangle memory of a render (render() estimates
   // them before allocating; fragment lists have their own limit, transparency.max_fragment_bytes).
   uint64_t max_memory = MemoryLimits{}.max_memory;

@@ -90,15 +90,15 @@ struct RenderContext {
   RenderProgress *progress; // may be null
 };
 
-// The whole pipeline at one sample position (settings.sample_x, sample_y): G-buffer, culling,
-// shading, the forward pass.
-void render_sample(const RenderContext &ctx, const RenderSettings &settings, GBuffer &gbuffer, ShadedImage &beauty,
+// The whole pipeline at one sample position: G-buffer, culling, shading, the forward pass.
+void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbuffer, ShadedImage &beauty,
                    std::vector<uint32_t> *transparent_layers) {
+  const RenderSettings &settings = ctx.settings;
   RenderStats &stats = ctx.stats;
   GeometryCounters counters;
   {
     StageTimer timer(stats, "geometry");
-    ctx.geometry.render(settings.sample_x, settings.sample_y, gbuffer, counters);
+    ctx.geometry.render(sample, gbuffer, counters);
   }
   LightGrid grid;
   {
@@ -139,8 +139,8 @@ void render_sample(const RenderContext &ctx, const RenderSettings &settings, GBu
   if (ctx.transparency) {
     StageTimer timer(stats, "transparency");
     TransparencyCounters transparency;
-    composite_transparency(ctx.scene, ctx.camera, settings, gbuffer, ctx.lights, shadows, beauty, transparent_layers,
-                           transparency, &ctx.forward);
+    composite_transparency(ctx.scene, ctx.camera, settings, sample, gbuffer, ctx.lights, shadows, beauty,
+                           transparent_layers, transparency, &ctx.forward);
     add_transparency_counters(stats, transparency);
   }
   add_geometry_counters(stats, counters);
@@ -175,10 +175,7 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, uin
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
                     std::unique_ptr<RayScene> *bvh, RenderProgress *progress) {
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
-  // One sample: where the settings put it (the pixel centre unless a caller moved it).
-  const std::vector<SamplePosition> samples = settings.spp == 1
-                                                  ? std::vector<SamplePosition>{{settings.sample_x, settings.sample_y}}
-                                                  : sample_pattern(settings.spp);
+  const std::vector<SamplePosition> samples = sample_pattern(settings.spp);
   tbb::task_arena arena(std::max(threads, 1));
   RenderOutput out;
   out.sampling = sampling_description(settings.spp, settings.filter);
@@ -201,14 +198,14 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       // Sky pixels are cleared only in the layers that are written out: shading reads none there.
       const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
       check_render_memory(scene, settings);
-      geometry.emplace(scene, out.camera, settings, layers, settings.aovs, span, workspace);
+      geometry.emplace(scene, out.camera, raster_params(settings), layers, settings.aovs, span, workspace);
     }
     const RenderContext ctx{
         scene,     settings, stats,   bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene),
         *geometry, forward,  progress};
     std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
-      render_sample(ctx, settings, out.gbuffer, out.beauty, layers);
+      render_sample(ctx, samples[0], out.gbuffer, out.beauty, layers);
       if (progress) progress->samples_done = 1;
       return;
     }
@@ -218,10 +215,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     SampleAccumulator accumulator(settings.width, settings.height, settings.filter, settings.lighting.split_layers);
     for (size_t k = 1; k <= samples.size(); ++k) {
       const size_t s = k % samples.size();
-      RenderSettings at = settings;
-      at.sample_x = samples[s].x;
-      at.sample_y = samples[s].y;
-      render_sample(ctx, at, out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
+      render_sample(ctx, samples[s], out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
       StageTimer timer(stats, "resolve");
       accumulator.add(out.beauty, samples[s]);
       if (progress) progress->samples_done = int(k);

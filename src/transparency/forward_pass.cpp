@@ -5,6 +5,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "transparency/fragments.hpp"
+
 namespace dsr {
 
 namespace {
@@ -35,6 +37,16 @@ void blend_over(const std::vector<std::pair<std::vector<float> *, const std::vec
 
 } // namespace
 
+struct ForwardPassWorkspace::Buffers {
+  FragmentBuffers fragments;
+  GBuffer layer;
+  std::vector<float> alpha;
+  ShadedImage shaded;
+};
+
+ForwardPassWorkspace::ForwardPassWorkspace() : buffers_(std::make_unique<Buffers>()) {}
+ForwardPassWorkspace::~ForwardPassWorkspace() = default;
+
 bool has_transparency(const Scene &scene) {
   return std::any_of(scene.instances.begin(), scene.instances.end(), [&](const Instance &inst) {
     return scene.material_of(scene.primitives[size_t(inst.primitive)]).alpha_mode == AlphaMode::Blend;
@@ -42,13 +54,14 @@ bool has_transparency(const Scene &scene) {
 }
 
 void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
-                            const GBuffer &opaque, const std::vector<Light> &lights, const RayScene *shadows,
-                            ShadedImage &image, std::vector<uint32_t> *layers, TransparencyCounters &counters,
-                            ForwardPassWorkspace *workspace) {
+                            SamplePosition sample, const GBuffer &opaque, const std::vector<Light> &lights,
+                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *layers,
+                            TransparencyCounters &counters, ForwardPassWorkspace *workspace) {
   ForwardPassWorkspace local;
-  ForwardPassWorkspace &work = workspace ? *workspace : local;
+  ForwardPassWorkspace::Buffers &work = (workspace ? *workspace : local).buffers();
   const LayerSet inputs = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting));
-  const TransparentFragments fragments(scene, camera, settings, inputs, opaque, counters.geometry, &work.geometry);
+  const TransparentFragments fragments(scene, camera, raster_params(settings, sample), settings.transparency, inputs,
+                                       opaque, counters.geometry, work.fragments);
   const std::vector<uint32_t> &counts = fragments.counts();
   counters.fragments = counters.geometry.transparent_fragments;
   counters.fragments_dropped = counters.geometry.transparent_fragments_dropped;

@@ -13,7 +13,7 @@
 #include "dsr/lights.hpp"
 #include "dsr/render.hpp"
 #include "dsr/stats.hpp"
-#include "texture/surface_textures.hpp"
+#include "surface/surface_writer.hpp"
 
 namespace dsr {
 
@@ -37,7 +37,7 @@ double angle_deg(const glm::vec3 &a, const glm::vec3 &b) {
 // The ray-traced G-buffer: what the primary ray through each pixel centre hits.
 struct RayBuffer {
   std::vector<uint32_t> instance, triangle;
-  std::vector<glm::vec3> origin, direction, position, ng, n, barycentrics;
+  std::vector<glm::vec3> origin, direction, position, ng, barycentrics;
   std::vector<uint8_t> back_face;          // the ray hit the triangle's back
   std::vector<float> tfar;                 // the far plane along the ray
   std::vector<float> depth;                // view depth of the hit
@@ -69,12 +69,13 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   GBuffer gb;
   GeometryWorkspace workspace;
   GeometryCounters counters;
-  render_gbuffer(scene, camera, settings, kVisibilityLayers, gb, counters, &workspace, {});
+  const RasterParams raster = raster_params(settings);
+  render_gbuffer(scene, camera, raster, kVisibilityLayers, gb, counters, &workspace, {});
   const double raster_cpu0 = process_cpu_ms();
-  render_gbuffer(scene, camera, settings, kVisibilityLayers, gb, counters, &workspace, {});
+  render_gbuffer(scene, camera, raster, kVisibilityLayers, gb, counters, &workspace, {});
   report.raster_cpu_ms = process_cpu_ms() - raster_cpu0;
   // Then with N and the material layers shading reads: the G-buffer that is compared.
-  render_gbuffer(scene, camera, settings,
+  render_gbuffer(scene, camera, raster,
                  gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers), gb, counters,
                  &workspace, {});
 
@@ -100,7 +101,6 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   rb.back_face.assign(n, 0);
   rb.position.assign(n, glm::vec3(0.0f));
   rb.ng.assign(n, glm::vec3(0.0f));
-  rb.n.assign(n, glm::vec3(0.0f));
   rb.barycentrics.assign(n, glm::vec3(0.0f));
   rb.depth.assign(n, 0.0f);
   rb.depth_tolerance.assign(n, 0.0f);
@@ -159,16 +159,15 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
           // The hit point from the ray itself; Ng with the geometry pass's formula, facing the ray.
           rb.position[i] = glm::vec3(glm::dvec3(rb.origin[i]) + double(packet.t[j]) * glm::dvec3(dir));
           rb.depth[i] = -(camera.world_to_camera * glm::vec4(rb.position[i], 1.0f)).z;
-          const glm::vec3 ng = safe_normalize(face_normal(prim, inst, t));
-          rb.back_face[i] = glm::dot(ng, dir) > 0.0f;
-          rb.ng[i] = rb.back_face[i] ? -ng : ng;
+          rb.back_face[i] = glm::dot(safe_normalize(face_normal(prim, inst, t)), dir) > 0.0f;
+          rb.ng[i] = geometric_normal(prim, inst, t, rb.back_face[i]);
         }
       }
     }
   });
   report.ray_cpu_ms = process_cpu_ms() - ray_cpu0;
 
-  // Not timed: N with the geometry pass's formulas at the ray's barycentrics, and the tolerances.
+  // Not timed: the tolerances.
   tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int> &rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < W; ++x) {
@@ -178,17 +177,12 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
         const Primitive &prim = scene.primitives[size_t(inst.primitive)];
         const Material &m = scene.material_of(prim);
         const uint32_t *t = prim.indices.data() + 3 * size_t(rb.triangle[i]);
-        const glm::vec3 &bary = rb.barycentrics[i], &ng = rb.ng[i], &dir = rb.direction[i];
+        const glm::vec3 &ng = rb.ng[i], &dir = rb.direction[i];
         const bool back = rb.back_face[i];
         glm::vec3 vn[3] = {ng, ng, ng};
         if (!prim.normals.empty())
           for (int k = 0; k < 3; ++k)
             vn[k] = safe_normalize(inst.normal_matrix * prim.normals[t[k]]) * (back ? -1.0f : 1.0f);
-        rb.n[i] = prim.normals.empty()
-                      ? ng
-                      : safe_normalize(inst.normal_matrix * (bary.x * prim.normals[t[0]] + bary.y * prim.normals[t[1]] +
-                                                             bary.z * prim.normals[t[2]])) *
-                            (back ? -1.0f : 1.0f);
         // Depth: the snapping shift moves the surface along the ray by shift * tan(angle); float32
         // rounding of the interpolated position is relative to |P| and the eye, not to the depth.
         const double d = double(rb.depth[i]);
@@ -220,46 +214,23 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
       }
   });
 
-  // The ray-traced G-buffer with the geometry pass's material formulas at the ray's barycentrics
-  // (textures at level 0: a ray has no screen derivatives), shaded like the rasterized one.
+  // The ray-traced G-buffer through the rasterizer's own writer at the ray's barycentrics and hit
+  // point (textures at level 0: a ray has no screen derivatives), shaded like the rasterized one.
   GBuffer traced;
   traced.allocate(W, H, gb.layers, gb.reversed_z);
+  constexpr int kNoFootprint = 1; // a ray's texture lookups are isotropic, at level 0
+  const SurfaceWriter writer(scene, camera, gb.layers, raster.gbuffer_format, kNoFootprint, W, H, raster.sample,
+                             gb.layers);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t> &r) {
+    GeometryCounters unused; // what the writer replaced is the rasterizer's to count
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      for (size_t l = 0; l < kLayerCount; ++l)
-        for (auto &plane : traced.planes[l])
-          if (!plane.empty()) plane[i] = clear_value(Layer(l));
-      traced.id[0][i] = traced.id[1][i] = traced.id[2][i] = kNoHit;
-      if (rb.instance[i] == kNoHit) continue;
-      const Instance &inst = scene.instances[rb.instance[i]];
-      const Primitive &prim = scene.primitives[size_t(inst.primitive)];
-      const Material &m = scene.material_of(prim);
-      const uint32_t *t = prim.indices.data() + 3 * size_t(rb.triangle[i]);
+      if (rb.instance[i] == kNoHit) {
+        write_sky(writer, i, 1, traced);
+        continue;
+      }
+      const SurfaceTriangle t = surface_triangle(writer, rb.instance[i], rb.triangle[i], rb.back_face[i]);
       const Interpolant ip{rb.barycentrics[i], glm::vec3(0.0f), glm::vec3(0.0f)};
-      const TextureContext tc{scene, prim, t, ip};
-      traced.id[0][i] = rb.triangle[i];
-      traced.id[1][i] = rb.instance[i];
-      traced.id[2][i] = prim.material >= 0 ? uint32_t(prim.material) : kDefaultMaterialId;
-      const glm::vec3 shading_normal =
-          m.normal.present() && !prim.tangents.empty() ? tc.normal_mapped(m, inst.world, rb.n[i]) : rb.n[i];
-      const auto put3 = [&](Layer layer, const glm::vec3 &v) {
-        if (traced.layers.contains(layer))
-          for (int c = 0; c < 3; ++c)
-            traced.plane(layer, c)[i] = v[c];
-      };
-      const auto put1 = [&](Layer layer, float v) {
-        if (traced.layers.contains(layer)) traced.plane(layer, 0)[i] = v;
-      };
-      put1(Layer::Z, rb.depth[i]);
-      put3(Layer::P, rb.position[i]);
-      put3(Layer::N, shading_normal);
-      put3(Layer::Ng, rb.ng[i]);
-      put3(Layer::Albedo, glm::vec3(tc.base_color(m)));
-      const glm::vec2 rm = tc.roughness_metallic(m);
-      put1(Layer::Roughness, rm.x);
-      put1(Layer::Metallic, rm.y);
-      put1(Layer::Occlusion, tc.occlusion(m));
-      put3(Layer::Emission, tc.emission(m));
+      write_surface(writer, t, ip, &rb.position[i], int(i % size_t(W)), int(i / size_t(W)), i, traced, nullptr, unused);
     }
   });
   const LightList lights =
@@ -339,7 +310,8 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
         continue;
       }
       const glm::vec3 nr(gb.plane(Layer::N, 0)[i], gb.plane(Layer::N, 1)[i], gb.plane(Layer::N, 2)[i]);
-      const double n_angle = angle_deg(nr, rb.n[i]);
+      const glm::vec3 n_ray(traced.plane(Layer::N, 0)[i], traced.plane(Layer::N, 1)[i], traced.plane(Layer::N, 2)[i]);
+      const double n_angle = angle_deg(nr, n_ray);
       report.max_n_angle_deg = std::max(report.max_n_angle_deg, n_angle);
       if (n_angle > rb.normal_tolerance_deg[i]) ++report.normal_over_tolerance;
     }

@@ -58,7 +58,7 @@ TEST(Lighting, PlaneUnderAPointLightMatchesTheClosedForm) {
   GBuffer gb;
   GeometryCounters gc;
   LightingSettings ls;
-  render_gbuffer(scene, cam, test::settings(W, H), lighting_inputs(ls), gb, gc);
+  render_gbuffer(scene, cam, raster_params(test::settings(W, H)), lighting_inputs(ls), gb, gc);
   const std::vector<Light> lights = {light};
   LightingCounters lc;
   ShadedImage img;

@@ -217,12 +217,13 @@ TEST(Sampling, TheGBufferIsTheFirstSamples) {
   const Scene scene = star(24);
   RenderSettings multi = star_settings(4);
   multi.aovs = {Layer::Id};
-  RenderSettings first = star_settings(1);
-  first.aovs = {Layer::Id};
-  first.sample_x = sample_pattern(4)[0].x;
-  first.sample_y = sample_pattern(4)[0].y;
+  const RenderSettings one = star_settings(1);
   RenderStats stats;
-  EXPECT_EQ(render(scene, multi, stats).gbuffer.id[1], render(scene, first, stats).gbuffer.id[1]);
+  const RenderOutput out = render(scene, multi, stats);
+  GBuffer first;
+  GeometryCounters counters;
+  render_gbuffer(scene, out.camera, raster_params(one, sample_pattern(4)[0]), {Layer::Id}, first, counters);
+  EXPECT_EQ(out.gbuffer.id[1], first.id[1]);
   EXPECT_NE(render(scene, multi, stats).gbuffer.id[1], render(scene, star_settings(1), stats).gbuffer.id[1]);
 }
 
