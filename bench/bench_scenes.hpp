@@ -12,6 +12,7 @@
 #include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/load_gltf.hpp"
+#include "dsr/scene_info.hpp"
 #include "scene_files.hpp"
 #include "scene_gen/scene_gen.hpp"
 
@@ -49,8 +50,8 @@ inline const Frame *frame(const std::string &name) {
     if (name == "atrium") s.camera.gltf_camera = "0";
     slot->camera = make_camera(slot->scene, s.camera, s.width, s.height);
     GeometryCounters gc;
-    render_gbuffer(slot->scene, slot->camera, raster_params(s), gbuffer_layers_needed(slot->scene, lighting_inputs({})), slot->gbuffer,
-                   gc);
+    render_gbuffer(slot->scene, slot->camera, raster_params(s), gbuffer_layers_needed(slot->scene, lighting_inputs({})),
+                   slot->gbuffer, gc);
   }
   return slot.get();
 }

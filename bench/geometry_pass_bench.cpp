@@ -18,6 +18,7 @@
 #include "bench_scenes.hpp"
 #include "dsr/geometry_pass.hpp"
 #include "dsr/load_gltf.hpp"
+#include "dsr/scene_info.hpp"
 #include "dsr/stats.hpp"
 
 namespace {
@@ -55,11 +56,13 @@ void BM_GeometryPass(benchmark::State &state, const std::string &name) {
   dsr::GBuffer gbuffer; // reused across frames, as a renderer keeps its render targets
   dsr::GeometryWorkspace workspace;
   dsr::GeometryCounters counters;
-  arena.execute([&] { dsr::render_gbuffer(*s, camera, dsr::raster_params(settings), layers, gbuffer, counters, &workspace); });
+  arena.execute(
+      [&] { dsr::render_gbuffer(*s, camera, dsr::raster_params(settings), layers, gbuffer, counters, &workspace); });
   double cpu_ms = 0.0, setup_ms = 0.0, raster_ms = 0.0, resolve_ms = 0.0;
   for (auto _ : state) {
     const double cpu0 = dsr::process_cpu_ms();
-    arena.execute([&] { dsr::render_gbuffer(*s, camera, dsr::raster_params(settings), layers, gbuffer, counters, &workspace); });
+    arena.execute(
+        [&] { dsr::render_gbuffer(*s, camera, dsr::raster_params(settings), layers, gbuffer, counters, &workspace); });
     cpu_ms += dsr::process_cpu_ms() - cpu0;
     setup_ms += double(counters.setup_ns) * 1e-6;
     raster_ms += double(counters.raster_ns) * 1e-6;

@@ -19,6 +19,7 @@
 #include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/load_gltf.hpp"
+#include "dsr/scene_info.hpp"
 #include "dsr/stats.hpp"
 
 namespace {
@@ -179,7 +180,8 @@ void BM_Frame(benchmark::State &state) {
     arena.execute([&] {
       dsr::GeometryCounters gc;
       dsr::LightingCounters lc;
-      dsr::render_gbuffer(f->scene, f->camera, dsr::raster_params(s), layers, gbuffer, gc, &workspace, {}); // as render() without AOVs
+      dsr::render_gbuffer(f->scene, f->camera, dsr::raster_params(s), layers, gbuffer, gc, &workspace,
+                          {}); // as render() without AOVs
       const dsr::LightGrid grid = dsr::cull_lights(gbuffer, f->camera, lights, lighting);
       dsr::shade(f->scene, gbuffer, f->camera, lights, grid, nullptr, lighting, image, lc);
       benchmark::DoNotOptimize(image.rgba[0].data());

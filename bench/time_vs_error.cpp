@@ -267,19 +267,18 @@ int main(int argc, char **argv) {
       const dsr::Scene scene = dsr::load_gltf(*file);
       std::unique_ptr<dsr::RayScene> bvh; // built by the first render, reused: a per-scene cost, not per frame
       dsr::RenderSettings truth = render_settings(name, width, height);
-      truth.lights_file = benchmark_lights(scene);
+      const std::vector<dsr::Light> lights = benchmark_lights(scene);
       truth.spp = 64;
       truth.lighting.precision = dsr::ShadingPrecision::Double;
       truth.lighting.light_threshold = 0.0f;
       dsr::RenderStats stats;
       const auto truth_file = images / (name + "_ground_truth.exr");
-      write_beauty(truth_file, dsr::render(scene, truth, stats, &bvh));
+      write_beauty(truth_file, dsr::render(scene, truth, stats, {&lights, &bvh}));
       std::cerr << name << ": ground truth in " << std::chrono::duration<double>(Clock::now() - start).count()
                 << " s since start\n";
       for (size_t k = 0; k < grid.size(); ++k) {
         const Setting &s = grid[k];
         dsr::RenderSettings r = render_settings(name, width, height);
-        r.lights_file = truth.lights_file;
         r.spp = s.spp;
         r.lighting.light_threshold = s.threshold;
         r.lighting.shadows = s.shadows;
@@ -289,13 +288,13 @@ int main(int argc, char **argv) {
         r.gbuffer_format.position =
             s.position_from_depth ? dsr::PositionSource::FromDepth : dsr::PositionSource::Stored;
         const auto test_file = images / (name + "_" + std::to_string(k) + ".exr");
-        write_beauty(test_file, dsr::render(scene, r, stats, &bvh)); // also the warm-up run
+        write_beauty(test_file, dsr::render(scene, r, stats, {&lights, &bvh})); // also the warm-up run
         std::vector<double> wall, cpu;
         for (int i = 0; i < runs; ++i) {
           dsr::RenderStats run_stats;
           const double cpu0 = dsr::process_cpu_ms();
           const auto t0 = Clock::now();
-          dsr::render(scene, r, run_stats, &bvh);
+          dsr::render(scene, r, run_stats, {&lights, &bvh});
           wall.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
           cpu.push_back(dsr::process_cpu_ms() - cpu0);
         }

@@ -69,12 +69,12 @@ void BM_ForwardPass(benchmark::State &state) {
   sun.type = dsr::LightType::Directional;
   sun.direction = glm::normalize(glm::vec3(0.3f, -0.4f, -1.0f));
   sun.intensity = 3.0f;
-  s.lights_file = std::vector<dsr::Light>{sun};
+  const std::vector<dsr::Light> lights{sun};
   s.lights_mode = dsr::LightsMode::Replace;
   double cpu_ms = 0.0, fragments = 0.0, layers = 0.0;
   for (auto _ : state) {
     dsr::RenderStats stats;
-    benchmark::DoNotOptimize(dsr::render(scene, s, stats).beauty.rgba[0].data());
+    benchmark::DoNotOptimize(dsr::render(scene, s, stats, {&lights}).beauty.rgba[0].data());
     cpu_ms += stats.stages["transparency"].cpu_ms;
     fragments = double(stats.counters["transparent_fragments"]);
     layers = double(stats.counters["transparent_layers_max"]);
@@ -94,14 +94,14 @@ void BM_Spp(benchmark::State &state) {
   }
   dsr::RenderSettings s = settings_1080p(int(state.range(1)));
   s.spp = int(state.range(0));
-  s.lights_file = dsr::bench::point_lights(f->scene, 64);
+  const std::vector<dsr::Light> lights = dsr::bench::point_lights(f->scene, 64);
   s.lights_mode = dsr::LightsMode::Replace;
   double cpu_ms = 0.0;
   std::map<std::string, double> stages;
   for (auto _ : state) {
     dsr::RenderStats stats;
     const double cpu0 = dsr::process_cpu_ms();
-    benchmark::DoNotOptimize(dsr::render(f->scene, s, stats).beauty.rgba[0].data());
+    benchmark::DoNotOptimize(dsr::render(f->scene, s, stats, {&lights}).beauty.rgba[0].data());
     cpu_ms += dsr::process_cpu_ms() - cpu0;
     for (const auto &[name, time] : stats.stages)
       stages[name] += time.cpu_ms;

@@ -13,6 +13,8 @@
 
 #include "dsr/camera.hpp"
 #include "dsr/geometry_pass.hpp"
+#include "dsr/lights.hpp"
+#include "dsr/render.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
 #include "scene_files.hpp"
@@ -77,6 +79,18 @@ inline Camera window_camera(int width, int height) {
   c.zfar = 1.0f;
   c.source = "test window camera";
   return c;
+}
+
+// Settings with the lights given beside the scene, as --lights gives them (render() takes them in
+// RenderResources): for tests whose helpers make both. test::render renders with both.
+struct LitSettings : RenderSettings {
+  LitSettings() = default;
+  LitSettings(const RenderSettings &s) : RenderSettings(s) {}
+  std::optional<std::vector<Light>> lights;
+};
+
+inline RenderOutput render(const Scene &scene, const LitSettings &s, RenderStats &stats) {
+  return dsr::render(scene, s, stats, {s.lights ? &*s.lights : nullptr});
 }
 
 inline RenderSettings settings(int width, int height, int tile = 16) {

@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 
 #include "dsr/scene.hpp"
+#include "dsr/settings.hpp"
 
 namespace dsr {
 
@@ -17,24 +18,11 @@ struct Camera {
   float znear = 0.1f;
   float zfar = 1000.0f; // infinity: infinite perspective projection
   bool reversed_z = false;
-  std::string source; // "glTF camera 'name'", "command line" or "auto-framed"
+  std::string source;       // for people: "glTF camera 'name'", "command line" or "auto-framed"
+  bool auto_framed = false; // no camera was given: framed from the scene's bounds
 
   glm::mat4 world_to_clip() const { return projection * world_to_camera; }
   glm::vec3 eye() const;
-};
-
-// The camera choices of the command line, resolved against a scene by make_camera().
-struct CameraRequest {
-  std::optional<std::string> gltf_camera; // index or name
-  std::optional<glm::vec3> eye, target;
-  glm::vec3 up{0.0f, 1.0f, 0.0f};
-  float yfov_degrees = 45.0f;
-  std::optional<float> znear, zfar;
-  bool reversed_z = false;
-  // A camera given as matrices (a GPU harness's): world -> view (right-handed, looking along -Z)
-  // and view -> Direct3D clip space (z in [0, w]); near, far, the projection type and reversed-Z
-  // are read from the projection. Takes precedence over everything above.
-  std::optional<glm::mat4> view, projection;
 };
 
 // An OpenGL projection (clip z in [-w, w]) as the Direct3D one (z in [0, w]) of the same camera:

@@ -47,12 +47,12 @@ private:
 bool has_transparency(const Scene &scene);
 
 // Composites every transparent fragment in front of `opaque` (rendered at sample position
-// `sample`) over `image` (the shaded opaque surfaces; A becomes the composited coverage), in the
-// order settings.transparency.mode gives; `layers` (optional) gets the number of fragments
-// composited per pixel.
-void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
+// `sample`; each fragment's G-buffer has `layers`, what shading reads) over `image` (the shaded opaque surfaces; A
+// becomes the composited coverage), in the order settings.transparency.mode gives; `counts` (optional) gets the number
+// of fragments composited per pixel.
+void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
                             SamplePosition sample, const GBuffer &opaque, const std::vector<Light> &lights,
-                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *layers,
+                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *counts,
                             TransparencyCounters &counters, ForwardPassWorkspace *workspace = nullptr);
 
 } // namespace dsr

@@ -64,11 +64,6 @@ struct RasterParams {
 // The rasterizer's parameters of a render with `settings`, sampled at `sample`.
 RasterParams raster_params(const RenderSettings &settings, SamplePosition sample = {});
 
-// The layers the G-buffer holds for a render that needs `requested` (the AOVs asked for plus what
-// shading reads), less what is meaningless for the scene (no uv without TEXCOORD_0, no emission
-// when nothing emits). The id planes are always allocated (GBuffer::allocate).
-LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested);
-
 // The geometry pass's working memory (clip-space vertices, triangle records, tile bins), kept
 // between renders so that rendering many frames does not allocate and page-fault it again.
 // One workspace serves one render at a time.

@@ -12,34 +12,10 @@
 #include "dsr/gbuffer.hpp"
 #include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
+#include "dsr/settings.hpp"
 #include "dsr/shading.hpp"
 
 namespace dsr {
-
-// Float: the Highway kernel (src/lighting/shade_kernel.cpp); Double: evaluate_light<double> of
-// shading.hpp for every sample and light, the reference the kernel is measured against.
-enum class ShadingPrecision : uint8_t { Float, Double };
-
-struct LightingSettings {
-  MaterialMix mix = MaterialMix::Specification;
-  // Perceptual roughness is clamped to [min_roughness, 1] at shading: 0 is the glTF specification
-  // (no floor); kFilamentMinRoughness (0.045) reproduces Filament-style engines.
-  float min_roughness = 0.0f;
-  ShadingPrecision precision = ShadingPrecision::Float;
-  glm::vec3 ambient{0.0f};   // uniform radiance, times occlusion, times the diffuse albedo
-  bool tiled_culling = true; // false: every light shades every pixel
-  int tile = 16;             // culling tile, pixels per side
-  // A light without `range` is culled beyond the distance where its illuminance
-  // intensity * max(color) / d^2 falls below this (lux). The radiance it drops at a pixel is at
-  // most f * threshold * NoL <= f * threshold, f the BRDF value there (albedo / pi for a diffuse
-  // surface); with every range finite, culling drops nothing. 0: no cut-off (range-less lights
-  // reach everywhere).
-  float light_threshold = 1e-4f;
-  bool shadows = true;        // ray-traced shadows (Embree); false: every light is unoccluded
-  bool shadow_packets = true; // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)
-  bool split_layers = false;  // also keep the diffuse and specular halves
-  bool lights_layer = false;  // also keep the number of lights evaluated per pixel
-};
 
 // A scene light as shading.hpp's evaluate_light() takes it, in float or double.
 template <typename T> PunctualLight<T> to_punctual(const Light &l) {

@@ -9,10 +9,9 @@
 #include "dsr/camera.hpp"
 #include "dsr/limits.hpp"
 #include "dsr/scene.hpp"
+#include "dsr/settings.hpp"
 
 namespace dsr {
-
-enum class LightsMode { Add, Replace };
 
 // Reads {"lights": [{type, color, intensity, range, position, direction, innerConeAngle,
 // outerConeAngle}, ...]} in world space; throws dsr::Error naming the file, the light and the field.

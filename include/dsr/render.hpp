@@ -30,25 +30,43 @@ struct RenderOutput {
   std::string first_sample; // the first sample's position in the pixel, "(x, y)" in pixels
 };
 
-// Runs the pipeline with settings.threads worker threads; adds timings and counters to stats.
-// With settings.spp > 1 the pipeline runs once per sample position (sample_pattern; triangle setup
-// and binning once for all) and the beauty is the filtered resolve; the G-buffer and the lights/layers counts are those
-// of the first sample, and the counters are summed over the samples. With `bvh`, the shadow stage uses *bvh when it
-// holds one (built for this same scene) and leaves the one it builds there, so that renders of one scene from several
-// cameras build it once.
 // How far a render has come, updated as it runs, for a display on another thread to read.
 struct RenderProgress {
   std::atomic<int> samples_done{0}, samples{0};
   std::atomic<uint64_t> tiles_done{0}, tiles{0}; // lighting tiles of the sample pass under way
 };
 
-RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
-                    std::unique_ptr<RayScene> *bvh = nullptr, RenderProgress *progress = nullptr);
+// What a render may use besides the scene and its settings.
+struct RenderResources {
+  // Lights given beside the scene (a lights or setup file), in world space: added to the scene's
+  // or replacing them (settings.lights_mode). Null: the scene's alone.
+  const std::vector<Light> *lights = nullptr;
+  // The shadow stage uses *bvh when it holds one (built for this same scene) and leaves the one it
+  // builds there, so that renders of one scene from several cameras build it once.
+  std::unique_ptr<RayScene> *bvh = nullptr;
+  RenderProgress *progress = nullptr; // may be null
+};
 
-// Estimates what a render of `scene` with `settings` allocates that grows with the image or the
-// scene (G-buffer planes, images, accumulator, per-triangle memory), plus `extra_per_pixel` bytes
-// per pixel a caller adds, and throws dsr::Error naming --max-memory when it passes
-// settings.max_memory. render() calls it before allocating.
-void check_render_memory(const Scene &scene, const RenderSettings &settings, uint64_t extra_per_pixel = 0);
+// Runs the pipeline with settings.threads worker threads; adds timings and counters to stats.
+// With settings.spp > 1 the pipeline runs once per sample position (sample_pattern; triangle setup
+// and binning once for all) and the beauty is the filtered resolve; the G-buffer and the
+// lights/layers counts are those of the first sample, and the counters are summed over the samples.
+RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
+                    const RenderResources &resources = {});
+
+// The G-buffer layers of a render: decided here alone, once per render, and handed to the stages.
+struct RenderLayers {
+  LayerSet gbuffer;     // the opaque pass's: the AOVs asked for and what shading reads, where the scene has data
+  LayerSet sky_cleared; // the layers whose sky pixels are cleared: those written out (settings.aovs)
+  LayerSet forward;     // the forward pass's fragment layers: what shading reads
+};
+RenderLayers render_layers(const Scene &scene, const RenderSettings &settings);
+
+// Estimates what a render of `scene` with `settings` and `layers` allocates that grows with the
+// image or the scene (G-buffer planes, images, accumulator, per-triangle memory), plus
+// `extra_per_pixel` bytes per pixel a caller adds, and throws dsr::Error naming max_memory when it
+// passes settings.max_memory. render() calls it before allocating.
+void check_render_memory(const Scene &scene, const RenderSettings &settings, LayerSet layers,
+                         uint64_t extra_per_pixel = 0);
 
 } // namespace dsr

@@ -21,4 +21,9 @@ struct SceneInfo {
 
 SceneInfo describe_scene(const Scene &scene);
 
+// The layers the G-buffer holds for a render that needs `requested` (the AOVs asked for plus what
+// shading reads), less what is meaningless for the scene (no uv without TEXCOORD_0, no emission
+// when nothing emits). The id planes are always allocated (GBuffer::allocate).
+LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested);
+
 } // namespace dsr

@@ -1,18 +1,64 @@
 // Every render option in one struct, filled in one place (src/app) and passed by const reference.
+// The ground floor of the library: the stages include it, it includes no stage (only the
+// G-buffer's layer and format types, and the memory limits).
 #pragma once
 
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <vector>
 
-#include "dsr/camera.hpp"
+#include <glm/glm.hpp>
+
 #include "dsr/gbuffer.hpp"
-#include "dsr/lighting_pass.hpp"
-#include "dsr/lights.hpp"
 #include "dsr/limits.hpp"
 
 namespace dsr {
+
+// The camera choices of the command line, resolved against a scene by make_camera().
+struct CameraRequest {
+  std::optional<std::string> gltf_camera; // index or name
+  std::optional<glm::vec3> eye, target;
+  glm::vec3 up{0.0f, 1.0f, 0.0f};
+  float yfov_degrees = 45.0f;
+  std::optional<float> znear, zfar;
+  bool reversed_z = false;
+  // A camera given as matrices (a GPU harness's): world -> view (right-handed, looking along -Z)
+  // and view -> Direct3D clip space (z in [0, w]); near, far, the projection type and reversed-Z
+  // are read from the projection. Takes precedence over everything above.
+  std::optional<glm::mat4> view, projection;
+};
+
+// Which BRDF mixes the metal and dielectric lobes (include/dsr/shading.hpp): the glTF
+// specification's, or the simplified mix of engines that share one Fresnel term.
+enum class MaterialMix { Specification, Simplified };
+
+// Float: the Highway kernel (src/lighting/shade_kernel.cpp); Double: evaluate_light<double> of
+// shading.hpp for every sample and light, the reference the kernel is measured against.
+enum class ShadingPrecision : uint8_t { Float, Double };
+
+struct LightingSettings {
+  MaterialMix mix = MaterialMix::Specification;
+  // Perceptual roughness is clamped to [min_roughness, 1] at shading: 0 is the glTF specification
+  // (no floor); kFilamentMinRoughness (0.045) reproduces Filament-style engines.
+  float min_roughness = 0.0f;
+  ShadingPrecision precision = ShadingPrecision::Float;
+  glm::vec3 ambient{0.0f};   // uniform radiance, times occlusion, times the diffuse albedo
+  bool tiled_culling = true; // false: every light shades every pixel
+  int tile = 16;             // culling tile, pixels per side
+  // A light without `range` is culled beyond the distance where its illuminance
+  // intensity * max(color) / d^2 falls below this (lux). The radiance it drops at a pixel is at
+  // most f * threshold * NoL <= f * threshold, f the BRDF value there (albedo / pi for a diffuse
+  // surface); with every range finite, culling drops nothing. 0: no cut-off (range-less lights
+  // reach everywhere).
+  float light_threshold = 1e-4f;
+  bool shadows = true;        // ray-traced shadows (Embree); false: every light is unoccluded
+  bool shadow_packets = true; // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)
+  bool split_layers = false;  // also keep the diffuse and specular halves
+  bool lights_layer = false;  // also keep the number of lights evaluated per pixel
+};
+
+// How lights given beside the scene (a lights or setup file) combine with the scene's own.
+enum class LightsMode { Add, Replace };
 
 // How alpha-BLEND fragments are ordered before they are composited (docs/design.md §7):
 // Exact: every fragment of a pixel, farthest first, ties in submission order (the reference);
@@ -49,16 +95,15 @@ struct RenderSettings {
   int raster_tile = 32; // pixels per side of a rasterizer bin tile
   CameraRequest camera;
   LightingSettings lighting;
-  std::optional<std::vector<Light>> lights_file; // lights from --lights, in world space
-  LightsMode lights_mode = LightsMode::Add;
+  LightsMode lights_mode = LightsMode::Add; // for the lights given to render() beside the scene
   TransparencySettings transparency;
-  GBufferFormat gbuffer_format; // --gbuffer-normals, --gbuffer-position
+  GBufferFormat gbuffer_format;
   int spp = 1; // samples per pixel: 1 (the pixel centre), 2, 4, 8, 16 (Direct3D patterns), 64, 256, 1024
   PixelFilter filter = PixelFilter::Box;
   // Texture filtering's maximum anisotropy (EXT_texture_filter_anisotropic): 1 is isotropic
   // trilinear filtering, up to 16 probes along the footprint's major axis.
   int anisotropy = 1;
-  // --max-memory: the image planes and the per-triangle memory of a render (render() estimates
+  // The image planes and the per-triangle memory of a render (render() estimates
   // them before allocating; fragment lists have their own limit, transparency.max_fragment_bytes).
   uint64_t max_memory = MemoryLimits{}.max_memory;
 };

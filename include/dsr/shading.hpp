@@ -16,6 +16,8 @@
 
 #include <glm/glm.hpp>
 
+#include "dsr/settings.hpp"
+
 namespace dsr {
 
 template <typename T> inline constexpr T kPi = T(3.14159265358979323846264338327950288);
@@ -119,8 +121,6 @@ BrdfValue<T> brdf_simplified(const BrdfAngles<T> &a, const Vec3<T> &base_color, 
   out.specular = f * specular;
   return out;
 }
-
-enum class MaterialMix { Specification, Simplified };
 
 // KHR_lights_punctual's recommended range window: clamp(1 - (d / range)^4, 0, 1) (not squared as
 // in Filament). No range: 1.

@@ -44,6 +44,7 @@ struct ValidationReport {
 
 // Rasterizes and ray-casts `scene` with the camera and size of `settings`, on the calling
 // thread's TBB arena.
-ValidationReport validate(const Scene &scene, const RenderSettings &settings, const RayScene &rays);
+ValidationReport validate(const Scene &scene, const RenderSettings &settings, const RayScene &rays,
+                          const std::vector<Light> *lights = nullptr);
 
 } // namespace dsr

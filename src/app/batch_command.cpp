@@ -232,7 +232,7 @@ bool up_to_date(const RenderArgs &args, SceneCache &cache) {
     if (!file.empty() && !complete(file)) return false;
   auto in = OIIO::ImageInput::open(args.output);
   if (!in) return false;
-  return in->spec().get_string_attribute("dsr:inputs") == inputs_hash(args, to_settings(args), &cache);
+  return in->spec().get_string_attribute("dsr:inputs") == inputs_hash(args, to_settings(args).settings, &cache);
 }
 
 std::string seconds(double s) {

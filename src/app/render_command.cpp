@@ -164,7 +164,8 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
   RenderStats stats;
   {
     StageTimer total(stats, "total");
-    const RenderSettings settings = to_settings(args);
+    const ParsedRender parsed = to_settings(args);
+    const RenderSettings &settings = parsed.settings;
     SceneCache local;
     SceneCache &c = cache ? *cache : local;
     if (!c.loaded || c.file != args.scene_file || c.scene != args.scene || c.features != args.features) {
@@ -183,10 +184,9 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     RenderProgress progress;
     std::optional<ProgressBar> bar;
     if (&log == &std::cerr) bar.emplace(progress, args.quiet); // a batch draws its own progress
-    RenderOutput out = render(scene, settings, stats, &c.bvh, &progress);
+    RenderOutput out = render(scene, settings, stats, {parsed.lights ? &*parsed.lights : nullptr, &c.bvh, &progress});
     bar.reset();
-    if (out.camera.source == "auto-framed")
-      log << "dsr: no camera given: framing the scene's bounds from the default direction\n";
+    if (out.camera.auto_framed) log << "dsr: no camera given: framing the scene's bounds from the default direction\n";
     if (out.lights.default_added)
       log << "dsr: no lights in the scene or on the command line: using the default directional light "
              "(pi lux from over the camera's right shoulder)\n";

@@ -76,8 +76,9 @@ void parse_transparency(const std::string &text, TransparencySettings &t) {
 
 } // namespace
 
-RenderSettings to_settings(const RenderArgs &a) {
-  RenderSettings s;
+ParsedRender to_settings(const RenderArgs &a) {
+  ParsedRender parsed;
+  RenderSettings &s = parsed.settings;
   s.width = a.width;
   s.height = a.height;
   s.threads = a.threads;
@@ -92,7 +93,7 @@ RenderSettings to_settings(const RenderArgs &a) {
   s.lighting.light_threshold = a.light_threshold;
   s.lighting.min_roughness = a.min_roughness;
   s.anisotropy = a.anisotropy;
-  if (!a.lights_file.empty()) s.lights_file = read_lights_file(a.lights_file, a.max_memory_mib << 20);
+  if (!a.lights_file.empty()) parsed.lights = read_lights_file(a.lights_file, a.max_memory_mib << 20);
   s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
   s.camera.gltf_camera = a.camera;
   if (!a.eye.empty()) s.camera.eye = parse_vec3(a.eye, "--eye");
@@ -110,7 +111,7 @@ RenderSettings to_settings(const RenderArgs &a) {
     HarnessSetup setup = read_setup_file(a.setup_file, a.max_memory_mib << 20);
     setup.camera.reversed_z = a.reversed_z;
     s.camera = setup.camera;
-    s.lights_file = std::move(setup.lights);
+    parsed.lights = std::move(setup.lights);
     s.lights_mode = LightsMode::Replace;
     if (!a.size_given) {
       s.width = setup.width.value_or(s.width);
@@ -143,7 +144,7 @@ RenderSettings to_settings(const RenderArgs &a) {
     s.lighting.light_threshold = 0.0f;
     s.lighting.shadows = true;
   }
-  return s;
+  return parsed;
 }
 
 void report_ignored_extensions(const Scene &scene, std::ostream &log) {

@@ -6,6 +6,7 @@
 #include <ostream>
 #include <string>
 
+#include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
@@ -90,8 +91,14 @@ std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, 
 // One line on `log` per extension of the file's extensionsUsed that dsr ignores.
 void report_ignored_extensions(const Scene &scene, std::ostream &log);
 
+// A render's settings, and the lights given beside the scene (--lights, or the setup file's).
+struct ParsedRender {
+  RenderSettings settings;
+  std::optional<std::vector<Light>> lights;
+};
+
 // Throws dsr::Error for malformed values (names the option).
-RenderSettings to_settings(const RenderArgs &args);
+ParsedRender to_settings(const RenderArgs &args);
 // The scene index and the memory limits for loading args.scene_file.
 LoadOptions load_options(const RenderArgs &args);
 // The settings as recorded in an EXR header (dsr:settings).

@@ -27,7 +27,8 @@ int run_validate(const ValidateArgs &args) {
                     {{"the scene", args.render.scene_file},
                      {"the lights file", args.render.lights_file},
                      {"the setup file", args.render.setup_file}});
-  const RenderSettings settings = to_settings(args.render);
+  const ParsedRender parsed = to_settings(args.render);
+  const RenderSettings &settings = parsed.settings;
   const Scene scene = load_gltf(args.render.scene_file, load_options(args.render));
   report_ignored_extensions(scene, std::cerr);
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
@@ -35,7 +36,7 @@ int run_validate(const ValidateArgs &args) {
   arena.execute([&] {
     RaySceneStats ray_stats;
     const RayScene rays(scene, ray_stats);
-    report = validate(scene, settings, rays);
+    report = validate(scene, settings, rays, parsed.lights ? &*parsed.lights : nullptr);
   });
   std::cout << args.render.scene_file << " at " << report.width << "x" << report.height << ": "
             << (report.passed() ? "PASSED" : "FAILED") << "\n"

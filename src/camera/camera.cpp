@@ -161,6 +161,7 @@ Camera make_camera(const Scene &scene, const CameraRequest &request, int width, 
     target = sphere.center;
     eye = sphere.center + auto_frame_direction() * (sphere.radius / std::sin(half_fov));
     cam.source = "auto-framed";
+    cam.auto_framed = true;
   }
   const glm::vec3 forward = target - eye;
   if (!(glm::length(forward) > 0.0f)) throw Error("--eye/--target", "eye and target coincide");

@@ -21,20 +21,6 @@ RasterParams raster_params(const RenderSettings &settings, SamplePosition sample
   return {settings.width, settings.height, settings.raster_tile, settings.gbuffer_format, settings.anisotropy, sample};
 }
 
-LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested) {
-  LayerSet layers = requested;
-  bool any_uv = false, any_emission = false;
-  for (const Instance &inst : scene.instances) {
-    const Primitive &prim = scene.primitives[size_t(inst.primitive)];
-    any_uv = any_uv || !prim.texcoords[0].empty();
-    const Material &m = scene.material_of(prim);
-    any_emission = any_emission || m.emits();
-  }
-  if (!any_uv) layers.erase(Layer::UV);
-  if (!any_emission) layers.erase(Layer::Emission);
-  return layers;
-}
-
 GeometryWorkspace::GeometryWorkspace() : buffers_(std::make_unique<Buffers>()) {}
 GeometryWorkspace::~GeometryWorkspace() = default;
 

@@ -10,6 +10,7 @@
 #include "dsr/forward_pass.hpp"
 #include "dsr/geometry_pass.hpp"
 #include "dsr/sampling.hpp"
+#include "dsr/scene_info.hpp"
 
 namespace dsr {
 
@@ -85,6 +86,7 @@ struct RenderContext {
   const Camera &camera;
   const std::vector<Light> &lights;
   bool transparency;
+  LayerSet forward_layers;       // the forward pass's fragment layers
   SampledGeometryPass &geometry; // set up once for all the samples
   ForwardPassWorkspace &forward;
   RenderProgress *progress; // may be null
@@ -139,8 +141,8 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   if (ctx.transparency) {
     StageTimer timer(stats, "transparency");
     TransparencyCounters transparency;
-    composite_transparency(ctx.scene, ctx.camera, settings, sample, gbuffer, ctx.lights, shadows, beauty,
-                           transparent_layers, transparency, &ctx.forward);
+    composite_transparency(ctx.scene, ctx.camera, settings, ctx.forward_layers, sample, gbuffer, ctx.lights, shadows,
+                           beauty, transparent_layers, transparency, &ctx.forward);
     add_transparency_counters(stats, transparency);
   }
   add_geometry_counters(stats, counters);
@@ -153,8 +155,13 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
 
 // The G-buffer's planes, the shaded image and its optional layers, the multi-sample accumulator,
 // the forward pass's second G-buffer and image, the geometry pass's per-triangle memory and the BVH's.
-void check_render_memory(const Scene &scene, const RenderSettings &settings, uint64_t extra_per_pixel) {
-  const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
+RenderLayers render_layers(const Scene &scene, const RenderSettings &settings) {
+  const LayerSet shading = lighting_inputs(settings.lighting);
+  return {gbuffer_layers_needed(scene, settings.aovs | shading), settings.aovs, gbuffer_layers_needed(scene, shading)};
+}
+
+void check_render_memory(const Scene &scene, const RenderSettings &settings, LayerSet layers,
+                         uint64_t extra_per_pixel) {
   const bool transparency = has_transparency(scene);
   uint64_t per_pixel = 4 + 12; // depth, ids
   for (size_t l = 0; l < kLayerCount; ++l)
@@ -173,7 +180,9 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, uin
 }
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
-                    std::unique_ptr<RayScene> *bvh, RenderProgress *progress) {
+                    const RenderResources &resources) {
+  std::unique_ptr<RayScene> *bvh = resources.bvh;
+  RenderProgress *progress = resources.progress;
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
   const std::vector<SamplePosition> samples = sample_pattern(settings.spp);
   tbb::task_arena arena(std::max(threads, 1));
@@ -182,10 +191,10 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
   out.sample_count = int(samples.size());
   out.first_sample = "(" + std::to_string(samples[0].x / 256.0) + ", " + std::to_string(samples[0].y / 256.0) + ")";
   if (progress) progress->samples = int(samples.size());
+  const RenderLayers layers = render_layers(scene, settings);
   arena.execute([&] {
     out.camera = make_camera(scene, settings.camera, settings.width, settings.height);
-    out.lights = resolve_lights(scene, out.camera, settings.lights_file ? &*settings.lights_file : nullptr,
-                                settings.lights_mode);
+    out.lights = resolve_lights(scene, out.camera, resources.lights, settings.lights_mode);
     std::unique_ptr<RayScene> local;
     GeometryWorkspace workspace;
     ForwardPassWorkspace forward;
@@ -196,16 +205,23 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     {
       StageTimer timer(stats, "geometry");
       // Sky pixels are cleared only in the layers that are written out: shading reads none there.
-      const LayerSet layers = gbuffer_layers_needed(scene, settings.aovs | lighting_inputs(settings.lighting));
-      check_render_memory(scene, settings);
-      geometry.emplace(scene, out.camera, raster_params(settings), layers, settings.aovs, span, workspace);
+      check_render_memory(scene, settings, layers.gbuffer);
+      geometry.emplace(scene, out.camera, raster_params(settings), layers.gbuffer, layers.sky_cleared, span, workspace);
     }
-    const RenderContext ctx{
-        scene,     settings, stats,   bvh ? *bvh : local, out.camera, out.lights.lights, has_transparency(scene),
-        *geometry, forward,  progress};
-    std::vector<uint32_t> *layers = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
+    const RenderContext ctx{scene,
+                            settings,
+                            stats,
+                            bvh ? *bvh : local,
+                            out.camera,
+                            out.lights.lights,
+                            has_transparency(scene),
+                            layers.forward,
+                            *geometry,
+                            forward,
+                            progress};
+    std::vector<uint32_t> *counts = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
-      render_sample(ctx, samples[0], out.gbuffer, out.beauty, layers);
+      render_sample(ctx, samples[0], out.gbuffer, out.beauty, counts);
       if (progress) progress->samples_done = 1;
       return;
     }
@@ -215,7 +231,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     SampleAccumulator accumulator(settings.width, settings.height, settings.filter, settings.lighting.split_layers);
     for (size_t k = 1; k <= samples.size(); ++k) {
       const size_t s = k % samples.size();
-      render_sample(ctx, samples[s], out.gbuffer, out.beauty, s == 0 ? layers : nullptr);
+      render_sample(ctx, samples[s], out.gbuffer, out.beauty, s == 0 ? counts : nullptr);
       StageTimer timer(stats, "resolve");
       accumulator.add(out.beauty, samples[s]);
       if (progress) progress->samples_done = int(k);

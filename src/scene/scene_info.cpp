@@ -1,8 +1,20 @@
 #include "dsr/scene_info.hpp"
 
-#include "dsr/geometry_pass.hpp"
-
 namespace dsr {
+
+LayerSet gbuffer_layers_needed(const Scene &scene, LayerSet requested) {
+  LayerSet layers = requested;
+  bool any_uv = false, any_emission = false;
+  for (const Instance &inst : scene.instances) {
+    const Primitive &prim = scene.primitives[size_t(inst.primitive)];
+    any_uv = any_uv || !prim.texcoords[0].empty();
+    const Material &m = scene.material_of(prim);
+    any_emission = any_emission || m.emits();
+  }
+  if (!any_uv) layers.erase(Layer::UV);
+  if (!any_emission) layers.erase(Layer::Emission);
+  return layers;
+}
 
 SceneInfo describe_scene(const Scene &scene) {
   SceneInfo info;

@@ -53,14 +53,13 @@ bool has_transparency(const Scene &scene) {
   });
 }
 
-void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings,
+void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
                             SamplePosition sample, const GBuffer &opaque, const std::vector<Light> &lights,
-                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *layers,
+                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *counts_out,
                             TransparencyCounters &counters, ForwardPassWorkspace *workspace) {
   ForwardPassWorkspace local;
   ForwardPassWorkspace::Buffers &work = (workspace ? *workspace : local).buffers();
-  const LayerSet inputs = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting));
-  const TransparentFragments fragments(scene, camera, raster_params(settings, sample), settings.transparency, inputs,
+  const TransparentFragments fragments(scene, camera, raster_params(settings, sample), settings.transparency, layers,
                                        opaque, counters.geometry, work.fragments);
   const std::vector<uint32_t> &counts = fragments.counts();
   counters.fragments = counters.geometry.transparent_fragments;
@@ -68,7 +67,7 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
   counters.layers_max = fragments.max_count();
   counters.pixels = uint64_t(std::count_if(counts.begin(), counts.end(), [](uint32_t n) { return n > 0; }));
   counters.layers_avg = counters.pixels ? double(counters.fragments) / double(counters.pixels) : 0.0;
-  if (layers) *layers = counts;
+  if (counts_out) *counts_out = counts;
 
   // One layer at a time, first composited first: the k-th fragment of every pixel becomes a
   // G-buffer that the lighting stage culls and shades as it does the opaque one.

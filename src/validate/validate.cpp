@@ -12,6 +12,7 @@
 #include "dsr/lighting_pass.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/render.hpp"
+#include "dsr/scene_info.hpp"
 #include "dsr/stats.hpp"
 #include "surface/surface_writer.hpp"
 
@@ -54,13 +55,16 @@ bool material_is_textured(const Material &m) {
 
 } // namespace
 
-ValidationReport validate(const Scene &scene, const RenderSettings &settings, const RayScene &rays) {
+ValidationReport validate(const Scene &scene, const RenderSettings &settings, const RayScene &rays,
+                          const std::vector<Light> *given_lights) {
   ValidationReport report;
   const int W = settings.width, H = settings.height;
   report.width = W;
   report.height = H;
   const size_t n = size_t(W) * size_t(H);
-  check_render_memory(scene, settings, 2 * 4 + 6 * 12 + 4 * 4 + 1); // and RayBuffer's planes
+  const LayerSet compared = gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers);
+  check_render_memory(scene, settings, render_layers(scene, settings).gbuffer,
+                      2 * 4 + 6 * 12 + 4 * 4 + 1); // and RayBuffer's planes
   const Camera camera = make_camera(scene, settings.camera, W, H);
 
   // Timed: the layers the timed ray pass below also makes, on a second frame with the memory in
@@ -75,9 +79,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   render_gbuffer(scene, camera, raster, kVisibilityLayers, gb, counters, &workspace, {});
   report.raster_cpu_ms = process_cpu_ms() - raster_cpu0;
   // Then with N and the material layers shading reads: the G-buffer that is compared.
-  render_gbuffer(scene, camera, raster,
-                 gbuffer_layers_needed(scene, lighting_inputs(settings.lighting) | kComparedLayers), gb, counters,
-                 &workspace, {});
+  render_gbuffer(scene, camera, raster, compared, gb, counters, &workspace, {});
 
   // Rays through pixel centres, from the near plane to the far plane, unprojected in double.
   const glm::dmat4 clip_to_world = glm::inverse(glm::dmat4(camera.world_to_clip()));
@@ -233,8 +235,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
       write_surface(writer, t, ip, &rb.position[i], int(i % size_t(W)), int(i / size_t(W)), i, traced, nullptr, unused);
     }
   });
-  const LightList lights =
-      resolve_lights(scene, camera, settings.lights_file ? &*settings.lights_file : nullptr, settings.lights_mode);
+  const LightList lights = resolve_lights(scene, camera, given_lights, settings.lights_mode);
   // Unshadowed: a shadow edge that moves by a pixel between the two would swamp what this
   // compares, the G-buffer values as shading sees them.
   ShadedImage raster_beauty, traced_beauty;

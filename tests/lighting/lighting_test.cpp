@@ -8,6 +8,7 @@
 
 #include "dsr/camera.hpp"
 #include "dsr/error.hpp"
+#include "dsr/scene_info.hpp"
 
 #include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
@@ -104,10 +105,10 @@ std::vector<Light> light_field(const Scene &scene, int count, bool with_range) {
 
 RenderOutput render_with(const Scene &scene, const std::vector<Light> &lights, bool tiled, int threads = 2,
                          RenderStats *stats_out = nullptr, bool shadows = true) {
-  RenderSettings s = test::settings(256, 192);
+  test::LitSettings s = test::settings(256, 192);
   s.threads = threads;
   s.lighting.shadows = shadows;
-  s.lights_file = lights;
+  s.lights = lights;
   s.lights_mode = LightsMode::Replace;
   s.lighting.tiled_culling = tiled;
   RenderStats stats;
@@ -138,9 +139,9 @@ TEST(Lighting, TiledCullingEqualsBruteForceInTheAtrium) {
   gen::write_atrium(file, 3, 0.2);
   const Scene scene = load_gltf(file);
   const std::vector<Light> lights = light_field(scene, 256, true);
-  RenderSettings s = test::settings(192, 108);
+  test::LitSettings s = test::settings(192, 108);
   s.camera.gltf_camera = "0";
-  s.lights_file = lights;
+  s.lights = lights;
   s.lights_mode = LightsMode::Replace;
   RenderStats tiled_stats, none_stats;
   const RenderOutput tiled = render(scene, s, tiled_stats);
@@ -158,10 +159,10 @@ TEST(Lighting, TiledCullingEqualsBruteForceInTheAtrium) {
 RenderOutput lit_wall(const Light &light, bool tiled) {
   Scene scene = test::make_scene({{-1, -1, 0}, {1, -1, 0}, {-1, 1, 0}, {1, 1, 0}}, {0, 1, 2, 1, 3, 2});
   scene.primitives[0].normals.assign(4, glm::vec3(0, 0, 1));
-  RenderSettings s = test::settings(64, 64);
+  test::LitSettings s = test::settings(64, 64);
   s.camera.eye = glm::vec3(0, 0, 3);
   s.camera.target = glm::vec3(0, 0, 0);
-  s.lights_file = std::vector<Light>{light};
+  s.lights = std::vector<Light>{light};
   s.lights_mode = LightsMode::Replace;
   s.lighting.shadows = false;
   s.lighting.tiled_culling = tiled;
@@ -208,8 +209,8 @@ TEST(Lighting, ARangelessLightReachesWhereItsIlluminanceIsTheThreshold) {
 TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 64, false); // no ranges: threshold cut-off
-  RenderSettings s = test::settings(160, 120);
-  s.lights_file = lights;
+  test::LitSettings s = test::settings(160, 120);
+  s.lights = lights;
   s.lights_mode = LightsMode::Replace;
   s.lighting.light_threshold = 0.05f; // coarse, so that something is dropped
   s.lighting.shadows = false;         // the bound is on unshadowed radiance
@@ -305,10 +306,10 @@ TEST(Lighting, AmbientIsRadianceTimesOcclusionTimesDiffuseAlbedo) {
   scene.materials[0].base_color_factor = glm::vec4(0.5f, 0.25f, 1.0f, 1.0f);
   scene.materials[0].metallic_factor = 0.5f;
   scene.materials[0].occlusion_strength = 1.0f; // no occlusion texture: occlusion 1
-  RenderSettings s = test::settings(32, 32);
+  test::LitSettings s = test::settings(32, 32);
   s.camera.eye = glm::vec3(0, 0, 0);
   s.camera.target = glm::vec3(0, 0, -1);
-  s.lights_file = std::vector<Light>{};
+  s.lights = std::vector<Light>{};
   s.lights_mode = LightsMode::Replace;
   s.lighting.ambient = glm::vec3(2.0f, 4.0f, 1.0f);
   RenderStats stats;
@@ -333,7 +334,7 @@ TEST(Lighting, AmbientIsRadianceTimesOcclusionTimesDiffuseAlbedo) {
 TEST(Lighting, DefaultLightAndLightsFiles) {
   Scene scene = test::make_scene({{-1, -1, -5}, {1, -1, -5}, {0, 1, -5}}, {0, 1, 2});
   scene.materials[0].emissive_factor = glm::vec3(0.25f, 0.0f, 0.0f);
-  RenderSettings s = test::settings(32, 32);
+  test::LitSettings s = test::settings(32, 32);
   s.camera.eye = glm::vec3(0, 0, 0);
   s.camera.target = glm::vec3(0, 0, -1);
   RenderStats stats;
@@ -351,7 +352,7 @@ TEST(Lighting, DefaultLightAndLightsFiles) {
   const LD expected = reference_brdf(n, v, l, 1.0L, 1.0L, 1.0L) * glm::dot(n, l) * kPiL;
   EXPECT_NEAR(with_default.beauty.rgba[1][centre], double(expected), 1e-5 * double(expected));
   // An empty lights file that replaces: emission only.
-  s.lights_file = std::vector<Light>{};
+  s.lights = std::vector<Light>{};
   s.lights_mode = LightsMode::Replace;
   const RenderOutput emission_only = render(scene, s, stats);
   EXPECT_FALSE(emission_only.lights.default_added);
@@ -379,8 +380,8 @@ TEST(Lighting, CullingWorksForReversedAndInfiniteProjections) {
   const std::vector<Light> lights = light_field(scene, 64, true);
   for (bool reversed : {false, true})
     for (bool infinite : {false, true}) {
-      RenderSettings s = test::settings(128, 96);
-      s.lights_file = lights;
+      test::LitSettings s = test::settings(128, 96);
+      s.lights = lights;
       s.lights_mode = LightsMode::Replace;
       s.camera.reversed_z = reversed;
       if (infinite) s.camera.zfar = std::numeric_limits<float>::infinity();
@@ -414,7 +415,7 @@ struct LitGBuffer {
   GBuffer gbuffer;
 };
 
-LitGBuffer lit_gbuffer(const Scene &scene, const RenderSettings &s) {
+LitGBuffer lit_gbuffer(const Scene &scene, const test::LitSettings &s) {
   LitGBuffer lit{make_camera(scene, s.camera, s.width, s.height), {}};
   lit.gbuffer = test::rasterize(scene, lit.camera, s, gbuffer_layers_needed(scene, lighting_inputs(s.lighting)));
   return lit;
@@ -433,8 +434,8 @@ void expect_same_grid(const LightGrid &a, const LightGrid &b, const std::string 
 TEST(LightCulling, GeometryPassRecordsTheDepthBoundsOfEachBlock) {
   const auto atrium_file = test::temp_dir("atrium_bounds") / "atrium.gltf";
   gen::write_atrium(atrium_file, 3, 0.2);
-  RenderSettings s = test::settings(250, 190);
-  RenderSettings atrium_settings = s;
+  test::LitSettings s = test::settings(250, 190);
+  test::LitSettings atrium_settings = s;
   atrium_settings.camera.gltf_camera = "0";
   int sky = 0, blocks_in_all = 0;
   for (const auto &[scene, settings] : {std::pair(helmet(), s), std::pair(load_gltf(atrium_file), atrium_settings)}) {
@@ -490,7 +491,7 @@ TEST(LightCulling, SameListsInLightOrderOnEverySimdTarget) {
   sun.type = LightType::Directional;
   sun.direction = glm::normalize(glm::vec3(0.3f, -1.0f, 0.2f));
   lights.insert(lights.begin() + 7, sun); // reaches every tile
-  RenderSettings s = test::settings(192, 108);
+  test::LitSettings s = test::settings(192, 108);
   s.camera.gltf_camera = "0";
   const LitGBuffer lit = lit_gbuffer(scene, s);
   std::vector<LightGrid> grids;

@@ -98,7 +98,7 @@ Light directional_light(glm::vec3 direction) {
 RenderOutput render_lit(const Scene &scene, std::vector<Light> lights, glm::vec3 eye, glm::vec3 target, bool shadows,
                         int size = 160, RenderStats *stats_out = nullptr, int threads = 2,
                         std::optional<glm::vec2> near_far = std::nullopt, bool packets = true) {
-  RenderSettings s = test::settings(size, size);
+  test::LitSettings s = test::settings(size, size);
   s.lighting.shadow_packets = packets;
   if (near_far) {
     s.camera.znear = near_far->x;
@@ -108,7 +108,7 @@ RenderOutput render_lit(const Scene &scene, std::vector<Light> lights, glm::vec3
   s.camera.eye = eye;
   s.camera.target = target;
   s.camera.up = std::abs(glm::normalize(target - eye).y) > 0.99f ? glm::vec3(0, 0, -1) : glm::vec3(0, 1, 0);
-  s.lights_file = std::move(lights);
+  s.lights = std::move(lights);
   s.lights_mode = LightsMode::Replace;
   s.lighting.shadows = shadows;
   s.aovs = {Layer::P};

@@ -38,7 +38,7 @@ TEST(GBufferFormat, OctahedralNormalsRoundTripWithinTheirQuantization) {
   EXPECT_EQ(oct_decode_snorm16(oct_encode_snorm16(glm::vec3(0.0f))), glm::vec3(0, 0, 1));
 }
 
-RenderOutput render_helmet(const Scene &scene, RenderSettings s) {
+RenderOutput render_helmet(const Scene &scene, test::LitSettings s) {
   s.width = 160;
   s.height = 120;
   s.aovs = {Layer::P, Layer::N};
@@ -54,7 +54,7 @@ RenderOutput render_helmet(const Scene &scene, RenderSettings s) {
 // 99% of the pixels and within 4 times that everywhere.
 TEST(GBufferFormat, PositionFromDepthAndOctahedralNormalsStayNearTheStoredValues) {
   const Scene scene = load_gltf(test::scene_file("DamagedHelmet"));
-  RenderSettings s;
+  test::LitSettings s;
   s.height = 120; // render_helmet's
   const RenderOutput stored = render_helmet(scene, s);
   s.gbuffer_format = {NormalEncoding::Octahedral16, PositionSource::FromDepth};
@@ -93,7 +93,7 @@ TEST(GBufferFormat, PositionFromDepthAndOctahedralNormalsStayNearTheStoredValues
 // near black.
 TEST(Precision, FloatShadingIsWithinItsToleranceOfDouble) {
   const Scene scene = load_gltf(test::scene_file("DamagedHelmet"));
-  RenderSettings s;
+  test::LitSettings s;
   s.width = 96;
   s.height = 72;
   std::vector<Light> lights;
@@ -103,7 +103,7 @@ TEST(Precision, FloatShadingIsWithinItsToleranceOfDouble) {
     l.intensity = 2.0f;
     lights.push_back(l);
   }
-  s.lights_file = lights;
+  s.lights = lights;
   RenderStats stats;
   const RenderOutput f = render(scene, s, stats);
   s.lighting.precision = ShadingPrecision::Double;

@@ -52,14 +52,14 @@ Light point_light(glm::vec3 position, float intensity) {
   return l;
 }
 
-RenderSettings view(int w, int h, glm::vec3 eye, glm::vec3 target, std::vector<Light> lights) {
-  RenderSettings s;
+test::LitSettings view(int w, int h, glm::vec3 eye, glm::vec3 target, std::vector<Light> lights) {
+  test::LitSettings s;
   s.width = w;
   s.height = h;
   s.threads = 2;
   s.camera.eye = eye;
   s.camera.target = target;
-  s.lights_file = std::move(lights);
+  s.lights = std::move(lights);
   s.lights_mode = LightsMode::Replace;
   s.aovs = LayerSet::all();
   return s;
@@ -70,7 +70,7 @@ struct Rendered {
   RenderStats stats;
 };
 
-Rendered render_scene(const Scene &scene, const RenderSettings &settings) {
+Rendered render_scene(const Scene &scene, const test::LitSettings &settings) {
   Rendered r;
   r.out = render(scene, settings, r.stats);
   return r;
@@ -99,7 +99,7 @@ void expect_all_finite(const RenderOutput &out) {
 
 // The float render is within 1e-4 relative (plus 1e-6 of the image's peak, for pixels where
 // lights cancel to near zero) of the double-precision render at every pixel.
-void expect_matches_double(const Scene &scene, RenderSettings settings) {
+void expect_matches_double(const Scene &scene, test::LitSettings settings) {
   settings.lighting.precision = ShadingPrecision::Float;
   const Rendered f = render_scene(scene, settings);
   settings.lighting.precision = ShadingPrecision::Double;
@@ -139,12 +139,12 @@ TEST(Stress, RoughnessExtremesAndGrazingNormalMapsStayFiniteAndMatchDouble) {
     add(s, square(glm::vec3(float(k % 4) * 1.1f, float(k / 4) * 1.1f, 0.0f), 1.0f, k));
   const glm::vec3 centre(1.65f, 0.55f, 0.0f);
   // 15 degrees above the plane (the mapped normals are what grazes), and a light at a low angle.
-  RenderSettings r = view(128, 64, centre + glm::vec3(0.0f, -3.0f, 0.8f), centre,
-                          {point_light(centre + glm::vec3(-3.0f, -4.0f, 0.5f), 50.0f)});
+  test::LitSettings r = view(128, 64, centre + glm::vec3(0.0f, -3.0f, 0.8f), centre,
+                             {point_light(centre + glm::vec3(-3.0f, -4.0f, 0.5f), 50.0f)});
   Light sun;
   sun.type = LightType::Directional;
   sun.direction = glm::normalize(glm::vec3(0.3f, 0.2f, -1.0f));
-  r.lights_file->push_back(sun);
+  r.lights->push_back(sun);
   r.lighting.shadows = false;
   expect_matches_double(s, r);
   const Rendered out = render_scene(s, r);
@@ -166,7 +166,7 @@ TEST(Stress, LightsAtDistanceZeroTinyAndHuge) {
   const glm::vec3 eye(0.0f, 0.0f, 3.0f);
   // In the plane: NoL = 0 everywhere, nothing lit. 1e-6 above: d^2 = 1e-12 is clamped to 1e-8
   // at the middle pixel, finite, and the float path still matches the double one.
-  RenderSettings in_plane = view(33, 33, eye, glm::vec3(0.0f), {point_light(glm::vec3(0.0f), 1.0f)});
+  test::LitSettings in_plane = view(33, 33, eye, glm::vec3(0.0f), {point_light(glm::vec3(0.0f), 1.0f)});
   const Rendered zero = render_scene(s, in_plane);
   expect_all_finite(zero.out);
   for (float v : zero.out.beauty.rgba[0])
@@ -176,13 +176,13 @@ TEST(Stress, LightsAtDistanceZeroTinyAndHuge) {
   // from that direction, to float precision (the light's direction differs across the square by
   // 2e-6 rad).
   const glm::vec3 towards = glm::normalize(glm::vec3(0.3f, 0.4f, 1.0f));
-  RenderSettings far = view(33, 33, eye, glm::vec3(0.0f), {point_light(towards * 1e6f, 1e12f)});
+  test::LitSettings far = view(33, 33, eye, glm::vec3(0.0f), {point_light(towards * 1e6f, 1e12f)});
   far.lighting.light_threshold = 0.0f;
   const Rendered a = render_scene(s, far);
   Light sun;
   sun.type = LightType::Directional;
   sun.direction = -towards;
-  far.lights_file = std::vector<Light>{sun};
+  far.lights = std::vector<Light>{sun};
   const Rendered b = render_scene(s, far);
   expect_all_finite(a.out);
   size_t lit = 0;
@@ -201,9 +201,9 @@ TEST(Stress, IntensityZeroGivesEmissionOnlyAndHugeIntensityScalesLinearly) {
   s.materials.push_back(m);
   add(s, square(glm::vec3(0.0f), 2.0f, 0));
   const glm::vec3 eye(0.5f, -1.0f, 3.0f), light(0.2f, 0.3f, 1.0f);
-  RenderSettings none = view(32, 32, eye, glm::vec3(0.0f), {});
+  test::LitSettings none = view(32, 32, eye, glm::vec3(0.0f), {});
   const Rendered emission = render_scene(s, none);
-  RenderSettings zero = view(32, 32, eye, glm::vec3(0.0f), {point_light(light, 0.0f)});
+  test::LitSettings zero = view(32, 32, eye, glm::vec3(0.0f), {point_light(light, 0.0f)});
   const Rendered dark = render_scene(s, zero);
   EXPECT_EQ(dark.out.beauty.rgba, emission.out.beauty.rgba); // bit for bit
   m.emissive_factor = glm::vec3(0.0f);
@@ -234,7 +234,7 @@ TEST(Stress, TenThousandLightsCullWithinTheThresholdBoundAndMatchDouble) {
   };
   for (int i = 0; i < 10000; ++i)
     lights.push_back(point_light(glm::vec3(rnd() * 20.0f - 10.0f, rnd() * 20.0f - 10.0f, 0.1f + rnd() * 3.0f), 0.01f));
-  RenderSettings r = view(48, 48, glm::vec3(0.0f, 0.0f, 5.0f), glm::vec3(0.0f), lights);
+  test::LitSettings r = view(48, 48, glm::vec3(0.0f, 0.0f, 5.0f), glm::vec3(0.0f), lights);
   r.lighting.shadows = false;
   r.lighting.light_threshold = 1e-3f;
   r.aovs = {Layer::P};
@@ -276,10 +276,10 @@ TEST(Stress, GeometryFarFromTheOriginAndAMicrometreAcrossIsDrawn) {
     Scene s;
     s.materials.push_back(dielectric());
     add(s, square(centre, size, 0));
-    RenderSettings r;
+    test::LitSettings r;
     r.width = r.height = 32;
     r.aovs = LayerSet::all();
-    r.lights_file = std::vector<Light>{point_light(centre + glm::vec3(0.2f, 0.1f, 1.0f) * size, size * size)};
+    r.lights = std::vector<Light>{point_light(centre + glm::vec3(0.2f, 0.1f, 1.0f) * size, size * size)};
     r.lights_mode = LightsMode::Replace;
     r.lighting.shadows = true;
     const Rendered out = render_scene(s, r); // auto-framed: the square fills the middle of the image
@@ -310,7 +310,7 @@ TEST(Stress, ExtremeNearFarKeepsDepthOrderAndReversedZResolvesOneMillimetre) {
     s.materials = {far_m, near_m};
     add(s, square(glm::vec3(0.0f, 0.0f, -100.0f - separation), 300.0f, 0));
     add(s, square(glm::vec3(0.0f, 0.0f, -100.0f), 300.0f, 1));
-    RenderSettings r = view(32, 32, glm::vec3(0.0f), glm::vec3(0.0f, 0.0f, -1.0f), {});
+    test::LitSettings r = view(32, 32, glm::vec3(0.0f), glm::vec3(0.0f, 0.0f, -1.0f), {});
     r.camera.znear = 1e-4f;
     r.camera.zfar = 1e7f;
     r.camera.reversed_z = reversed;
@@ -338,7 +338,7 @@ TEST(Stress, SliverFanIsWatertight) {
   for (uint32_t i = 1; i + 1 < positions.size(); ++i)
     indices.insert(indices.end(), {0u, i, i + 1});
   const Scene scene = test::make_scene(positions, indices, true);
-  const RenderSettings s = test::settings(24, 24);
+  const test::LitSettings s = test::settings(24, 24);
   GeometryCounters counters;
   const GBuffer gb = test::rasterize(scene, test::window_camera(24, 24), s, {Layer::Coverage}, &counters);
   for (int y = 0; y < 24; ++y)
@@ -357,7 +357,7 @@ TEST(Stress, ZeroLengthNormalsAndTangentsAreReplacedAndCounted) {
   p.normals.assign(4, glm::vec3(0.0f));
   p.tangents.assign(4, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
   add(s, p);
-  RenderSettings r = view(16, 16, glm::vec3(0.0f, 0.0f, 3.0f), glm::vec3(0.0f), {point_light({0, 0, 1}, 1.0f)});
+  test::LitSettings r = view(16, 16, glm::vec3(0.0f, 0.0f, 3.0f), glm::vec3(0.0f), {point_light({0, 0, 1}, 1.0f)});
   const Rendered out = render_scene(s, r);
   expect_all_finite(out.out);
   const uint64_t covered = out.stats.counters.at("pixels_covered");
@@ -402,7 +402,7 @@ TEST(Stress, NonFiniteAttributesAndFactorsAreReplacedAndCounted) {
   // Factors a library user sets directly, beyond what JSON can carry.
   scene.materials[0].base_color_factor = glm::vec4(nan, 0.5f, inf, 1.0f);
   scene.materials[0].metallic_factor = nan;
-  RenderSettings r =
+  test::LitSettings r =
       view(32, 32, glm::vec3(0.3f, 0.3f, 2.0f), glm::vec3(0.3f, 0.3f, 0.0f), {point_light({0.3f, 0.3f, 1.0f}, 1.0f)});
   const Rendered out = render_scene(scene, r);
   expect_all_finite(out.out);

@@ -109,7 +109,7 @@ TEST(PinnedImages, EveryRepositorySceneHashesAsCommitted) {
       s.aovs = {Layer::Z, Layer::Id};
       c.apply(s);
       RenderStats stats;
-      hashes[name + "/" + c.name] = pixel_hash(render(scene, s, stats, &bvh));
+      hashes[name + "/" + c.name] = pixel_hash(render(scene, s, stats, {.bvh = &bvh}));
     }
   }
   ASSERT_GE(hashes.size(), 30u * 4u);

@@ -145,12 +145,12 @@ Scene star(int wedges) {
   return s;
 }
 
-RenderSettings star_settings(int spp, PixelFilter filter = PixelFilter::Box) {
-  RenderSettings s = test::settings(64, 64);
+test::LitSettings star_settings(int spp, PixelFilter filter = PixelFilter::Box) {
+  test::LitSettings s = test::settings(64, 64);
   s.threads = 2;
   s.camera.eye = glm::vec3(0.0f, 0.0f, 8.0f);
   s.camera.target = glm::vec3(0.0f);
-  s.lights_file = std::vector<Light>{};
+  s.lights = std::vector<Light>{};
   s.lights_mode = LightsMode::Replace;
   s.spp = spp;
   s.filter = filter;
@@ -203,7 +203,7 @@ TEST(Sampling, FilteredCoverageOfAFullyCoveredRegionIsExact) {
 TEST(Sampling, MultiSampleRendersAreTheSameForAnyThreadCount) {
   const Scene scene = star(24);
   const auto allowed = test::allow_threads(3);
-  RenderSettings one = star_settings(16, PixelFilter::Gaussian), three = one;
+  test::LitSettings one = star_settings(16, PixelFilter::Gaussian), three = one;
   one.threads = 1;
   three.threads = 3;
   RenderStats stats;
@@ -215,9 +215,9 @@ TEST(Sampling, MultiSampleRendersAreTheSameForAnyThreadCount) {
 
 TEST(Sampling, TheGBufferIsTheFirstSamples) {
   const Scene scene = star(24);
-  RenderSettings multi = star_settings(4);
+  test::LitSettings multi = star_settings(4);
   multi.aovs = {Layer::Id};
-  const RenderSettings one = star_settings(1);
+  const test::LitSettings one = star_settings(1);
   RenderStats stats;
   const RenderOutput out = render(scene, multi, stats);
   GBuffer first;

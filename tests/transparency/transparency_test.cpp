@@ -49,14 +49,14 @@ Scene stacked_quads(const std::array<int, 3> &order, bool coplanar = false) {
   return s;
 }
 
-RenderSettings emission_only(int threads = 1) {
-  RenderSettings s = test::settings(W, H);
+test::LitSettings emission_only(int threads = 1) {
+  test::LitSettings s = test::settings(W, H);
   s.threads = threads;
   s.camera.eye = glm::vec3(0.0f, 0.0f, 5.0f);
   s.camera.target = glm::vec3(0.0f);
   s.camera.znear = 0.5f;
   s.camera.zfar = 20.0f;
-  s.lights_file = std::vector<Light>{};
+  s.lights = std::vector<Light>{};
   s.lights_mode = LightsMode::Replace;
   s.transparency.layers_layer = true;
   return s;
@@ -135,7 +135,7 @@ TEST(Transparency, OpaqueSurfacesHideAndShowThroughTransparentOnes) {
 }
 
 TEST(Transparency, KLayersKeepsTheNearestAndCountsTheDropped) {
-  RenderSettings settings = emission_only();
+  test::LitSettings settings = emission_only();
   settings.transparency.mode = TransparencyMode::KLayers;
   settings.transparency.k_layers = 2;
   RenderStats stats;
@@ -148,7 +148,7 @@ TEST(Transparency, KLayersKeepsTheNearestAndCountsTheDropped) {
 // so parallel quads composite as exactly as per-pixel sorting does.
 TEST(Transparency, SortedByObjectDrawsTheFarthestObjectFirst) {
   for (const std::array<int, 3> order : {std::array<int, 3>{0, 1, 2}, std::array<int, 3>{2, 0, 1}}) {
-    RenderSettings settings = emission_only();
+    test::LitSettings settings = emission_only();
     settings.transparency.mode = TransparencyMode::SortedByObject;
     RenderStats stats;
     expect_everywhere(render(stacked_quads(order), settings, stats), closed_form(3), 3);
@@ -180,7 +180,7 @@ TEST(Transparency, SortedByObjectFollowsObjectOrderNotDepth) {
 
   RenderStats stats;
   const RenderOutput exact = render(scene, emission_only(), stats);
-  RenderSettings sorted_settings = emission_only();
+  test::LitSettings sorted_settings = emission_only();
   sorted_settings.transparency.mode = TransparencyMode::SortedByObject;
   const RenderOutput sorted = render(scene, sorted_settings, stats);
   // Right half of the image: the tilted quad is nearer (z > -1).
@@ -196,7 +196,7 @@ TEST(Transparency, SortedByObjectFollowsObjectOrderNotDepth) {
 
 TEST(Transparency, SameBytesForAnyThreadCount) {
   const Scene scene = load_gltf(test::scene_file("AlphaBlendModeTest"), {});
-  RenderSettings settings = test::settings(160, 90);
+  test::LitSettings settings = test::settings(160, 90);
   settings.transparency.layers_layer = true;
   const auto allowed = test::allow_threads(3);
   RenderStats stats;
@@ -211,7 +211,7 @@ TEST(Transparency, SameBytesForAnyThreadCount) {
 }
 
 TEST(Transparency, FragmentMemoryLimitIsAClearError) {
-  RenderSettings settings = emission_only();
+  test::LitSettings settings = emission_only();
   constexpr uint64_t kFragmentBytes = 12, kFragments = 3 * W * H;
   settings.transparency.max_fragment_bytes = kFragments * kFragmentBytes; // exactly enough
   RenderStats stats;
@@ -231,7 +231,7 @@ TEST(Transparency, FragmentMemoryLimitIsAClearError) {
 // alpha is above its cutoff.
 TEST(Transparency, AlphaBlendModeTestMatchesIndependentExpectations) {
   const Scene scene = load_gltf(test::scene_file("AlphaBlendModeTest"), {});
-  RenderSettings settings = test::settings(960, 540);
+  test::LitSettings settings = test::settings(960, 540);
   settings.aovs = {Layer::Id, Layer::UV, Layer::Z};
   settings.lighting.shadows = false; // the three renders differ in what casts shadows otherwise
   // The test boxes by material, and by position for the BLEND box (the BLEND decal shares its material).
@@ -343,8 +343,8 @@ Scene plane_behind_quads(std::vector<float> alphas) {
   return s;
 }
 
-RenderSettings lit_from_the_side(TransparentShadows mode) {
-  RenderSettings s = test::settings(32, 32);
+test::LitSettings lit_from_the_side(TransparentShadows mode) {
+  test::LitSettings s = test::settings(32, 32);
   s.camera.eye = glm::vec3(-3.0f, 10.0f, 0.0f);
   s.camera.target = glm::vec3(-3.0f, 0.0f, 0.0f);
   s.camera.up = glm::vec3(0.0f, 0.0f, -1.0f);
@@ -353,7 +353,7 @@ RenderSettings lit_from_the_side(TransparentShadows mode) {
   light.type = LightType::Point;
   light.position = glm::vec3(10.0f, 5.0f, 0.0f);
   light.intensity = 100.0f;
-  s.lights_file = std::vector<Light>{light};
+  s.lights = std::vector<Light>{light};
   s.lights_mode = LightsMode::Replace;
   s.transparency.shadows = mode;
   s.transparency.layers_layer = true;
