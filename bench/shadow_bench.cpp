@@ -84,15 +84,15 @@ void BM_Shadows(benchmark::State &state, const std::string &name) {
   const double frames = double(state.iterations());
   cpu_ms /= frames;
   trace_ms /= frames;
-  const double pairs = double(counters.pixel_light_evaluations + counters.shadow_pairs_culled);
+  const double pairs = double(counters.pixel_light_evaluations + counters.shadow_rays_skipped_culled);
   state.counters["cpu_ms"] = cpu_ms;
   state.counters["unshadowed_cpu_ms"] = unshadowed;
   state.counters["trace_ms"] = trace_ms;
   state.counters["overhead"] = trace_ms > 0.0 ? (cpu_ms - unshadowed) / trace_ms : 0.0;
-  state.counters["rays"] = double(counters.shadow_rays);
-  state.counters["mrays_per_s"] = trace_ms > 0.0 ? double(counters.shadow_rays) / trace_ms * 1e-3 : 0.0;
-  state.counters["skipped_unreached"] = pairs > 0.0 ? double(counters.shadow_pairs_unreached) / pairs : 0.0;
-  state.counters["skipped_culled"] = pairs > 0.0 ? double(counters.shadow_pairs_culled) / pairs : 0.0;
+  state.counters["rays"] = double(counters.shadow_rays_cast);
+  state.counters["mrays_per_s"] = trace_ms > 0.0 ? double(counters.shadow_rays_cast) / trace_ms * 1e-3 : 0.0;
+  state.counters["skipped_unreached"] = pairs > 0.0 ? double(counters.shadow_rays_skipped_unreached) / pairs : 0.0;
+  state.counters["skipped_culled"] = pairs > 0.0 ? double(counters.shadow_rays_skipped_culled) / pairs : 0.0;
   state.counters["bvh_ms"] = sf->ray_stats.build_cpu_ms;
 }
 

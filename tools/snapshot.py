@@ -6,7 +6,9 @@ formats, double precision, tile sizes), and validates each; prints one line per 
 SHA-256 of the EXR, of the stats JSON less its timings, and of the validate report less its
 CPU times. Two snapshots of the same tree are identical; `diff` two of them across a refactor.
 
-  tools/snapshot.py DSR_BINARY OUT.txt [--jobs 2]"""
+  tools/snapshot.py DSR_BINARY OUT.txt [--jobs 2] [--ignore-counters a,b]
+
+--ignore-counters leaves those stats counters out (a change that adds counters compares the rest)."""
 import argparse
 import concurrent.futures
 import hashlib
@@ -49,11 +51,15 @@ def sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
 
+IGNORED = set()
+
+
 def untimed_stats(text: str) -> bytes:
     stats = json.loads(text)
     stats.pop("timings_ms", None)
     stats.pop("cpu_ms", None)
-    stats["counters"] = {k: v for k, v in stats.get("counters", {}).items() if not k.endswith("_ms")}
+    stats["counters"] = {k: v for k, v in stats.get("counters", {}).items()
+                         if not k.endswith("_ms") and k not in IGNORED}
     return json.dumps(stats, sort_keys=True).encode()
 
 
@@ -82,7 +88,9 @@ def main():
     parser.add_argument("dsr")
     parser.add_argument("out")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--ignore-counters", default="")
     args = parser.parse_args()
+    IGNORED.update(filter(None, args.ignore_counters.split(",")))
     work = [(s, n, a) for s in scenes() for n, a in {**VARIANTS, **VALIDATE_VARIANTS}.items()]
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         lines = list(pool.map(lambda w: job(args.dsr, *w), work))

@@ -18,14 +18,23 @@
 
 namespace dsr {
 
+// The forward pass's counters (docs/formats.md); its rasterizer's and its shading's in full
+// beside them (the shading ones are reported with the opaque surfaces').
+#define DSR_TRANSPARENCY_COUNTERS(X)                                                                                   \
+  X(fragments, "transparent_fragments", Sum)                 /* composited */                                          \
+  X(fragments_dropped, "transparent_fragments_dropped", Sum) /* beyond the k nearest (k-layers mode) */                \
+  X(pixels, "transparent_pixels", Sum)                       /* pixels with at least one fragment */                   \
+  X(layers_max, "transparent_layers_max", Max)               /* the most fragments composited at one pixel */          \
+  X(triangles_submitted, "transparent_triangles_submitted", Sum)                                                       \
+  X(triangles_binned, "transparent_triangles_binned", Sum)                                                             \
+  X(scene_triangles_submitted, "triangles_submitted", Sum) /* the BLEND share of the scene's submitted triangles */    \
+  X(nonfinite_replaced, "nonfinite_replaced", Sum)         /* by the forward pass's G-buffer writer */
+
 struct TransparencyCounters {
-  uint64_t fragments = 0;         // composited
-  uint64_t fragments_dropped = 0; // beyond the k nearest (k-layers mode)
-  uint64_t pixels = 0;            // pixels with at least one fragment
-  uint64_t layers_max = 0;        // the most fragments composited at one pixel
-  double layers_avg = 0.0;        // fragments per pixel, over the pixels that have any
-  GeometryCounters geometry;      // the forward pass's rasterizer
-  LightingCounters lighting;      // shading the fragments (summed over layers)
+  DSR_COUNTERS(TransparencyCounters, DSR_TRANSPARENCY_COUNTERS)
+  double layers_avg = 0.0;   // fragments per pixel, over the pixels that have any
+  GeometryCounters geometry; // the forward pass's rasterizer
+  LightingCounters lighting; // shading the fragments (summed over layers)
 };
 
 // The forward pass's memory, kept between the samples of a render (or between renders): the

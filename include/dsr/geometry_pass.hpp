@@ -7,38 +7,40 @@
 #include <vector>
 
 #include "dsr/camera.hpp"
+#include "dsr/counters.hpp"
 #include "dsr/gbuffer.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
 
 namespace dsr {
 
+// The geometry pass's counters (docs/formats.md): the triangles' fates in setup, the samples'
+// in rasterization, what the G-buffer writer replaced, and where the time goes (thread time of
+// setup, rasterization and resolve).
+#define DSR_GEOMETRY_COUNTERS(X)                                                                                       \
+  X(instances_total, "instances_total", Sum)                                                                           \
+  X(instances_culled, "instances_culled", Sum) /* world bounds outside the view frustum */                             \
+  X(triangles_submitted, "triangles_submitted", Sum)                                                                   \
+  X(triangles_culled, "triangles_culled", Sum) /* in culled instances, back faces, or outside the view */              \
+  X(triangles_backface, "triangles_backface", Sum)                                                                     \
+  X(triangles_outside, "triangles_outside", Sum)       /* rejected or clipped away entirely */                         \
+  X(triangles_clipped, "triangles_clipped", Sum)       /* needed clipping (near, far or guard band) */                 \
+  X(triangles_degenerate, "triangles_degenerate", Sum) /* zero area after snapping */                                  \
+  X(triangles_no_sample, "triangles_no_sample", Sum)   /* bounding box holds no sample position */                     \
+  X(triangles_nonfinite, "triangles_nonfinite", Sum)   /* a vertex is NaN or infinite in clip space */                 \
+  X(triangles_binned, "triangles_binned", Sum)                                                                         \
+  X(pixels_covered, "pixels_covered", Sum)                                                                             \
+  X(samples_alpha_discarded, "samples_alpha_discarded", Sum)     /* alpha MASK */                                      \
+  X(blend_primitives_deferred, "blend_primitives_deferred", Sum) /* alpha BLEND instances, left to the forward pass */ \
+  X(nonfinite_replaced, "nonfinite_replaced", Sum)                                                                     \
+  /* shading normals of zero length or not finite, replaced by the geometric normal */                                 \
+  X(normals_replaced, "normals_replaced", Sum)                                                                         \
+  X(setup_ns, "geometry_setup_ms", NsAsMs)                                                                             \
+  X(raster_ns, "geometry_raster_thread_ms", NsAsMs)                                                                    \
+  X(resolve_ns, "geometry_resolve_thread_ms", NsAsMs)
+
 struct GeometryCounters {
-  uint64_t instances_total = 0;
-  uint64_t instances_culled = 0; // world bounds outside the view frustum
-  uint64_t triangles_submitted = 0;
-  uint64_t triangles_culled = 0; // in culled instances, back faces, or outside the view
-  uint64_t triangles_backface = 0;
-  uint64_t triangles_outside = 0;    // rejected or clipped away entirely
-  uint64_t triangles_clipped = 0;    // needed clipping (near, far or guard band)
-  uint64_t triangles_degenerate = 0; // zero area after snapping
-  uint64_t triangles_no_sample = 0;  // bounding box holds no sample position
-  uint64_t triangles_nonfinite = 0;  // a vertex is NaN or infinite in clip space
-  uint64_t triangles_binned = 0;
-  uint64_t pixels_covered = 0;
-  uint64_t samples_alpha_discarded = 0;   // alpha MASK
-  uint64_t blend_primitives_deferred = 0; // alpha BLEND instances, left for the forward pass
-  uint64_t nonfinite_replaced = 0;
-  // Shading normals of zero length (zero NORMAL or TANGENT data, a normal map that cancels the
-  // normal) or not finite, replaced by the geometric normal.
-  uint64_t normals_replaced = 0;
-  uint64_t transparent_fragments = 0;         // BLEND samples in front of the opaque depth, kept
-  uint64_t transparent_fragments_dropped = 0; // beyond the k nearest (TransparencyMode::KLayers)
-  // Where the time goes: wall time of vertex transform + triangle setup + binning, and the sums
-  // over tiles of rasterization (coverage and depth) and resolve (attributes into the G-buffer).
-  uint64_t setup_ns = 0;
-  uint64_t raster_ns = 0;
-  uint64_t resolve_ns = 0;
+  DSR_COUNTERS(GeometryCounters, DSR_GEOMETRY_COUNTERS)
 };
 
 // A sample position in 1/256 pixel from the pixel's top-left corner (window space, y down).

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dsr/camera.hpp"
+#include "dsr/counters.hpp"
 #include "dsr/gbuffer.hpp"
 #include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
@@ -50,18 +51,26 @@ struct LightGrid {
 LightGrid cull_lights(const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
                       const LightingSettings &settings);
 
+// The lighting stage's counters (docs/formats.md). Shadows: one ray per light-pixel pair that
+// contributes; the other pairs of the lit pixels are skipped, counted by reason (NoL <= 0 or out
+// of range or cone; light not in the pixel's tile list).
+#define DSR_LIGHTING_COUNTERS(X)                                                                                       \
+  X(lights_total, "lights_total", Last)                                                                                \
+  X(lights_per_tile_max, "lights_per_tile_max", Max)                                                                   \
+  X(pixels_shaded, "pixels_shaded", Sum)                                                                               \
+  X(pixel_light_evaluations, "pixel_light_evaluations", Sum)                                                           \
+  X(nonfinite_replaced, "nonfinite_replaced", Sum)                                                                     \
+  X(shadow_rays_cast, "shadow_rays_cast", Sum)                                                                         \
+  X(shadow_rays_occluded, "shadow_rays_occluded", Sum)                                                                 \
+  X(shadow_rays_skipped, "shadow_rays_skipped", Sum) /* = unreached + culled */                                        \
+  X(shadow_rays_skipped_unreached, "shadow_rays_skipped_unreached", Sum)                                               \
+  X(shadow_rays_skipped_culled, "shadow_rays_skipped_culled", Sum)
+
 struct LightingCounters {
-  uint64_t lights_total = 0;
+  DSR_COUNTERS(LightingCounters, DSR_LIGHTING_COUNTERS)
   double lights_per_tile_avg = 0.0; // over tiles with a visible pixel
-  uint64_t lights_per_tile_max = 0;
-  uint64_t pixels_shaded = 0;
-  uint64_t pixel_light_evaluations = 0;
-  uint64_t nonfinite_replaced = 0;
-  // Shadows: one ray per pair that contributes; the other pairs of the lit pixels are skipped,
-  // counted by reason (NoL <= 0 or out of range or cone; light not in the pixel's tile list).
-  uint64_t shadow_rays = 0, shadow_rays_occluded = 0;
-  uint64_t shadow_pairs_unreached = 0, shadow_pairs_culled = 0;
-  uint64_t shadow_trace_ns = 0; // thread time inside Embree's occlusion calls, summed over threads
+  // Thread time inside Embree's occlusion calls, summed over threads: the "shadows" stage time.
+  uint64_t shadow_trace_ns = 0;
 };
 
 struct ShadedImage {

@@ -9,15 +9,19 @@
 #include <memory>
 #include <span>
 
+#include "dsr/counters.hpp"
 #include "dsr/scene.hpp"
 
 namespace dsr {
 
+#define DSR_RAY_SCENE_COUNTERS(X)                                                                                      \
+  X(triangles, "bvh_triangles", Sum)                                                                                   \
+  X(shared_vertex_buffers, "bvh_shared_vertex_buffers", Sum) /* primitives whose vertices Embree reads in place */     \
+  X(copied_vertex_buffers, "bvh_copied_vertex_buffers", Sum) /* whose vertex storage lacked Embree's padding */
+
 struct RaySceneStats {
+  DSR_COUNTERS(RaySceneStats, DSR_RAY_SCENE_COUNTERS)
   double build_cpu_ms = 0.0, build_wall_ms = 0.0;
-  uint64_t triangles = 0;
-  uint64_t shared_vertex_buffers = 0; // primitives whose vertices Embree reads in place
-  uint64_t copied_vertex_buffers = 0; // primitives whose vertex storage lacked Embree's padding
 };
 
 class RayScene {

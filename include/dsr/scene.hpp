@@ -10,6 +10,8 @@
 
 #include <glm/glm.hpp>
 
+#include "dsr/counters.hpp"
+
 namespace dsr {
 
 struct Bounds {
@@ -159,14 +161,18 @@ struct SceneCamera {
 };
 
 // What the loader dropped or converted; reported in `dsr info` and the render stats.
+// What loading dropped, replaced or made (docs/formats.md).
+#define DSR_LOAD_COUNTERS(X)                                                                                           \
+  X(point_primitives_skipped, "point_primitives_skipped", Sum)                                                         \
+  X(line_primitives_skipped, "line_primitives_skipped", Sum)                                                           \
+  X(nonfinite_triangles_dropped, "nonfinite_triangles_dropped", Sum)                                                   \
+  X(primitives_without_material, "primitives_without_material", Sum)                                                   \
+  X(normal_maps_without_tangents, "normal_maps_without_tangents", Sum) /* nor normals or uvs to generate them from */  \
+  X(tangents_generated, "tangents_generated", Sum) /* primitives given MikkTSpace-construction tangents */             \
+  X(tangent_vertices_split, "tangent_vertices_split", Sum)
+
 struct LoadCounters {
-  uint64_t point_primitives_skipped = 0;
-  uint64_t line_primitives_skipped = 0;
-  uint64_t nonfinite_triangles_dropped = 0;
-  uint64_t primitives_without_material = 0;
-  uint64_t normal_maps_without_tangents = 0; // and without normals or uvs to generate them from
-  uint64_t tangents_generated = 0;           // primitives given MikkTSpace-construction tangents
-  uint64_t tangent_vertices_split = 0;
+  DSR_COUNTERS(LoadCounters, DSR_LOAD_COUNTERS)
 };
 
 struct Scene {

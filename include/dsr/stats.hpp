@@ -8,6 +8,8 @@
 #include <map>
 #include <string>
 
+#include "dsr/counters.hpp"
+
 namespace dsr {
 
 struct StageTime {
@@ -24,6 +26,19 @@ struct RenderStats {
   void add(const std::string &counter, uint64_t value) { counters[counter] += value; }
   std::string to_json() const;
 };
+
+// Adds every counter of `c` (a struct declared with DSR_COUNTERS) to the stats by its rule.
+template <typename Counters> void add_counters(RenderStats &stats, const Counters &c) {
+  Counters::for_each_counter([&](const char *name, CounterRule rule, uint64_t Counters::*m) {
+    const uint64_t v = c.*m;
+    switch (rule) {
+    case CounterRule::Sum: stats.add(name, v); break;
+    case CounterRule::Max: stats.counters[name] = std::max(stats.counters[name], v); break;
+    case CounterRule::Last: stats.counters[name] = v; break;
+    case CounterRule::NsAsMs: stats.measures[name] += double(v) * 1e-6; break;
+    }
+  });
+}
 
 // Process CPU time in milliseconds (all threads).
 double process_cpu_ms();

@@ -112,9 +112,6 @@ struct GeometryWorkspace::Buffers {
                                     // uses a prefix, the rest keep their memory for later renders
 };
 
-// a += b for the counters that tiles and chunks count (the setup's own are counted once).
-void add_tile_counters(GeometryCounters &a, const GeometryCounters &b);
-
 // The pass's counters: setup's, plus those of `tiles` (one per tile), with triangles_culled the
 // sum of its reasons.
 GeometryCounters pass_counters(const Bins &bins, const std::vector<GeometryCounters> &tiles);

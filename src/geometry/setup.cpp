@@ -287,33 +287,15 @@ Bins setup_triangles(const Scene &scene, const Camera &camera, const RasterParam
       },
       tbb::simple_partitioner());
   for (const Chunk &c : bins.chunks)
-    add_tile_counters(bins.counters, c.counters);
+    combine_counters(bins.counters, c.counters);
   bins.counters.setup_ns = elapsed_ns(start);
   return bins;
-}
-
-void add_tile_counters(GeometryCounters &a, const GeometryCounters &b) {
-  a.triangles_backface += b.triangles_backface;
-  a.triangles_outside += b.triangles_outside;
-  a.triangles_clipped += b.triangles_clipped;
-  a.triangles_degenerate += b.triangles_degenerate;
-  a.triangles_no_sample += b.triangles_no_sample;
-  a.triangles_nonfinite += b.triangles_nonfinite;
-  a.triangles_binned += b.triangles_binned;
-  a.pixels_covered += b.pixels_covered;
-  a.samples_alpha_discarded += b.samples_alpha_discarded;
-  a.nonfinite_replaced += b.nonfinite_replaced;
-  a.normals_replaced += b.normals_replaced;
-  a.transparent_fragments += b.transparent_fragments;
-  a.transparent_fragments_dropped += b.transparent_fragments_dropped;
-  a.raster_ns += b.raster_ns;
-  a.resolve_ns += b.resolve_ns;
 }
 
 GeometryCounters pass_counters(const Bins &bins, const std::vector<GeometryCounters> &tiles) {
   GeometryCounters counters = bins.counters;
   for (const GeometryCounters &c : tiles)
-    add_tile_counters(counters, c);
+    combine_counters(counters, c);
   counters.triangles_culled = counters.triangles_culled + counters.triangles_backface + counters.triangles_outside;
   return counters;
 }

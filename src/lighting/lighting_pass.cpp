@@ -418,7 +418,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     counters.pixels_shaded += tc.pixels;
     counters.pixel_light_evaluations += tc.evaluations;
     counters.nonfinite_replaced += tc.nonfinite;
-    counters.shadow_rays += tc.shadow_rays;
+    counters.shadow_rays_cast += tc.shadow_rays;
     lit_pixels += tc.lit;
     counters.shadow_rays_occluded += tc.shadow_rays_occluded;
     trace_ticks += tc.shadow_trace_ticks;
@@ -436,8 +436,9 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   const uint64_t stage_ticks = __rdtsc() - stage_start_ticks;
   if (stage_ticks > 0) counters.shadow_trace_ns += uint64_t(double(trace_ticks) * stage_ns / double(stage_ticks));
   if (shadows) {
-    counters.shadow_pairs_unreached = counters.pixel_light_evaluations - counters.shadow_rays;
-    counters.shadow_pairs_culled = lit_pixels * lights.size() - counters.pixel_light_evaluations;
+    counters.shadow_rays_skipped_unreached = counters.pixel_light_evaluations - counters.shadow_rays_cast;
+    counters.shadow_rays_skipped_culled = lit_pixels * lights.size() - counters.pixel_light_evaluations;
+    counters.shadow_rays_skipped = counters.shadow_rays_skipped_unreached + counters.shadow_rays_skipped_culled;
   }
 }
 

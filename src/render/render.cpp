@@ -16,65 +16,16 @@ namespace dsr {
 
 namespace {
 
-void add_geometry_counters(RenderStats &stats, const GeometryCounters &c) {
-  stats.add("instances_total", c.instances_total);
-  stats.add("instances_culled", c.instances_culled);
-  stats.add("triangles_submitted", c.triangles_submitted);
-  stats.add("triangles_culled", c.triangles_culled);
-  stats.add("triangles_backface", c.triangles_backface);
-  stats.add("triangles_outside", c.triangles_outside);
-  stats.add("triangles_clipped", c.triangles_clipped);
-  stats.add("triangles_degenerate", c.triangles_degenerate);
-  stats.add("triangles_no_sample", c.triangles_no_sample);
-  stats.add("triangles_nonfinite", c.triangles_nonfinite);
-  stats.add("triangles_binned", c.triangles_binned);
-  stats.add("pixels_covered", c.pixels_covered);
-  stats.add("samples_alpha_discarded", c.samples_alpha_discarded);
-  stats.add("blend_primitives_deferred", c.blend_primitives_deferred);
-  stats.add("nonfinite_replaced", c.nonfinite_replaced);
-  stats.add("normals_replaced", c.normals_replaced);
-}
-
-void add_load_counters(RenderStats &stats, const LoadCounters &c) {
-  stats.add("point_primitives_skipped", c.point_primitives_skipped);
-  stats.add("line_primitives_skipped", c.line_primitives_skipped);
-  stats.add("nonfinite_triangles_dropped", c.nonfinite_triangles_dropped);
-  stats.add("normal_maps_without_tangents", c.normal_maps_without_tangents);
-  stats.add("tangents_generated", c.tangents_generated);
-}
-
-// Shading counters, of the opaque surfaces or of the forward pass's fragments.
+// The lighting stage's counters (of the opaque surfaces or of the forward pass's fragments); its
+// shadow-ray time is the "shadows" stage, which overlaps "shading".
 void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
-  stats.counters["lights_total"] = c.lights_total; // per render, not summed over samples
-  stats.add("pixels_shaded", c.pixels_shaded);
-  stats.add("pixel_light_evaluations", c.pixel_light_evaluations);
-  stats.add("nonfinite_replaced", c.nonfinite_replaced);
-  stats.add("shadow_rays_cast", c.shadow_rays);
-  stats.add("shadow_rays_skipped", c.shadow_pairs_unreached + c.shadow_pairs_culled);
-  stats.add("shadow_rays_occluded", c.shadow_rays_occluded);
-  stats.add("shadow_rays_skipped_unreached", c.shadow_pairs_unreached);
-  stats.add("shadow_rays_skipped_culled", c.shadow_pairs_culled);
-  if (c.shadow_rays > 0) {
-    // Shadow rays are traced inside the shading stage, tile by tile: the "shadows" stage is the time
-    // inside Embree's occlusion calls, summed over threads, and overlaps "shading".
+  add_counters(stats, c);
+  if (c.shadow_rays_cast > 0) {
     const double trace_ms = double(c.shadow_trace_ns) * 1e-6;
     stats.stages["shadows"].wall_ms += trace_ms;
     stats.stages["shadows"].cpu_ms += trace_ms;
   }
   stats.run["shading_simd_target"] = shading_simd_target();
-}
-
-void add_transparency_counters(RenderStats &stats, const TransparencyCounters &c) {
-  stats.add("transparent_fragments", c.fragments);
-  stats.add("transparent_fragments_dropped", c.fragments_dropped);
-  stats.add("transparent_pixels", c.pixels);
-  stats.counters["transparent_layers_max"] = std::max(stats.counters["transparent_layers_max"], c.layers_max);
-  stats.measures["transparent_layers_avg"] = c.layers_avg; // over pixels with a fragment (the first sample's)
-  stats.add("transparent_triangles_submitted", c.geometry.triangles_submitted);
-  stats.add("transparent_triangles_binned", c.geometry.triangles_binned);
-  stats.add("triangles_submitted", c.geometry.triangles_submitted);
-  stats.add("nonfinite_replaced", c.geometry.nonfinite_replaced);
-  add_lighting_counters(stats, c.lighting);
 }
 
 // The lights, the BVH and the sample-independent state of one render, shared by its samples.
@@ -118,9 +69,7 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
       StageTimer timer(stats, "bvh");
       RaySceneStats ray_stats;
       ctx.rays = std::make_unique<RayScene>(ctx.scene, ray_stats, transmissive);
-      stats.add("bvh_triangles", ray_stats.triangles);
-      stats.add("bvh_shared_vertex_buffers", ray_stats.shared_vertex_buffers);
-      stats.add("bvh_copied_vertex_buffers", ray_stats.copied_vertex_buffers);
+      add_counters(stats, ray_stats);
     }
   }
   const RayScene *shadows = settings.lighting.shadows ? ctx.rays.get() : nullptr;
@@ -135,20 +84,17 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
           ctx.progress ? &ctx.progress->tiles_done : nullptr);
     add_lighting_counters(stats, lighting);
     stats.measures["lights_per_tile_avg"] = lighting.lights_per_tile_avg; // the first sample's: it renders last
-    stats.counters["lights_per_tile_max"] =
-        std::max(stats.counters["lights_per_tile_max"], lighting.lights_per_tile_max);
   }
   if (ctx.transparency) {
     StageTimer timer(stats, "transparency");
     TransparencyCounters transparency;
     composite_transparency(ctx.scene, ctx.camera, settings, ctx.forward_layers, sample, gbuffer, ctx.lights, shadows,
                            beauty, transparent_layers, transparency, &ctx.forward);
-    add_transparency_counters(stats, transparency);
+    add_counters(stats, transparency);
+    stats.measures["transparent_layers_avg"] = transparency.layers_avg; // the first sample's: it renders last
+    add_lighting_counters(stats, transparency.lighting);
   }
-  add_geometry_counters(stats, counters);
-  stats.measures["geometry_setup_ms"] += double(counters.setup_ns) * 1e-6;
-  stats.measures["geometry_raster_thread_ms"] += double(counters.raster_ns) * 1e-6;
-  stats.measures["geometry_resolve_thread_ms"] += double(counters.resolve_ns) * 1e-6;
+  add_counters(stats, counters);
 }
 
 } // namespace
@@ -239,7 +185,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     StageTimer timer(stats, "resolve");
     accumulator.resolve(out.beauty);
   });
-  add_load_counters(stats, scene.counters);
+  add_counters(stats, scene.counters);
   stats.add("threads", uint64_t(threads));
   stats.add("spp", uint64_t(settings.spp));
   return out;

@@ -11,18 +11,6 @@ namespace dsr {
 
 namespace {
 
-void accumulate(LightingCounters &sum, const LightingCounters &layer) {
-  sum.lights_total = layer.lights_total;
-  sum.pixels_shaded += layer.pixels_shaded;
-  sum.pixel_light_evaluations += layer.pixel_light_evaluations;
-  sum.nonfinite_replaced += layer.nonfinite_replaced;
-  sum.shadow_rays += layer.shadow_rays;
-  sum.shadow_rays_occluded += layer.shadow_rays_occluded;
-  sum.shadow_pairs_unreached += layer.shadow_pairs_unreached;
-  sum.shadow_pairs_culled += layer.shadow_pairs_culled;
-  sum.shadow_trace_ns += layer.shadow_trace_ns;
-}
-
 // out = color * alpha + out * (1 - alpha), the glTF BLEND operator, for each (out, color) pair of
 // planes, where layer k has a fragment.
 void blend_over(const std::vector<std::pair<std::vector<float> *, const std::vector<float> *>> &planes,
@@ -62,8 +50,10 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
   const TransparentFragments fragments(scene, camera, raster_params(settings, sample), settings.transparency, layers,
                                        opaque, counters.geometry, work.fragments);
   const std::vector<uint32_t> &counts = fragments.counts();
-  counters.fragments = counters.geometry.transparent_fragments;
-  counters.fragments_dropped = counters.geometry.transparent_fragments_dropped;
+  counters.fragments = fragments.fragment_count();
+  counters.fragments_dropped = fragments.dropped_count();
+  counters.triangles_submitted = counters.scene_triangles_submitted = counters.geometry.triangles_submitted;
+  counters.triangles_binned = counters.geometry.triangles_binned;
   counters.layers_max = fragments.max_count();
   counters.pixels = uint64_t(std::count_if(counts.begin(), counts.end(), [](uint32_t n) { return n > 0; }));
   counters.layers_avg = counters.pixels ? double(counters.fragments) / double(counters.pixels) : 0.0;
@@ -78,10 +68,12 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
     GeometryCounters resolved; // the pass's setup counters again, and this layer's resolve
     fragments.resolve_layer(k, layer, alpha, resolved);
     counters.geometry.nonfinite_replaced += resolved.nonfinite_replaced;
+    counters.nonfinite_replaced += resolved.nonfinite_replaced;
     const LightGrid grid = cull_lights(layer, camera, lights, settings.lighting);
     LightingCounters lighting;
     shade(scene, layer, camera, lights, grid, shadows, settings.lighting, shaded, lighting);
-    accumulate(counters.lighting, lighting);
+    combine_counters(counters.lighting, lighting);
+    counters.lighting.shadow_trace_ns += lighting.shadow_trace_ns;
     // A too, A = alpha + A_behind * (1 - alpha): the shaded layer's A is 1 at its fragments.
     std::vector<std::pair<std::vector<float> *, const std::vector<float> *>> planes;
     for (size_t c = 0; c < 4; ++c)

@@ -50,13 +50,13 @@ void order_fragments(TileFragments &out, TransparencyMode mode, bool reversed_z,
 
 // The k-layer cut (a k-buffer): keeps the k nearest fragments of each pixel, the end of its list;
 // `offsets` holds each pixel's count at index pixel + 1 (not yet summed).
-void keep_nearest(TileFragments &out, int k_layers, size_t pixels, GeometryCounters &counters) {
+void keep_nearest(TileFragments &out, int k_layers, size_t pixels) {
   const auto k = uint32_t(std::max(k_layers, 0));
   size_t kept = 0, read = 0;
   for (size_t p = 0; p < pixels; ++p) {
     const uint32_t n = out.offsets[p + 1];
     const uint32_t skip = n > k ? n - k : 0;
-    counters.transparent_fragments_dropped += skip;
+    out.dropped += skip;
     for (uint32_t i = skip; i < n; ++i)
       out.fragments[kept++] = out.fragments[read + i];
     read += n;
@@ -74,6 +74,7 @@ void collect_tile(const Bins &bins, int tile, SamplePosition sample, bool revers
   const TileRect rect = bins.view.tile_rect(tile);
   out.visited.clear();
   out.fragments.clear();
+  out.dropped = 0;
   rasterize_tile(bins, tile, rect, sample, out.visited,
                  [&](size_t local, int px, int py, float z, const TriangleRecord &, const Chunk &, uint32_t ref) {
                    const float opaque = opaque_depth[size_t(py) * size_t(bins.view.width) + size_t(px)];
@@ -86,10 +87,9 @@ void collect_tile(const Bins &bins, int tile, SamplePosition sample, bool revers
   out.offsets.assign(rect.count() + 1, 0);
   for (const Fragment &f : out.fragments)
     ++out.offsets[f.local + 1];
-  if (settings.mode == TransparencyMode::KLayers) keep_nearest(out, settings.k_layers, rect.count(), counters);
+  if (settings.mode == TransparencyMode::KLayers) keep_nearest(out, settings.k_layers, rect.count());
   out.max_count = *std::max_element(out.offsets.begin(), out.offsets.end());
   std::partial_sum(out.offsets.begin(), out.offsets.end(), out.offsets.begin());
-  counters.transparent_fragments += out.fragments.size();
   counters.raster_ns += elapsed_ns(start);
 }
 
@@ -115,6 +115,8 @@ TransparentFragments::TransparentFragments(const Scene &scene, const Camera &cam
     const TileRect rect = bins_.view.tile_rect(int(t));
     const int tw = rect.width();
     const std::vector<uint32_t> &offsets = tiles[t].offsets;
+    fragments_ += tiles[t].fragments.size();
+    dropped_ += tiles[t].dropped;
     for (size_t p = 0; p + 1 < offsets.size(); ++p) {
       const uint32_t n = offsets[p + 1] - offsets[p];
       buffers_.counts[size_t(rect.y0 + int(p) / tw) * size_t(params.width) + size_t(rect.x0 + int(p) % tw)] = n;

@@ -31,6 +31,7 @@ struct TileFragments {
   std::vector<Fragment> fragments;
   std::vector<uint32_t> offsets;
   uint32_t max_count = 0; // the longest list
+  uint64_t dropped = 0;   // beyond the k nearest (TransparencyMode::KLayers)
 };
 
 // The fragment lists' memory, kept between renders (with the forward pass's workspace).
@@ -51,6 +52,9 @@ public:
   // Fragments per pixel, row-major; and the most at one pixel.
   const std::vector<uint32_t> &counts() const { return buffers_.counts; }
   uint32_t max_count() const { return max_count_; }
+  // Fragments kept, and dropped beyond the k nearest (TransparencyMode::KLayers).
+  uint64_t fragment_count() const { return fragments_; }
+  uint64_t dropped_count() const { return dropped_; }
 
   // The G-buffer (planes of `layers`) of the k-th fragment of every pixel's list, first
   // composited first; pixels with k or fewer fragments are sky. alpha[pixel] gets the
@@ -65,6 +69,7 @@ private:
   FragmentBuffers &buffers_;
   Bins bins_;
   uint32_t max_count_ = 0;
+  uint64_t fragments_ = 0, dropped_ = 0;
 };
 
 } // namespace dsr
