@@ -1,5 +1,6 @@
 #include "app/render_options.hpp"
 
+#include "app/option_names.hpp"
 #include "app/printable.hpp"
 
 #include <sstream>
@@ -87,14 +88,14 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.raster_tile = a.raster_tile;
   s.lighting.tile = a.light_tile;
   s.lighting.ambient = parse_vec3(a.ambient, "--ambient");
-  s.lighting.mix = a.brdf == "simplified" ? MaterialMix::Simplified : MaterialMix::Specification;
-  s.lighting.tiled_culling = a.culling == "tiled";
-  s.lighting.shadows = a.shadows == "raytraced";
+  s.lighting.mix = a.brdf;
+  s.lighting.tiled_culling = a.tiled_culling;
+  s.lighting.shadows = a.shadows;
   s.lighting.light_threshold = a.light_threshold;
   s.lighting.min_roughness = a.min_roughness;
   s.anisotropy = a.anisotropy;
   if (!a.lights_file.empty()) parsed.lights = read_lights_file(a.lights_file, a.max_memory_mib << 20);
-  s.lights_mode = a.lights_mode == "replace" ? LightsMode::Replace : LightsMode::Add;
+  s.lights_mode = a.lights_mode;
   s.camera.gltf_camera = a.camera;
   if (!a.eye.empty()) s.camera.eye = parse_vec3(a.eye, "--eye");
   if (!a.target.empty()) s.camera.target = parse_vec3(a.target, "--target");
@@ -126,17 +127,13 @@ ParsedRender to_settings(const RenderArgs &a) {
   }
   s.spp = a.spp;
   sample_pattern(s.spp); // rejects an unsupported count here, naming the option
-  s.filter = a.filter == "gaussian"          ? PixelFilter::Gaussian
-             : a.filter == "blackman-harris" ? PixelFilter::BlackmanHarris
-                                             : PixelFilter::Box;
+  s.filter = a.filter;
   parse_transparency(a.transparency, s.transparency);
-  s.transparency.shadows =
-      a.transparent_shadows == "transmittance" ? TransparentShadows::Transmittance : TransparentShadows::Opaque;
+  s.transparency.shadows = a.transparent_shadows;
   s.transparency.max_fragment_bytes = a.fragment_memory_mib << 20;
   s.max_memory = a.max_memory_mib << 20;
-  s.lighting.precision = a.precision == "double" ? ShadingPrecision::Double : ShadingPrecision::Float;
-  s.gbuffer_format.normals = a.gbuffer_normals == "oct16" ? NormalEncoding::Octahedral16 : NormalEncoding::Float32;
-  s.gbuffer_format.position = a.gbuffer_position == "depth" ? PositionSource::FromDepth : PositionSource::Stored;
+  s.lighting.precision = a.precision;
+  s.gbuffer_format = {a.gbuffer_normals, a.gbuffer_position};
   if (a.ground_truth) { // the command line refuses it with any of these (add_sampling_options)
     s.spp = 64;
     s.filter = PixelFilter::Box;
@@ -183,9 +180,9 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["half"] = s.half;
   j["raster_tile"] = s.raster_tile;
   j["tile_size"] = s.lighting.tile;
-  j["brdf"] = a.brdf;
-  j["culling"] = a.culling;
-  j["shadows"] = a.shadows;
+  j["brdf"] = name_of(kMaterialMixes, a.brdf);
+  j["culling"] = name_of(kCullingModes, a.tiled_culling);
+  j["shadows"] = name_of(kShadowModes, a.shadows);
   j["light_threshold"] = s.lighting.light_threshold;
   j["min_roughness"] = s.lighting.min_roughness;
   j["anisotropy"] = s.anisotropy;
@@ -193,18 +190,18 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["occlusion_maps"] = a.features.occlusion_maps;
   j["emission"] = a.features.emission;
   j["blend"] = a.features.blend;
-  j["precision"] = s.lighting.precision == ShadingPrecision::Double ? "double" : "float";
+  j["precision"] = name_of(kPrecisions, s.lighting.precision);
   j["ground_truth"] = a.ground_truth;
-  j["gbuffer_normals"] = a.gbuffer_normals;
-  j["gbuffer_position"] = a.gbuffer_position;
+  j["gbuffer_normals"] = name_of(kNormalEncodings, a.gbuffer_normals);
+  j["gbuffer_position"] = name_of(kPositionSources, a.gbuffer_position);
   j["ambient"] = a.ambient;
   j["spp"] = s.spp;
-  j["filter"] = s.filter == PixelFilter::Box ? "box" : a.filter;
+  j["filter"] = name_of(kPixelFilters, s.filter);
   j["transparency"] = a.transparency;
-  j["transparent_shadows"] = a.transparent_shadows;
+  j["transparent_shadows"] = name_of(kTransparentShadows, a.transparent_shadows);
   if (!a.lights_file.empty()) {
     j["lights"] = a.lights_file;
-    j["lights_mode"] = a.lights_mode;
+    j["lights_mode"] = name_of(kLightsModes, a.lights_mode);
   }
   if (!a.setup_file.empty()) j["setup"] = a.setup_file;
   if (!a.asset_root.empty()) j["asset_root"] = a.asset_root;
@@ -254,14 +251,13 @@ void add_view_options(CLI::App *cmd, RenderArgs *args) {
 void add_sampling_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--spp", args->spp,
                   "samples per pixel: 1 (pixel centre), 2, 4, 8, 16 (Direct3D patterns), 64, 256, 1024 (stratified)");
-  cmd->add_option("--filter", args->filter, "pixel filter for spp > 1: box, gaussian, blackman-harris (default box)")
-      ->check(CLI::IsMember({"box", "gaussian", "blackman-harris"}));
+  add_named_option(cmd, "--filter", &args->filter, kPixelFilters,
+                   "pixel filter for spp > 1: box, gaussian, blackman-harris (default box)");
   cmd->add_option("--transparency", args->transparency,
                   "alpha BLEND compositing: exact (every fragment, depth order), sorted-by-object, or k-layers=N "
                   "(the N nearest fragments) (default exact)");
-  cmd->add_option("--transparent-shadows", args->transparent_shadows,
-                  "what BLEND surfaces do to shadow rays: opaque (cast none) or transmittance (default opaque)")
-      ->check(CLI::IsMember({"opaque", "transmittance"}));
+  add_named_option(cmd, "--transparent-shadows", &args->transparent_shadows, kTransparentShadows,
+                   "what BLEND surfaces do to shadow rays: opaque (cast none) or transmittance (default opaque)");
   cmd->add_option("--fragment-memory", args->fragment_memory_mib,
                   "MiB for the transparent fragment lists of one sample pass (default 4096)")
       ->check(CLI::Range(uint64_t(1), uint64_t(1) << 24));
@@ -273,8 +269,8 @@ void add_sampling_options(CLI::App *cmd, RenderArgs *args) {
 
 void add_lights_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--lights", args->lights_file, "lights JSON file {\"lights\": [...]}, world space");
-  cmd->add_option("--lights-mode", args->lights_mode, "add to the scene's lights or replace them (default add)")
-      ->check(CLI::IsMember({"add", "replace"}));
+  add_named_option(cmd, "--lights-mode", &args->lights_mode, kLightsModes,
+                   "add to the scene's lights or replace them (default add)");
 }
 
 void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
@@ -282,8 +278,8 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       ->check(CLI::Range(1, 256));
   add_lights_options(cmd, args);
   cmd->add_option("--ambient", args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
-  cmd->add_option("--brdf", args->brdf, "material mix: spec (glTF specification) or simplified (default spec)")
-      ->check(CLI::IsMember({"spec", "simplified"}));
+  add_named_option(cmd, "--brdf", &args->brdf, kMaterialMixes,
+                   "material mix: spec (glTF specification) or simplified (default spec)");
   cmd->add_option("--min-roughness", args->min_roughness,
                   "perceptual-roughness floor at shading: 0 is the glTF specification's (none); 0.045 reproduces "
                   "Filament-style engines (default 0)")
@@ -297,25 +293,22 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_flag("--no-occlusion-maps{false}", args->features.occlusion_maps, "ignore occlusion textures");
   cmd->add_flag("--no-emission{false}", args->features.emission, "ignore emissive factors and textures");
   cmd->add_flag("--blend-as-opaque{false}", args->features.blend, "draw alpha BLEND materials as OPAQUE");
-  cmd->add_option("--culling", args->culling, "tiled, or none: every light shades every pixel (default tiled)")
-      ->check(CLI::IsMember({"tiled", "none"}));
-  cmd->add_option("--shadows", args->shadows, "raytraced (Embree occlusion rays) or none (default raytraced)")
-      ->check(CLI::IsMember({"raytraced", "none"}));
+  add_named_option(cmd, "--culling", &args->tiled_culling, kCullingModes,
+                   "tiled, or none: every light shades every pixel (default tiled)");
+  add_named_option(cmd, "--shadows", &args->shadows, kShadowModes,
+                   "raytraced (Embree occlusion rays) or none (default raytraced)");
   cmd->add_option("--light-threshold", args->light_threshold,
                   "illuminance (lux) below which a light without range is culled; 0: never (default 1e-4)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--precision", args->precision,
-                  "shading arithmetic: float (the vectorized kernel) or double (the reference) (default float)")
-      ->check(CLI::IsMember({"float", "double"}));
+  add_named_option(cmd, "--precision", &args->precision, kPrecisions,
+                   "shading arithmetic: float (the vectorized kernel) or double (the reference) (default float)");
   cmd->add_flag("--ground-truth", args->ground_truth,
                 "the reference for measuring fast settings: --precision double --light-threshold 0 --shadows "
                 "raytraced --spp 64 --filter box");
-  cmd->add_option("--gbuffer-normals", args->gbuffer_normals,
-                  "normals as a GPU G-buffer stores them: float32 or oct16 (2x16-bit octahedral) (default float32)")
-      ->check(CLI::IsMember({"float32", "oct16"}));
-  cmd->add_option("--gbuffer-position", args->gbuffer_position,
-                  "world position: stored (interpolated) or depth (rebuilt from the depth buffer) (default stored)")
-      ->check(CLI::IsMember({"stored", "depth"}));
+  add_named_option(cmd, "--gbuffer-normals", &args->gbuffer_normals, kNormalEncodings,
+                   "normals as a GPU G-buffer stores them: float32 or oct16 (2x16-bit octahedral) (default float32)");
+  add_named_option(cmd, "--gbuffer-position", &args->gbuffer_position, kPositionSources,
+                   "world position: stored (interpolated) or depth (rebuilt from the depth buffer) (default stored)");
 }
 
 } // namespace dsr::app

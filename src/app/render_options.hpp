@@ -34,16 +34,22 @@ struct RenderArgs {
   std::string asset_root;           // URIs may resolve inside this folder (default: the scene's)
   bool allow_outside_files = false; // URIs may resolve anywhere
   std::string camera_json;          // a camera object as in a setup file (a batch manifest's camera entry)
-  std::string lights_file, lights_mode = "add", ambient = "0,0,0", brdf = "spec", culling = "tiled",
-                           shadows = "raytraced";
+  std::string lights_file, ambient = "0,0,0";
+  LightsMode lights_mode = LightsMode::Add;
+  MaterialMix brdf = MaterialMix::Specification;
+  bool tiled_culling = true, shadows = true;
   float light_threshold = 1e-4f;
   float min_roughness = 0.0f;
   int anisotropy = 1;
   MaterialFeatures features;
-  std::string precision = "float", gbuffer_normals = "float32", gbuffer_position = "stored";
+  ShadingPrecision precision = ShadingPrecision::Float;
+  NormalEncoding gbuffer_normals = NormalEncoding::Float32;
+  PositionSource gbuffer_position = PositionSource::Stored;
   bool ground_truth = false;
   int spp = 1;
-  std::string filter = "box", transparency = "exact", transparent_shadows = "opaque";
+  PixelFilter filter = PixelFilter::Box;
+  std::string transparency = "exact"; // exact, sorted-by-object or k-layers=N (parse_transparency)
+  TransparentShadows transparent_shadows = TransparentShadows::Opaque;
   uint64_t fragment_memory_mib = 4096;
   uint64_t max_memory_mib = MemoryLimits{}.max_memory >> 20, max_expansion = MemoryLimits{}.max_expansion;
   bool half = false;

@@ -1,0 +1,67 @@
+// The names of every enumerated render option, one table each: the command line's value list, its
+// parse, and the settings JSON's value all come from the table, so the three cannot disagree, and
+// a name not in the table is an error, never a default.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "dsr/error.hpp"
+#include "dsr/settings.hpp"
+
+namespace dsr::app {
+
+template <typename E> struct Named {
+  const char *name;
+  E value;
+};
+
+inline constexpr Named<MaterialMix> kMaterialMixes[] = {{"spec", MaterialMix::Specification},
+                                                        {"simplified", MaterialMix::Simplified}};
+inline constexpr Named<bool> kCullingModes[] = {{"tiled", true}, {"none", false}};
+inline constexpr Named<bool> kShadowModes[] = {{"raytraced", true}, {"none", false}};
+inline constexpr Named<ShadingPrecision> kPrecisions[] = {{"float", ShadingPrecision::Float},
+                                                          {"double", ShadingPrecision::Double}};
+inline constexpr Named<NormalEncoding> kNormalEncodings[] = {{"float32", NormalEncoding::Float32},
+                                                             {"oct16", NormalEncoding::Octahedral16}};
+inline constexpr Named<PositionSource> kPositionSources[] = {{"stored", PositionSource::Stored},
+                                                             {"depth", PositionSource::FromDepth}};
+inline constexpr Named<PixelFilter> kPixelFilters[] = {
+    {"box", PixelFilter::Box}, {"gaussian", PixelFilter::Gaussian}, {"blackman-harris", PixelFilter::BlackmanHarris}};
+inline constexpr Named<TransparentShadows> kTransparentShadows[] = {
+    {"opaque", TransparentShadows::Opaque}, {"transmittance", TransparentShadows::Transmittance}};
+inline constexpr Named<LightsMode> kLightsModes[] = {{"add", LightsMode::Add}, {"replace", LightsMode::Replace}};
+
+template <typename E, size_t N> const char *name_of(const Named<E> (&table)[N], E value) {
+  for (const Named<E> &n : table)
+    if (n.value == value) return n.name;
+  return "?";
+}
+
+// The table's value named `text`; dsr::Error naming `option` and the names otherwise.
+template <typename E, size_t N> E parse_named(const Named<E> (&table)[N], const std::string &text, const char *option) {
+  std::string names;
+  for (const Named<E> &n : table) {
+    if (text == n.name) return n.value;
+    names += (names.empty() ? "" : ", ") + std::string(n.name);
+  }
+  throw Error(option, "'" + text + "' is not one of " + names);
+}
+
+// Adds `option` to `cmd`, parsed through `table` into *value: its help lists the names.
+template <typename E, size_t N>
+CLI::Option *add_named_option(CLI::App *cmd, const char *option, E *value, const Named<E> (&table)[N],
+                              const std::string &help) {
+  std::vector<std::string> names;
+  for (const Named<E> &n : table)
+    names.push_back(n.name);
+  return cmd
+      ->add_option_function<std::string>(
+          option, [value, &table, option](const std::string &text) { *value = parse_named(table, text, option); }, help)
+      ->check(CLI::IsMember(names));
+}
+
+} // namespace dsr::app
