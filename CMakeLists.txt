@@ -52,6 +52,7 @@ endif()
 add_library(dsr
   src/limits/limits.cpp
   src/limits/json_depth.cpp
+  src/scene/scene.cpp
   src/scene/load_gltf.cpp
   src/scene/file_access.cpp
   src/scene/accessor.cpp
@@ -69,6 +70,7 @@ add_library(dsr
   src/output/exr_writer.cpp
   src/output/png_preview.cpp
   src/output/stats.cpp
+  src/util/clock.cpp
   src/output/atomic_file.cpp
   src/output/output_paths.cpp
   src/lighting/lights.cpp

@@ -102,7 +102,7 @@ struct SoaSamples {
       const float NoH = nx[i] * hx + ny[i] * hy + nz[i] * hz,
                   VoH = std::min(std::max(vx * hx + vy * hy + vz * hz, 0.0f), 1.0f);
       const float r = std::max(rough[i], 0.045f), a = r * r, a2 = a * a;
-      const float t = NoH * NoH * (a2 - 1.0f) + 1.0f, D = a2 / (3.14159265f * t * t);
+      const float t = NoH * NoH * (a2 - 1.0f) + 1.0f, D = a2 / (dsr::kPi<float> * t * t);
       const float vis =
           0.5f / (NoL * std::sqrt(NoV * NoV * (1 - a2) + a2) + NoV * std::sqrt(NoL * NoL * (1 - a2) + a2) + 1e-20f);
       const float x = 1.0f - VoH, x5 = x * x * x * x * x;

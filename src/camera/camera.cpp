@@ -6,6 +6,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "dsr/error.hpp"
+#include "dsr/shading.hpp"
 
 namespace dsr {
 
@@ -148,7 +149,7 @@ Camera make_camera(const Scene &scene, const CameraRequest &request, int width, 
   }
   const Sphere sphere = bounding_sphere(scene);
   const float yfov = glm::radians(request.yfov_degrees);
-  if (!(yfov > 0.0f && yfov < glm::pi<float>())) throw Error("--fov", "must be in (0, 180) degrees");
+  if (!(yfov > 0.0f && yfov < kPi<float>)) throw Error("--fov", "must be in (0, 180) degrees");
   glm::vec3 eye, target;
   if (request.eye) {
     if (!request.target) throw Error("--eye", "needs --target");

@@ -7,6 +7,7 @@
 
 #include "dsr/error.hpp"
 #include "dsr/limits.hpp"
+#include "dsr/shading.hpp"
 #include "limits/json_depth.hpp"
 
 namespace dsr {
@@ -196,7 +197,7 @@ Light default_light(const Camera &camera) {
   Light l;
   l.name = "dsr default light";
   l.type = LightType::Directional;
-  l.intensity = 3.14159265f;
+  l.intensity = kPi<float>;
   l.direction = glm::normalize(forward - 0.8f * up - 0.4f * right);
   return l;
 }

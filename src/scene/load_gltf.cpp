@@ -12,6 +12,7 @@
 #include <tiny_gltf.h>
 
 #include "dsr/error.hpp"
+#include "dsr/shading.hpp"
 #include "dsr/texture.hpp"
 #include "limits/json_depth.hpp"
 #include "scene/accessor.hpp"
@@ -28,48 +29,6 @@ const std::vector<std::string> &supported_extensions() {
   };
   return list;
 }
-
-Bounds transform_bounds(const Bounds &b, const glm::mat4 &m) {
-  Bounds out;
-  if (b.empty()) return out;
-  for (int i = 0; i < 8; ++i) {
-    const glm::vec3 corner((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
-    out.extend(glm::vec3(m * glm::vec4(corner, 1.0f)));
-  }
-  return out;
-}
-
-Instance make_instance(const glm::mat4 &world, int primitive, int node, const Bounds &bounds) {
-  const glm::mat3 m(world);
-  const glm::mat3 cofactor(glm::cross(m[1], m[2]), glm::cross(m[2], m[0]), glm::cross(m[0], m[1]));
-  const float det = glm::determinant(m);
-  Instance inst;
-  inst.world = world;
-  inst.normal_matrix = (det < 0.0f ? -1.0f : 1.0f) * cofactor;
-  inst.primitive = primitive;
-  inst.node = node;
-  inst.flips_winding = det < 0.0f;
-  inst.world_bounds = transform_bounds(bounds, world);
-  return inst;
-}
-
-uint64_t Scene::triangle_count() const {
-  uint64_t n = 0;
-  for (const Instance &inst : instances)
-    n += primitives[size_t(inst.primitive)].triangle_count();
-  return n;
-}
-
-const Material &Scene::material(int64_t index) const {
-  static const Material default_material = [] {
-    Material m;
-    m.name = "(glTF default material)";
-    return m;
-  }();
-  return index >= 0 && size_t(index) < materials.size() ? materials[size_t(index)] : default_material;
-}
-
-const Material &Scene::material_of(const Primitive &p) const { return material(p.material); }
 
 namespace {
 
@@ -526,7 +485,7 @@ private:
       out.znear = float(c.perspective.znear);
       if (c.perspective.aspectRatio > 0.0) out.aspect_ratio = float(c.perspective.aspectRatio);
       if (c.perspective.zfar > 0.0) out.zfar = float(c.perspective.zfar);
-      if (!(out.yfov > 0.0f && out.yfov < 3.14159f && out.znear > 0.0f && (!out.zfar || *out.zfar > out.znear)))
+      if (!(out.yfov > 0.0f && out.yfov < kPi<float> && out.znear > 0.0f && (!out.zfar || *out.zfar > out.znear)))
         throw Error(at("cameras", size_t(index)), "perspective yfov, znear, zfar are not valid");
     }
     scene_.cameras.push_back(out);

@@ -32,7 +32,7 @@ constexpr double kSnapShift = 1.4142135623730951 / 512.0;
 // atan2(|a x b|, a . b): accurate for nearly parallel vectors, where acos(a . b) is not.
 double angle_deg(const glm::vec3 &a, const glm::vec3 &b) {
   const glm::dvec3 da(a), db(b);
-  return std::atan2(glm::length(glm::cross(da, db)), glm::dot(da, db)) * 180.0 / 3.14159265358979323846;
+  return std::atan2(glm::length(glm::cross(da, db)), glm::dot(da, db)) * 180.0 / kPi<double>;
 }
 
 // The ray-traced G-buffer: what the primary ray through each pixel centre hits.

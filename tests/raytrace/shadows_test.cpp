@@ -54,9 +54,9 @@ struct SceneBuilder {
     std::vector<glm::vec3> v;
     std::vector<uint32_t> idx;
     for (int j = 0; j <= stacks; ++j) {
-      const float theta = 3.14159265f * float(j) / float(stacks);
+      const float theta = kPi<float> * float(j) / float(stacks);
       for (int i = 0; i <= slices; ++i) {
-        const float phi = 2.0f * 3.14159265f * float(i) / float(slices);
+        const float phi = 2.0f * kPi<float> * float(i) / float(slices);
         v.push_back(centre + radius * glm::vec3(std::sin(theta) * std::cos(phi), std::cos(theta),
                                                 -std::sin(theta) * std::sin(phi)));
       }
@@ -135,7 +135,7 @@ TEST(Shadows, SphereOverAPlaneCastsTheShadowOfSimilarTriangles) {
   const RenderOutput out = render_lit(b.scene, {point_light({0, H, 0}, 30.0f)}, {0, 9, 0.01f}, {0, 0, 0}, true, kSize);
   // One pixel is about 2.3 cm on the plane; the tessellated silhouette is within 0.6 mm of the
   // sphere's. Pixels more than 3 pixels from the edge must be wholly lit or wholly dark.
-  const float margin = 3 * 9.0f * 2.0f * std::tan(0.5f * 45.0f * 3.14159265f / 180.0f) / float(kSize);
+  const float margin = 3 * 9.0f * 2.0f * std::tan(0.5f * 45.0f * kPi<float> / 180.0f) / float(kSize);
   int inside = 0, outside = 0;
   for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
     if (out.gbuffer.id[1][i] != 0u) continue; // plane pixels only
@@ -177,7 +177,7 @@ TEST(Shadows, NoAcneOnAPlane100KilometresFromTheOrigin) {
   SceneBuilder b;
   b.grid(centre, 200.0f, 64);
   // A sun 5 degrees above the horizon, and a point light 1 m above the plane.
-  const float elevation = 5.0f * 3.14159265f / 180.0f;
+  const float elevation = 5.0f * kPi<float> / 180.0f;
   const std::vector<Light> lights = {directional_light({std::cos(elevation), -std::sin(elevation), 0.0f}),
                                      point_light(centre + glm::vec3(3, 1, 2), 50.0f)};
   // Explicit near and far: 100 km out, float view depths are only good to about 1 cm, which an
@@ -195,7 +195,7 @@ TEST(Shadows, NoAcneOnATiltedPlaneFarAlongItsNormal) {
                         glm::vec4(centre, 1));
   SceneBuilder b;
   b.grid({0, 0, 0}, 200.0f, 64, world);
-  const float elevation = 5.0f * 3.14159265f / 180.0f;
+  const float elevation = 5.0f * kPi<float> / 180.0f;
   const std::vector<Light> lights = {directional_light(-(std::sin(elevation) * normal + std::cos(elevation) * tangent)),
                                      point_light(centre + 1.0f * normal + 3.0f * tangent, 50.0f)};
   expect_no_acne(b.scene, lights, centre + 60.0f * normal + 80.0f * glm::cross(tangent, normal), centre,
@@ -220,7 +220,7 @@ TEST(Shadows, RayOriginOffsetIsWachterAndBinders) {
 TEST(Shadows, NoAcneAtMillimetreScale) {
   SceneBuilder b;
   b.grid({0, 0, 0}, 0.002f, 64); // a 2 mm square at the origin
-  const float elevation = 5.0f * 3.14159265f / 180.0f;
+  const float elevation = 5.0f * kPi<float> / 180.0f;
   const std::vector<Light> lights = {directional_light({std::cos(elevation), -std::sin(elevation), 0.0f}),
                                      point_light({0.0002f, 0.0001f, 0.0001f}, 1e-6f)};
   expect_no_acne(b.scene, lights, {0, 0.0012f, 0.0016f}, {0, 0, 0});

@@ -24,7 +24,7 @@ TEST(GBufferFormat, OctahedralNormalsRoundTripWithinTheirQuantization) {
     n = glm::normalize(n);
     const glm::vec3 d = oct_decode_snorm16(oct_encode_snorm16(n));
     ASSERT_NEAR(glm::length(d), 1.0f, 1e-6f);
-    const double angle = std::atan2(double(glm::length(glm::cross(n, d))), double(glm::dot(n, d))) * 180.0 / M_PI;
+    const double angle = std::atan2(double(glm::length(glm::cross(n, d))), double(glm::dot(n, d))) * 180.0 / kPi<double>;
     largest = std::max(largest, angle);
     sum += angle;
     ++count;
@@ -72,14 +72,14 @@ TEST(GBufferFormat, PositionFromDepthAndOctahedralNormalsStayNearTheStoredValues
     const double d = glm::length(pa - eye);
     const double ulp = std::nextafter(a.depth[i], 2.0f) - a.depth[i];
     const glm::vec3 na(a.plane(Layer::N, 0)[i], a.plane(Layer::N, 1)[i], a.plane(Layer::N, 2)[i]);
-    const double snap = d * 2.0 * std::tan(0.5 * s.camera.yfov_degrees * M_PI / 180.0) / s.height / 512.0;
+    const double snap = d * 2.0 * std::tan(0.5 * s.camera.yfov_degrees * kPi<double> / 180.0) / s.height / 512.0;
     const double nov = std::abs(glm::dot(na, glm::normalize(eye - pa)));
     const double bound = 4.0 * ulp * d * d / n + 2.0 * snap / std::max(nov, 0.05) + 1e-6 * (glm::length(eye) + d);
     worst_ratio = std::max(worst_ratio, double(glm::length(pa - pb)) / bound);
     over += double(glm::length(pa - pb)) > bound;
     const glm::vec3 nb(b.plane(Layer::N, 0)[i], b.plane(Layer::N, 1)[i], b.plane(Layer::N, 2)[i]);
     const double angle = std::atan2(double(glm::length(glm::cross(na, nb))), double(glm::dot(na, nb)));
-    ASSERT_LT(angle * 180.0 / M_PI, 0.005) << i;
+    ASSERT_LT(angle * 180.0 / kPi<double>, 0.005) << i;
     ++checked;
   }
   EXPECT_GT(checked, 2000u);

@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "dsr/load_gltf.hpp"
+#include "dsr/shading.hpp"
 #include "scene/tangents.hpp"
 #include "test_util.hpp"
 
@@ -22,7 +23,7 @@ TEST(Tangents, MatchTheStoredMikkTSpaceTangentsOfNormalTangentMirrorTest) {
   for (size_t c = 0; c < stored.indices.size(); ++c) {
     const glm::vec4 &a = stored.tangents[stored.indices[c]], &b = generated.tangents[generated.indices[c]];
     const double cosine = std::clamp(double(glm::dot(glm::normalize(glm::vec3(a)), glm::vec3(b))), -1.0, 1.0);
-    const double degrees = std::acos(cosine) * 180.0 / 3.14159265358979;
+    const double degrees = std::acos(cosine) * 180.0 / kPi<double>;
     worst = std::max(worst, degrees);
     ++corners;
     within_1deg += degrees <= 1.0;
