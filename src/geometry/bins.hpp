@@ -3,6 +3,7 @@
 // hold them binned by tile, the viewport's tiles and the instances the pass draws.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>

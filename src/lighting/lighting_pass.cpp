@@ -41,8 +41,20 @@ struct TileCounters {
 
 // One tile's lit samples as the kernel reads them, reused from tile to tile by each thread.
 struct TileScratch {
-  // Shadow rays: the geometric normal their origins are made from, one per sample.
-  static constexpr int kInputs = 14, kOutputs = 6, kRayNormal = kInputs + kOutputs, kPlanes = kRayNormal + 3;
+  // The planes, by what they hold: the kernel's inputs (kernel::SampleBlock), its outputs, and
+  // for shadow rays the geometric normal their origins are made from.
+  enum Plane : int {
+    kPosition = 0,  // x, y, z
+    kNormal = 3,    // x, y, z
+    kToEye = 6,     // x, y, z
+    kBaseColor = 9, // r, g, b
+    kMetallic = 12,
+    kRoughness = 13, // perceptual
+    kDiffuse = 14,   // r, g, b: the kernel's outputs from here
+    kSpecular = 17,  // r, g, b
+    kRayNormal = 20, // x, y, z
+    kPlanes = 23
+  };
   size_t capacity = 0;
   hwy::AlignedFreeUniquePtr<float[]> storage; // kPlanes planes of `capacity` floats, vector-aligned
   std::vector<uint32_t> pixel;
@@ -72,15 +84,15 @@ struct TileScratch {
     kernel::SampleBlock b;
     b.count = count;
     for (int c = 0; c < 3; ++c) {
-      b.position[c] = plane(c);
-      b.normal[c] = plane(3 + c);
-      b.to_eye[c] = plane(6 + c);
-      b.base_color[c] = plane(9 + c);
-      b.diffuse[c] = plane(kInputs + c);
-      b.specular[c] = plane(kInputs + 3 + c);
+      b.position[c] = plane(kPosition + c);
+      b.normal[c] = plane(kNormal + c);
+      b.to_eye[c] = plane(kToEye + c);
+      b.base_color[c] = plane(kBaseColor + c);
+      b.diffuse[c] = plane(kDiffuse + c);
+      b.specular[c] = plane(kSpecular + c);
     }
-    b.metallic = plane(12);
-    b.perceptual_roughness = plane(13);
+    b.metallic = plane(kMetallic);
+    b.perceptual_roughness = plane(kRoughness);
     return b;
   }
 
@@ -163,7 +175,7 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
             ng[size_t(c)][*sample] = ng_plane[c][size_t(y) * size_t(gb.width) + size_t(x)];
     // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
     // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
-    const std::array<float *, 3> position = scratch.planes3(0);
+    const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition);
     kernel::ray_origins(count, position.data(), ng.data(), layout);
     origins_made = true;
   };
@@ -355,17 +367,18 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
           }
           const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
           for (int c = 0; c < 3; ++c) {
-            scratch.plane(c)[k] = p[c];
-            scratch.plane(3 + c)[k] = nrm[c];
-            scratch.plane(9 + c)[k] = base[c];
+            scratch.plane(TileScratch::kPosition + c)[k] = p[c];
+            scratch.plane(TileScratch::kNormal + c)[k] = nrm[c];
+            scratch.plane(TileScratch::kBaseColor + c)[k] = base[c];
           }
-          scratch.plane(12)[k] = gb.plane(Layer::Metallic, 0)[i];
-          scratch.plane(13)[k] = gb.plane(Layer::Roughness, 0)[i];
+          scratch.plane(TileScratch::kMetallic)[k] = gb.plane(Layer::Metallic, 0)[i];
+          scratch.plane(TileScratch::kRoughness)[k] = gb.plane(Layer::Roughness, 0)[i];
           scratch.pixel[k] = uint32_t(i);
         }
       if (lit == 0) continue;
-      // The view vectors (planes 6-8): to the eye, or the camera's backward axis in orthographic.
-      const std::array<float *, 3> position = scratch.planes3(0), to_eye = scratch.planes3(6);
+      // The view vectors: to the eye, or the camera's backward axis in orthographic.
+      const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition),
+                                   to_eye = scratch.planes3(TileScratch::kToEye);
       if (orthographic)
         for (int c = 0; c < 3; ++c)
           std::fill_n(to_eye[size_t(c)], lit, backward[c]);
@@ -396,13 +409,14 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
         const size_t i = scratch.pixel[k];
         glm::vec3 diffuse, specular;
         for (int c = 0; c < 3; ++c) {
-          diffuse[c] = scratch.plane(TileScratch::kInputs + c)[k];
-          specular[c] = scratch.plane(TileScratch::kInputs + 3 + c)[k];
+          diffuse[c] = scratch.plane(TileScratch::kDiffuse + c)[k];
+          specular[c] = scratch.plane(TileScratch::kSpecular + c)[k];
         }
         if (emission) diffuse += read3(gb, Layer::Emission, i);
         if (ambient) {
-          const float metallic = scratch.plane(12)[k];
-          const glm::vec3 base(scratch.plane(9)[k], scratch.plane(10)[k], scratch.plane(11)[k]);
+          const float metallic = scratch.plane(TileScratch::kMetallic)[k];
+          const glm::vec3 base(scratch.plane(TileScratch::kBaseColor)[k], scratch.plane(TileScratch::kBaseColor + 1)[k],
+                               scratch.plane(TileScratch::kBaseColor + 2)[k]);
           diffuse += settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (base * (1.0f - metallic));
         }
         write(i, diffuse, specular, 1.0f, list_size);
