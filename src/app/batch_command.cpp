@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
+#include "app/option_names.hpp"
 #include "app/printable.hpp"
 #include "app/render_options.hpp"
 #include "dsr/error.hpp"
@@ -294,7 +295,7 @@ int run_batch(const BatchArgs &args) {
       } catch (const std::exception &e) {
         outcome = "FAILED: " + job.label;
         std::lock_guard lock(mutex);
-        failures.push_back(e.what());
+        failures.push_back(with_flags(e.what()));
       }
       std::lock_guard lock(mutex);
       ++done;

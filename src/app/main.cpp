@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.hpp"
+#include "app/option_names.hpp"
 #include "app/printable.hpp"
 #include "dsr/error.hpp"
 #include "output/atomic_file.hpp"
@@ -34,7 +35,7 @@ int main(int argc, char **argv) {
     if (cli.got_subcommand("compare")) return compare();
     if (cli.got_subcommand("batch")) return batch();
   } catch (const dsr::Error &e) {
-    std::cerr << "dsr: " << dsr::app::printable(e.what()) << '\n';
+    std::cerr << "dsr: " << dsr::app::printable(dsr::app::with_flags(e.what())) << '\n';
     return 2;
   } catch (const std::exception &e) {
     std::cerr << "dsr: internal error: " << dsr::app::printable(e.what()) << '\n';

@@ -3,8 +3,10 @@
 // a name not in the table is an error, never a default.
 #pragma once
 
+#include <cctype>
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -62,6 +64,45 @@ CLI::Option *add_named_option(CLI::App *cmd, const char *option, E *value, const
       ->add_option_function<std::string>(
           option, [value, &table, option](const std::string &text) { *value = parse_named(table, text, option); }, help)
       ->check(CLI::IsMember(names));
+}
+
+// The library's errors name the parameter a caller set (`settings.max_memory`, `camera.eye`); the
+// command line's users set flags. `message` with each parameter the command line fills replaced
+// by its flag.
+inline std::string with_flags(std::string message) {
+  static constexpr std::pair<const char *, const char *> kFlags[] = {
+      {"settings.max_memory", "--max-memory"},
+      {"limits.max_memory", "--max-memory"},
+      {"options.max_memory", "--max-memory"},
+      {"max_memory", "--max-memory"},
+      {"limits.max_expansion", "--max-expansion"},
+      {"transparency.max_fragment_bytes", "--fragment-memory"},
+      {"settings.spp", "--spp"},
+      {"options.scene", "--scene"},
+      {"camera.gltf_camera", "--camera"},
+      {"camera.yfov_degrees", "--fov"},
+      {"camera.eye", "--eye"},
+      {"camera.target", "--target"},
+      {"camera.up", "--up"},
+      {"camera.znear", "--near"},
+      {"camera.zfar", "--far"},
+  };
+  const auto part_of_name = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  for (const auto &[parameter, flag] : kFlags) {
+    const std::string name = parameter;
+    for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at)) {
+      const bool starts =
+          at == 0 || !(part_of_name(message[at - 1]) || message[at - 1] == '.' || message[at - 1] == '-');
+      const bool ends = at + name.size() == message.size() || !part_of_name(message[at + name.size()]);
+      if (starts && ends) {
+        message.replace(at, name.size(), flag);
+        at += std::string(flag).size();
+      } else {
+        at += name.size();
+      }
+    }
+  }
+  return message;
 }
 
 } // namespace dsr::app

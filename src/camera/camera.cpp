@@ -59,13 +59,13 @@ const SceneCamera &find_gltf_camera(const Scene &scene, const std::string &key) 
   const long index = std::strtol(key.c_str(), &end, 10);
   if (!key.empty() && *end == '\0') {
     if (index < 0 || size_t(index) >= scene.cameras.size())
-      throw Error(scene.file,
-                  "--camera " + key + ": the scene places " + std::to_string(scene.cameras.size()) + " camera(s)");
+      throw Error(scene.file, "camera.gltf_camera " + key + ": the scene places " +
+                                  std::to_string(scene.cameras.size()) + " camera(s)");
     return scene.cameras[size_t(index)];
   }
   for (const SceneCamera &c : scene.cameras)
     if (c.name == key || c.node_name == key) return c;
-  throw Error(scene.file, "--camera '" + key + "': no camera or camera node of that name");
+  throw Error(scene.file, "camera.gltf_camera '" + key + "': no camera or camera node of that name");
 }
 
 struct Sphere {
@@ -149,10 +149,10 @@ Camera make_camera(const Scene &scene, const CameraRequest &request, int width, 
   }
   const Sphere sphere = bounding_sphere(scene);
   const float yfov = glm::radians(request.yfov_degrees);
-  if (!(yfov > 0.0f && yfov < kPi<float>)) throw Error("--fov", "must be in (0, 180) degrees");
+  if (!(yfov > 0.0f && yfov < kPi<float>)) throw Error("camera.yfov_degrees", "must be in (0, 180) degrees");
   glm::vec3 eye, target;
   if (request.eye) {
-    if (!request.target) throw Error("--eye", "needs --target");
+    if (!request.target) throw Error("camera.eye", "needs camera.target");
     eye = *request.eye;
     target = *request.target;
     cam.source = "command line";
@@ -165,13 +165,14 @@ Camera make_camera(const Scene &scene, const CameraRequest &request, int width, 
     cam.auto_framed = true;
   }
   const glm::vec3 forward = target - eye;
-  if (!(glm::length(forward) > 0.0f)) throw Error("--eye/--target", "eye and target coincide");
-  if (!(glm::length(glm::cross(forward, request.up)) > 0.0f)) throw Error("--up", "is parallel to the view direction");
+  if (!(glm::length(forward) > 0.0f)) throw Error("camera.eye/camera.target", "eye and target coincide");
+  if (!(glm::length(glm::cross(forward, request.up)) > 0.0f))
+    throw Error("camera.up", "is parallel to the view direction");
   cam.world_to_camera = glm::lookAtRH(eye, target, request.up);
   const auto [near, far] = enclosing_depth_range(sphere, eye, glm::normalize(forward));
   cam.znear = request.znear.value_or(near);
   cam.zfar = request.zfar.value_or(far);
-  if (!(cam.znear > 0.0f && cam.zfar > cam.znear)) throw Error("--near/--far", "need 0 < near < far");
+  if (!(cam.znear > 0.0f && cam.zfar > cam.znear)) throw Error("camera.znear/camera.zfar", "need 0 < near < far");
   cam.projection = perspective_d3d(yfov, aspect, cam.znear, cam.zfar, cam.reversed_z);
   return cam;
 }

@@ -171,7 +171,7 @@ void check_options(const CompareOptions &o) {
 CompareReport compare_images(const std::filesystem::path &test_file, const std::filesystem::path &ref_file,
                              const CompareOptions &o) {
   check_options(o);
-  MemoryBudget budget(o.max_memory, "--max-memory " + format_bytes(o.max_memory));
+  MemoryBudget budget(o.max_memory, "options.max_memory " + format_bytes(o.max_memory));
   CompareImage test = read_compare_image(test_file, budget), ref = read_compare_image(ref_file, budget);
   if (test.width != ref.width || test.height != ref.height)
     throw Error(test_file.string(), "is " + std::to_string(test.width) + "x" + std::to_string(test.height) + ", " +

@@ -40,7 +40,7 @@ nlohmann::json read_json(const std::filesystem::path &file, const char *what, ui
   if (size > max_memory / kJsonBytesPerTextByte)
     throw Error(file.string(), std::string("a ") + what + " of " + format_bytes(size) + " needs about " +
                                    std::to_string(kJsonBytesPerTextByte) +
-                                   " times that in memory, more than --max-memory " + format_bytes(max_memory) +
+                                   " times that in memory, more than max_memory " + format_bytes(max_memory) +
                                    ": not read");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw Error(file.string(), std::string("cannot open the ") + what);

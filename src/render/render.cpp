@@ -119,7 +119,7 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, Lay
   const uint64_t triangles = scene.triangle_count();
   const uint64_t per_triangle = kBytesPerInstancedTriangle * (settings.lighting.shadows ? 2 : 1);
   const uint64_t pixels = uint64_t(std::max(settings.width, 0)) * uint64_t(std::max(settings.height, 0));
-  MemoryBudget(settings.max_memory, "--max-memory " + format_bytes(settings.max_memory))
+  MemoryBudget(settings.max_memory, "settings.max_memory " + format_bytes(settings.max_memory))
       .charge(pixels * (per_pixel + extra_per_pixel) + triangles * per_triangle, scene.file,
               "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " image of " +
                   std::to_string(triangles) + " triangles");

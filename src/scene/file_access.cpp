@@ -83,7 +83,7 @@ bool read_whole_file(std::vector<unsigned char> *out, std::string *err, const st
     *err = "not a regular file";
   } else if (uint64_t(st.st_size) > a.budget - std::min(a.budget, a.bytes_read)) {
     refuse(a, "the URI " + uri + " names a file larger than what the memory limit leaves (" +
-                  format_bytes(a.budget - std::min(a.budget, a.bytes_read)) + " of --max-memory " +
+                  format_bytes(a.budget - std::min(a.budget, a.bytes_read)) + " of limits.max_memory " +
                   format_bytes(a.budget) + "): not read");
     *err = "over the memory limit";
     ok = false;

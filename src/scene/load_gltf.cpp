@@ -65,7 +65,7 @@ tinygltf::Model read_model(const std::filesystem::path &file, const LoadOptions 
   if (!std::filesystem::is_regular_file(file, ec)) throw Error(name, "is not a regular file");
   const uint64_t size = std::filesystem::file_size(file, ec);
   if (size > options.limits.max_memory)
-    throw Error(name, "holds " + format_bytes(size) + ", more than --max-memory " +
+    throw Error(name, "holds " + format_bytes(size) + ", more than limits.max_memory " +
                           format_bytes(options.limits.max_memory) + ": not read");
   FileAccess access;
   access.base = std::filesystem::canonical(file, ec).parent_path();
@@ -407,7 +407,8 @@ private:
     int scene_index = options.scene.value_or(model_.defaultScene >= 0 ? model_.defaultScene : 0);
     std::vector<int> roots;
     if (model_.scenes.empty()) {
-      if (options.scene) throw Error(file_, "--scene " + std::to_string(*options.scene) + ": the file has no scenes");
+      if (options.scene)
+        throw Error(file_, "options.scene " + std::to_string(*options.scene) + ": the file has no scenes");
       scene_index = -1;
     } else {
       if (scene_index < 0 || size_t(scene_index) >= model_.scenes.size())
@@ -553,10 +554,10 @@ Scene load_gltf(const std::filesystem::path &file, const LoadOptions &options) {
                                     : input * limits.max_expansion + kExpansionAllowance;
   MemoryBudget budget =
       by_expansion < limits.max_memory
-          ? MemoryBudget(by_expansion, "--max-expansion " + std::to_string(limits.max_expansion) + " x the " +
+          ? MemoryBudget(by_expansion, "limits.max_expansion " + std::to_string(limits.max_expansion) + " x the " +
                                            format_bytes(input) + " of the scene's files + " +
                                            format_bytes(kExpansionAllowance))
-          : MemoryBudget(limits.max_memory, "--max-memory " + format_bytes(limits.max_memory));
+          : MemoryBudget(limits.max_memory, "limits.max_memory " + format_bytes(limits.max_memory));
   return Loader(model, file.string(), budget).load(options);
 }
 

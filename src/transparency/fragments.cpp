@@ -27,7 +27,7 @@ struct FragmentBudget {
     if (used.fetch_add(count) + count > limit)
       throw Error("transparency", "the transparent fragments of this render need more than the " +
                                       std::to_string(bytes >> 20) +
-                                      " MiB allowed (--fragment-memory); raise it, or lower the image size");
+                                      " MiB allowed (transparency.max_fragment_bytes); raise it, or lower the image size");
   }
 };
 

@@ -12,6 +12,7 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <nlohmann/json.hpp>
 
+#include "dsr/error.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/render.hpp"
 #include "test_util.hpp"
@@ -196,6 +197,31 @@ TEST(Cli, MemoryLimitsRefuseBeforeAllocating) {
   EXPECT_EQ(run("compare " + pair + " --max-memory 21 > /dev/null 2>&1"), 0);
   EXPECT_EQ(run("compare " + pair + " --max-memory 10 > /dev/null 2> " + err.string()), 2);
   EXPECT_NE(slurp(err).find("--max-memory 10 MiB"), std::string::npos) << slurp(err);
+}
+
+// The library names the parameter its caller set; the command line shows the flag instead.
+TEST(Cli, LibraryErrorsNameParametersAndTheCliItsFlags) {
+  const Scene scene = load_gltf(std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf");
+  CameraRequest request;
+  request.eye = glm::vec3(0.0f, 1.0f, 5.0f);
+  request.target = glm::vec3(0.0f, 1.0f, 0.0f);
+  request.yfov_degrees = 200.0f;
+  try {
+    make_camera(scene, request, 8, 8);
+    FAIL() << "no error";
+  } catch (const Error &e) {
+    EXPECT_EQ(std::string(e.what()), "camera.yfov_degrees: must be in (0, 180) degrees");
+  }
+  const auto dir = test::temp_dir("cli_flags");
+  const auto err = dir / "err.txt";
+  EXPECT_EQ(run("render " + std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf --eye 0,1,5 --target 0,1,0 " +
+                "--fov 200 --width 8 --height 8 -o " + (dir / "x.exr").string() + " 2> " + err.string()),
+            2);
+  EXPECT_EQ(slurp(err), "dsr: --fov: must be in (0, 180) degrees\n");
+  EXPECT_EQ(run("render " + std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf --eye 0,1,0 --target 0,1,0 " +
+                "--width 8 --height 8 -o " + (dir / "x.exr").string() + " 2> " + err.string()),
+            2);
+  EXPECT_EQ(slurp(err), "dsr: --eye/--target: eye and target coincide\n");
 }
 
 TEST(Cli, InfoJsonHasTheCounts) {

@@ -115,7 +115,7 @@ TEST(BadInput, CountThatWouldNeedTerabytes) {
   // Without a bufferView the count alone would size the allocation: refused too.
   f.json["accessors"][0].erase("bufferView");
   const auto file = f.write_gltf(test::temp_dir("huge2"), "huge2");
-  expect_error(file, {"accessors[0]", "passes the limit", "--max-expansion"});
+  expect_error(file, {"accessors[0]", "passes the limit", "limits.max_expansion"});
   expect_cli_error(file);
 }
 
@@ -128,7 +128,7 @@ TEST(BadInput, AccessorBombIsRefusedUnlessTheExpansionLimitAllowsIt) {
   f.json["accessors"][0] = {{"componentType", 5126}, {"count", 6000000}, {"type", "VEC3"}};
   f.json["meshes"][0]["primitives"][0] = {{"attributes", {{"POSITION", 0}}}};
   const auto file = f.write_gltf(test::temp_dir("bomb_accessor"), "bomb");
-  expect_error(file, {"accessors[0]", "6000000 elements", "passes the limit", "--max-expansion 1024"});
+  expect_error(file, {"accessors[0]", "6000000 elements", "passes the limit", "limits.max_expansion 1024"});
   expect_cli_error(file);
   LoadOptions raised;
   raised.limits.max_expansion = 1000000;
@@ -138,7 +138,7 @@ TEST(BadInput, AccessorBombIsRefusedUnlessTheExpansionLimitAllowsIt) {
     load_gltf(file, raised);
     ADD_FAILURE() << "loaded within 50 MiB";
   } catch (const Error &e) {
-    EXPECT_NE(std::string(e.what()).find("--max-memory 50 MiB"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("limits.max_memory 50 MiB"), std::string::npos) << e.what();
   }
 }
 

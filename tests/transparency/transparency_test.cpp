@@ -221,7 +221,7 @@ TEST(Transparency, FragmentMemoryLimitIsAClearError) {
     render(stacked_quads({0, 1, 2}), settings, stats);
     FAIL() << "no error";
   } catch (const Error &e) {
-    EXPECT_NE(std::string(e.what()).find("--fragment-memory"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("transparency.max_fragment_bytes"), std::string::npos) << e.what();
   }
 }
 
