@@ -77,6 +77,7 @@ struct TileScratch {
   }
 
   float *plane(int k) { return storage.get() + size_t(k) * capacity; }
+  const float *cplane(int k) const { return storage.get() + size_t(k) * capacity; }
   // Planes k, k + 1, k + 2: the x, y, z of a vector.
   std::array<float *, 3> planes3(int k) { return {plane(k), plane(k + 1), plane(k + 2)}; }
 
@@ -245,6 +246,172 @@ uint64_t shade_block_double(const kernel::SampleBlock &block, const std::vector<
   return nonfinite;
 }
 
+// What every tile of one shade() call reads, and the image it writes.
+struct ShadingPass {
+  const Scene &scene;
+  const GBuffer &gb;
+  const LightGrid &grid;
+  const RayScene *shadows;
+  const LightingSettings &settings;
+  ShadedImage &out;
+  std::vector<kernel::KernelLight> kernel_lights{}; // also make the shadow rays of either precision
+  std::vector<PunctualLight<double>> double_lights{};
+  bool exact = false; // ShadingPrecision::Double
+  glm::vec3 eye{0.0f}, backward{0.0f};
+  bool orthographic = false, ambient = false, emission = false, any_unlit = false;
+  int block = 0;                           // the side of the pixel blocks samples are gathered in
+  std::vector<const float *> prefetched{}; // the planes the tile loop reads
+  size_t tiles = 0;
+
+  void write(size_t i, const glm::vec3 &diffuse, const glm::vec3 &specular, float coverage, uint32_t count) const {
+    for (int c = 0; c < 3; ++c) {
+      out.rgba[size_t(c)][i] = diffuse[c] + specular[c];
+      if (settings.split_layers) {
+        out.diffuse[size_t(c)][i] = diffuse[c];
+        out.specular[size_t(c)][i] = specular[c];
+      }
+    }
+    out.rgba[3][i] = coverage;
+    if (settings.lights_layer) out.lights[i] = count;
+  }
+
+  // A tile with no visible pixel: zeros, without reading the G-buffer.
+  void write_sky_tile(int x0, int y0, int x1, int y1) const {
+    for (int y = y0; y < y1; ++y) {
+      const size_t row = size_t(y) * size_t(gb.width) + size_t(x0), n = size_t(x1 - x0);
+      for (auto &plane : out.rgba)
+        zero_row(plane.data() + row, n);
+      for (int c = 0; c < 3 && settings.split_layers; ++c) {
+        zero_row(out.diffuse[size_t(c)].data() + row, n);
+        zero_row(out.specular[size_t(c)].data() + row, n);
+      }
+      if (settings.lights_layer) std::fill_n(out.lights.data() + row, n, 0u);
+    }
+  }
+
+  // Writes the tile's sky and unlit pixels and gathers the lit ones into the scratch planes the
+  // kernel reads; returns how many. The samples' order: with shadows 4x4 pixel blocks, the order
+  // of shadow packets (cast_shadow_rays); otherwise row by row (one block). It is decided on the
+  // ids alone; the other planes are then read in memory order, each row's cache lines once,
+  // whatever the order (read block by block, a tile's lines of every plane had to stay in L1 for
+  // four blocks in turn).
+  size_t gather_samples(int x0, int y0, int x1, int y1, TileScratch &scratch, TileCounters &tc) const {
+    size_t lit = 0;
+    const int tw = x1 - x0;
+    scratch.x0 = x0, scratch.y0 = y0, scratch.x1 = x1, scratch.y1 = y1;
+    for (int by = y0; by < y1; by += block)
+      for (int bx = x0; bx < x1; bx += block)
+        for (int y = by; y < std::min(by + block, y1); ++y)
+          for (int x = bx; x < std::min(bx + block, x1); ++x) {
+            const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
+            uint32_t &sample = scratch.sample_of[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
+            if (!gb.covered(i))
+              sample = TileScratch::kSky;
+            else if (any_unlit && scene.material(gb.id[2][i]).unlit)
+              sample = TileScratch::kUnlit;
+            else
+              sample = uint32_t(lit++);
+          }
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
+        const uint32_t k = scratch.sample_of[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
+        if (k == TileScratch::kSky) {
+          write(i, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 0u);
+          continue;
+        }
+        ++tc.pixels;
+        const glm::vec3 base = read3(gb, Layer::Albedo, i);
+        if (k == TileScratch::kUnlit) { // KHR_materials_unlit: the base color is the result
+          write(i, base, glm::vec3(0.0f), 1.0f, 0u);
+          continue;
+        }
+        const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
+        for (int c = 0; c < 3; ++c) {
+          scratch.plane(TileScratch::kPosition + c)[k] = p[c];
+          scratch.plane(TileScratch::kNormal + c)[k] = nrm[c];
+          scratch.plane(TileScratch::kBaseColor + c)[k] = base[c];
+        }
+        scratch.plane(TileScratch::kMetallic)[k] = gb.plane(Layer::Metallic, 0)[i];
+        scratch.plane(TileScratch::kRoughness)[k] = gb.plane(Layer::Roughness, 0)[i];
+        scratch.pixel[k] = uint32_t(i);
+      }
+    return lit;
+  }
+
+  // The view vectors of the gathered samples: to the eye, or the camera's backward axis in orthographic.
+  void view_vectors(TileScratch &scratch, size_t lit) const {
+    const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition),
+                                 to_eye = scratch.planes3(TileScratch::kToEye);
+    if (orthographic)
+      for (int c = 0; c < 3; ++c)
+        std::fill_n(to_eye[size_t(c)], lit, backward[c]);
+    else
+      kernel::view_vectors(lit, position.data(), glm::value_ptr(eye), to_eye.data());
+  }
+
+  // The visibility of each light of the tile's list at each sample (the kernel's reach first,
+  // then the shadow rays of the reached pairs), for tile t; the next tile is prefetched again after.
+  const float *visibility(size_t t, kernel::SampleBlock &block, TileScratch &scratch, size_t lit, const uint32_t *list,
+                          uint32_t list_size, TileCounters &tc) const {
+    float *v = scratch.visibility_for(list_size);
+    if (exact)
+      shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
+    else
+      kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
+    cast_shadow_rays(*shadows, settings.shadow_packets, gb, scratch, lit, kernel_lights, list, list_size, v, tc);
+    // Again: Embree's traversal has evicted part of the next tile's lines by now (atrium, one
+    // light: the shadow part of the stage 1.24 -> 1.19 times Embree's time).
+    if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
+    return v;
+  }
+
+  // The lit samples' results, with emission and ambient, into the image.
+  void write_lit(const TileScratch &scratch, size_t lit, uint32_t list_size) const {
+    for (size_t k = 0; k < lit; ++k) {
+      const size_t i = scratch.pixel[k];
+      glm::vec3 diffuse, specular;
+      for (int c = 0; c < 3; ++c) {
+        diffuse[c] = scratch.cplane(TileScratch::kDiffuse + c)[k];
+        specular[c] = scratch.cplane(TileScratch::kSpecular + c)[k];
+      }
+      if (emission) diffuse += read3(gb, Layer::Emission, i);
+      if (ambient) {
+        const float metallic = scratch.cplane(TileScratch::kMetallic)[k];
+        const glm::vec3 base(scratch.cplane(TileScratch::kBaseColor)[k], scratch.cplane(TileScratch::kBaseColor + 1)[k],
+                             scratch.cplane(TileScratch::kBaseColor + 2)[k]);
+        diffuse += settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (base * (1.0f - metallic));
+      }
+      write(i, diffuse, specular, 1.0f, list_size);
+    }
+  }
+
+  // One tile: sky, gather, view vectors, visibility, the kernel, write.
+  void shade_tile(size_t t, TileScratch &scratch, TileCounters &tc) const {
+    const uint32_t *list = grid.lights.data() + grid.offsets[t];
+    const uint32_t list_size = grid.offsets[t + 1] - grid.offsets[t];
+    const int x0 = int(t % size_t(grid.tiles_x)) * grid.tile, y0 = int(t / size_t(grid.tiles_x)) * grid.tile;
+    const int x1 = std::min(x0 + grid.tile, gb.width), y1 = std::min(y0 + grid.tile, gb.height);
+    if (!grid.visible.empty() && !grid.visible[t]) {
+      write_sky_tile(x0, y0, x1, y1);
+      return;
+    }
+    if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
+    const size_t lit = gather_samples(x0, y0, x1, y1, scratch, tc);
+    if (lit == 0) return;
+    view_vectors(scratch, lit);
+    kernel::SampleBlock block = scratch.block(lit);
+    block.min_roughness = settings.min_roughness;
+    const float *v = shadows && list_size > 0 ? visibility(t, block, scratch, lit, list, list_size, tc) : nullptr;
+    tc.nonfinite +=
+        exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, v, scratch.capacity, nullptr)
+              : kernel::shade_block(block, kernel_lights.data(), list, list_size, settings.mix, v, scratch.capacity);
+    tc.evaluations += uint64_t(lit) * list_size;
+    tc.lit += lit;
+    write_lit(scratch, lit, list_size);
+  }
+};
+
 } // namespace
 
 const char *shading_simd_target() { return kernel::shade_block_target(); }
@@ -266,162 +433,38 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   }
   out.lights.resize(settings.lights_layer ? n : 0);
 
-  const bool exact = settings.precision == ShadingPrecision::Double;
-  std::vector<kernel::KernelLight> kernel_lights;
-  std::vector<PunctualLight<double>> double_lights;
-  for (const Light &l : lights) { // the kernel's lights also make the shadow rays of either precision
-    kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
-    if (exact) double_lights.push_back(to_punctual<double>(l));
+  ShadingPass pass{scene, gb, grid, shadows, settings, out};
+  pass.exact = settings.precision == ShadingPrecision::Double;
+  for (const Light &l : lights) {
+    pass.kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
+    if (pass.exact) pass.double_lights.push_back(to_punctual<double>(l));
   }
   const glm::mat4 camera_to_world = glm::inverse(camera.world_to_camera);
-  const glm::vec3 eye(camera_to_world[3]);
-  const glm::vec3 backward = glm::normalize(glm::vec3(camera_to_world[2]));
-  const bool orthographic = camera.type == ProjectionType::Orthographic;
-  const bool ambient = settings.ambient != glm::vec3(0.0f);
-  const bool emission = gb.layers.contains(Layer::Emission);
-  const bool any_unlit =
+  pass.eye = glm::vec3(camera_to_world[3]);
+  pass.backward = glm::normalize(glm::vec3(camera_to_world[2]));
+  pass.orthographic = camera.type == ProjectionType::Orthographic;
+  pass.ambient = settings.ambient != glm::vec3(0.0f);
+  pass.emission = gb.layers.contains(Layer::Emission);
+  pass.any_unlit =
       std::any_of(scene.materials.begin(), scene.materials.end(), [](const Material &m) { return m.unlit; });
-
-  const size_t tiles = size_t(grid.tiles_x) * size_t(grid.tiles_y);
-  std::vector<TileCounters> tile_counters(tiles);
-  std::vector<const float *> prefetched;
+  pass.block = shadows ? 4 : grid.tile;
   for (Layer layer : {Layer::P, Layer::N, Layer::Albedo})
     for (int c = 0; c < 3; ++c)
-      prefetched.push_back(gb.plane(layer, c));
-  prefetched.push_back(gb.plane(Layer::Metallic, 0));
-  prefetched.push_back(gb.plane(Layer::Roughness, 0));
+      pass.prefetched.push_back(gb.plane(layer, c));
+  pass.prefetched.push_back(gb.plane(Layer::Metallic, 0));
+  pass.prefetched.push_back(gb.plane(Layer::Roughness, 0));
   if (shadows)
     for (int c = 0; c < 3; ++c)
-      prefetched.push_back(gb.plane(Layer::Ng, c));
+      pass.prefetched.push_back(gb.plane(Layer::Ng, c));
+  const size_t tiles = pass.tiles = size_t(grid.tiles_x) * size_t(grid.tiles_y);
+
+  std::vector<TileCounters> tile_counters(tiles);
   tbb::enumerable_thread_specific<TileScratch> scratches;
-  const int block = shadows ? 4 : grid.tile;
-  auto write = [&](size_t i, const glm::vec3 &diffuse, const glm::vec3 &specular, float coverage, uint32_t count) {
-    for (int c = 0; c < 3; ++c) {
-      out.rgba[size_t(c)][i] = diffuse[c] + specular[c];
-      if (settings.split_layers) {
-        out.diffuse[size_t(c)][i] = diffuse[c];
-        out.specular[size_t(c)][i] = specular[c];
-      }
-    }
-    out.rgba[3][i] = coverage;
-    if (settings.lights_layer) out.lights[i] = count;
-  };
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 1), [&](const tbb::blocked_range<size_t> &r) {
     TileScratch &scratch = scratches.local();
     scratch.reserve(size_t(grid.tile) * size_t(grid.tile));
-    for (size_t t = r.begin(); t != r.end(); ++t) {
-      TileCounters &tc = tile_counters[t];
-      const uint32_t *list = grid.lights.data() + grid.offsets[t];
-      const uint32_t list_size = grid.offsets[t + 1] - grid.offsets[t];
-      const int x0 = int(t % size_t(grid.tiles_x)) * grid.tile, y0 = int(t / size_t(grid.tiles_x)) * grid.tile;
-      const int x1 = std::min(x0 + grid.tile, gb.width), y1 = std::min(y0 + grid.tile, gb.height);
-      if (!grid.visible.empty() && !grid.visible[t]) { // all sky: zeros, without reading the G-buffer
-        for (int y = y0; y < y1; ++y) {
-          const size_t row = size_t(y) * size_t(gb.width) + size_t(x0), n = size_t(x1 - x0);
-          for (auto &plane : out.rgba)
-            zero_row(plane.data() + row, n);
-          for (int c = 0; c < 3 && settings.split_layers; ++c) {
-            zero_row(out.diffuse[size_t(c)].data() + row, n);
-            zero_row(out.specular[size_t(c)].data() + row, n);
-          }
-          if (settings.lights_layer) std::fill_n(out.lights.data() + row, n, 0u);
-        }
-        continue;
-      }
-      // Sky and unlit pixels are written here; lit ones are gathered for the kernel.
-      size_t lit = 0;
-      if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
-      // The samples' order: with shadows 4x4 pixel blocks, the order of shadow packets
-      // (cast_shadow_rays); otherwise row by row (one block). It is decided on the ids alone; the
-      // other planes are then read in memory order, each row's cache lines once, whatever the
-      // order (read block by block, a tile's lines of every plane had to stay in L1 for four
-      // blocks in turn).
-      const int tw = x1 - x0;
-      scratch.x0 = x0, scratch.y0 = y0, scratch.x1 = x1, scratch.y1 = y1;
-      for (int by = y0; by < y1; by += block)
-        for (int bx = x0; bx < x1; bx += block)
-          for (int y = by; y < std::min(by + block, y1); ++y)
-            for (int x = bx; x < std::min(bx + block, x1); ++x) {
-              const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-              uint32_t &sample = scratch.sample_of[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
-              if (!gb.covered(i))
-                sample = TileScratch::kSky;
-              else if (any_unlit && scene.material(gb.id[2][i]).unlit)
-                sample = TileScratch::kUnlit;
-              else
-                sample = uint32_t(lit++);
-            }
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-          const uint32_t k = scratch.sample_of[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
-          if (k == TileScratch::kSky) {
-            write(i, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 0u);
-            continue;
-          }
-          ++tc.pixels;
-          const glm::vec3 base = read3(gb, Layer::Albedo, i);
-          if (k == TileScratch::kUnlit) { // KHR_materials_unlit: the base color is the result
-            write(i, base, glm::vec3(0.0f), 1.0f, 0u);
-            continue;
-          }
-          const glm::vec3 p = read3(gb, Layer::P, i), nrm = read3(gb, Layer::N, i);
-          for (int c = 0; c < 3; ++c) {
-            scratch.plane(TileScratch::kPosition + c)[k] = p[c];
-            scratch.plane(TileScratch::kNormal + c)[k] = nrm[c];
-            scratch.plane(TileScratch::kBaseColor + c)[k] = base[c];
-          }
-          scratch.plane(TileScratch::kMetallic)[k] = gb.plane(Layer::Metallic, 0)[i];
-          scratch.plane(TileScratch::kRoughness)[k] = gb.plane(Layer::Roughness, 0)[i];
-          scratch.pixel[k] = uint32_t(i);
-        }
-      if (lit == 0) continue;
-      // The view vectors: to the eye, or the camera's backward axis in orthographic.
-      const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition),
-                                   to_eye = scratch.planes3(TileScratch::kToEye);
-      if (orthographic)
-        for (int c = 0; c < 3; ++c)
-          std::fill_n(to_eye[size_t(c)], lit, backward[c]);
-      else
-        kernel::view_vectors(lit, position.data(), glm::value_ptr(eye), to_eye.data());
-      kernel::SampleBlock block = scratch.block(lit);
-      block.min_roughness = settings.min_roughness;
-      const float *visibility = nullptr;
-      if (shadows && list_size > 0) {
-        float *v = scratch.visibility_for(list_size);
-        if (exact)
-          shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
-        else
-          kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-        cast_shadow_rays(*shadows, settings.shadow_packets, gb, scratch, lit, kernel_lights, list, list_size, v, tc);
-        // Again: Embree's traversal has evicted part of the next tile's lines by now (atrium, one
-        // light: the shadow part of the stage 1.24 -> 1.19 times Embree's time).
-        if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
-        visibility = v;
-      }
-      tc.nonfinite += exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, visibility,
-                                                 scratch.capacity, nullptr)
-                            : kernel::shade_block(block, kernel_lights.data(), list, list_size, settings.mix,
-                                                  visibility, scratch.capacity);
-      tc.evaluations += uint64_t(lit) * list_size;
-      tc.lit += lit;
-      for (size_t k = 0; k < lit; ++k) {
-        const size_t i = scratch.pixel[k];
-        glm::vec3 diffuse, specular;
-        for (int c = 0; c < 3; ++c) {
-          diffuse[c] = scratch.plane(TileScratch::kDiffuse + c)[k];
-          specular[c] = scratch.plane(TileScratch::kSpecular + c)[k];
-        }
-        if (emission) diffuse += read3(gb, Layer::Emission, i);
-        if (ambient) {
-          const float metallic = scratch.plane(TileScratch::kMetallic)[k];
-          const glm::vec3 base(scratch.plane(TileScratch::kBaseColor)[k], scratch.plane(TileScratch::kBaseColor + 1)[k],
-                               scratch.plane(TileScratch::kBaseColor + 2)[k]);
-          diffuse += settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (base * (1.0f - metallic));
-        }
-        write(i, diffuse, specular, 1.0f, list_size);
-      }
-    }
+    for (size_t t = r.begin(); t != r.end(); ++t)
+      pass.shade_tile(t, scratch, tile_counters[t]);
     if (tiles_done) tiles_done->fetch_add(r.size(), std::memory_order_relaxed);
   });
 
