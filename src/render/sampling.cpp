@@ -80,7 +80,8 @@ std::vector<SamplePosition> sample_pattern(int spp) {
   case 256: return stratified(16);
   case 1024: return stratified(32);
   default:
-    throw Error("settings.spp", std::to_string(spp) + " samples per pixel is not supported (1, 2, 4, 8, 16, 64, 256, 1024)");
+    throw Error("settings.spp",
+                std::to_string(spp) + " samples per pixel is not supported (1, 2, 4, 8, 16, 64, 256, 1024)");
   }
 }
 

@@ -25,9 +25,9 @@ struct FragmentBudget {
 
   void take(uint64_t count) {
     if (used.fetch_add(count) + count > limit)
-      throw Error("transparency", "the transparent fragments of this render need more than the " +
-                                      std::to_string(bytes >> 20) +
-                                      " MiB allowed (transparency.max_fragment_bytes); raise it, or lower the image size");
+      throw Error("transparency",
+                  "the transparent fragments of this render need more than the " + std::to_string(bytes >> 20) +
+                      " MiB allowed (transparency.max_fragment_bytes); raise it, or lower the image size");
   }
 };
 

@@ -24,7 +24,8 @@ TEST(GBufferFormat, OctahedralNormalsRoundTripWithinTheirQuantization) {
     n = glm::normalize(n);
     const glm::vec3 d = oct_decode_snorm16(oct_encode_snorm16(n));
     ASSERT_NEAR(glm::length(d), 1.0f, 1e-6f);
-    const double angle = std::atan2(double(glm::length(glm::cross(n, d))), double(glm::dot(n, d))) * 180.0 / kPi<double>;
+    const double angle =
+        std::atan2(double(glm::length(glm::cross(n, d))), double(glm::dot(n, d))) * 180.0 / kPi<double>;
     largest = std::max(largest, angle);
     sum += angle;
     ++count;

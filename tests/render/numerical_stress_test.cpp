@@ -256,7 +256,7 @@ TEST(Stress, TenThousandLightsCullWithinTheThresholdBoundAndMatchDouble) {
                        tiled.out.gbuffer.plane(Layer::P, 2)[i]);
     const auto beyond = std::count_if(lights.begin(), lights.end(),
                                       [&](const Light &l) { return glm::distance(glm::dvec3(l.position), p) > reach; });
-    const double bound = double(beyond) * (2.0 / kPi<double>) * r.lighting.light_threshold;
+    const double bound = double(beyond) * (2.0 / kPi<double>)*r.lighting.light_threshold;
     const float dropped = all.out.beauty.rgba[0][i] - tiled.out.beauty.rgba[0][i];
     EXPECT_GE(dropped, -1e-5f * all.out.beauty.rgba[0][i]) << i;
     EXPECT_LE(dropped, bound * 1.0001 + 1e-7) << i;
