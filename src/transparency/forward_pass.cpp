@@ -68,7 +68,6 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
     GeometryCounters resolved; // the pass's setup counters again, and this layer's resolve
     fragments.resolve_layer(k, layer, alpha, resolved);
     counters.geometry.nonfinite_replaced += resolved.nonfinite_replaced;
-    counters.nonfinite_replaced += resolved.nonfinite_replaced;
     const LightGrid grid = cull_lights(layer, camera, lights, settings.lighting);
     LightingCounters lighting;
     shade(scene, layer, camera, lights, grid, shadows, settings.lighting, shaded, lighting);
@@ -85,6 +84,7 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
       }
     blend_over(planes, alpha, counts, k);
   }
+  counters.nonfinite_replaced = counters.geometry.nonfinite_replaced;
 }
 
 } // namespace dsr
