@@ -59,5 +59,26 @@ TEST(Interpolation, DepthPositionAndUvArePerspectiveCorrect) {
     }
 }
 
+// A double-sided triangle seen from either side: its vertex normals (the face normal of its
+// declared winding) are flipped with Ng on the back face, so that N and Ng both face the viewer.
+TEST(Interpolation, BackFacesOfDoubleSidedMaterialsTurnTheirNormalsToTheViewer) {
+  constexpr int W = 16, H = 16;
+  for (bool reversed_winding : {false, true}) {
+    std::vector<glm::vec3> v = {{2, 2, 0.5f}, {14, 2, 0.5f}, {2, 14, 0.5f}};
+    if (reversed_winding) std::swap(v[1], v[2]);
+    Scene scene = test::make_scene(v, {0, 1, 2}, /*double_sided=*/true);
+    const glm::vec3 face = glm::normalize(glm::cross(v[1] - v[0], v[2] - v[0]));
+    scene.primitives[0].normals.assign(3, face);
+    const GBuffer gb = test::rasterize(scene, test::window_camera(W, H), test::settings(W, H), {Layer::N, Layer::Ng});
+    const size_t i = 4 * W + 4; // inside
+    ASSERT_TRUE(gb.covered(i));
+    const glm::vec3 n(gb.plane(Layer::N, 0)[i], gb.plane(Layer::N, 1)[i], gb.plane(Layer::N, 2)[i]);
+    const glm::vec3 ng(gb.plane(Layer::Ng, 0)[i], gb.plane(Layer::Ng, 1)[i], gb.plane(Layer::Ng, 2)[i]);
+    EXPECT_GT(glm::dot(n, ng), 0.999f) << "reversed " << reversed_winding;
+    // The window camera's z is window depth: the viewer is towards -z.
+    EXPECT_FLOAT_EQ(ng.z, -1.0f) << "reversed " << reversed_winding;
+  }
+}
+
 } // namespace
 } // namespace dsr
