@@ -3,8 +3,8 @@
 every scene of the repository (and of $DSR_SCENES, when set) small, under variants that reach
 every pass (spp and filters, transparency modes, transparent shadows, reversed-Z, G-buffer
 formats, double precision, tile sizes), and validates each; prints one line per job with the
-SHA-256 of the EXR, of the stats JSON less its timings, and of the validate report less its
-CPU times. Two snapshots of the same tree are identical; `diff` two of them across a refactor.
+SHA-256 of the EXR, of its pixels and header less the settings record (`pixels`), of the stats
+JSON less its timings, and of the validate report less its CPU times. Two snapshots of the same tree are identical; `diff` two of them across a refactor.
 
   tools/snapshot.py DSR_BINARY OUT.txt [--jobs 2] [--ignore-counters a,b]
 
@@ -52,6 +52,27 @@ def sha(data: bytes) -> str:
 
 
 IGNORED = set()
+# Scanlines per chunk of each OpenEXR compression (OpenEXR's ImfCompression.h), by its header code.
+LINES_PER_CHUNK = {0: 1, 1: 1, 2: 1, 3: 16, 4: 32, 5: 16, 6: 32, 7: 32, 8: 32, 9: 256}
+
+
+def exr_pixels(data: bytes) -> bytes:
+    """A scanline EXR's header attributes other than the dsr:settings/dsr:inputs records, and its
+    chunks (without the offset table, whose offsets move with the header): what the image is, for
+    a change that only rewrites how settings are recorded."""
+    at, kept, attrs = 8, [], {}
+    while data[at] != 0:
+        name_end = data.index(0, at)
+        type_end = data.index(0, name_end + 1)
+        size = int.from_bytes(data[type_end + 1:type_end + 5], "little")
+        name, value = data[at:name_end], data[type_end + 5:type_end + 5 + size]
+        attrs[name] = value
+        if name not in (b"dsr:settings", b"dsr:inputs"):
+            kept.append(data[at:type_end + 5 + size])
+        at = type_end + 5 + size
+    window = [int.from_bytes(attrs[b"dataWindow"][i:i + 4], "little", signed=True) for i in range(0, 16, 4)]
+    chunks = -(-(window[3] - window[1] + 1) // LINES_PER_CHUNK[attrs[b"compression"][0]])
+    return b"".join(kept) + data[at + 1 + 8 * chunks:]
 
 
 def untimed_stats(text: str) -> bytes:
@@ -78,9 +99,12 @@ def job(dsr, scene, name, args):
             return f"{scene.name} {name} rc={run.returncode} out={sha(text)} report={sha(report)}"
         run = subprocess.run([dsr, "render", str(scene), *SIZE, *args, "-o", str(tmp / "o.exr"), "--stats",
                               str(tmp / "s.json"), "--quiet"], capture_output=True)
-        exr = sha((tmp / "o.exr").read_bytes()) if (tmp / "o.exr").exists() else "-"
+        exr = pixels = "-"
+        if (tmp / "o.exr").exists():
+            data = (tmp / "o.exr").read_bytes()
+            exr, pixels = sha(data), sha(exr_pixels(data))
         stats = sha(untimed_stats((tmp / "s.json").read_text())) if (tmp / "s.json").exists() else "-"
-        return f"{scene.name} {name} rc={run.returncode} exr={exr} stats={stats} stderr={sha(run.stderr)}"
+        return f"{scene.name} {name} rc={run.returncode} exr={exr} pixels={pixels} stats={stats} stderr={sha(run.stderr)}"
 
 
 def main():

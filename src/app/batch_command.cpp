@@ -34,12 +34,20 @@ struct BatchArgs {
   bool force = false;
 };
 
-// One render of the expanded manifest: the command line it stands for.
+// One render of the expanded manifest.
 struct Job {
   size_t index = 0;                 // in the expanded manifest, which fixes the shards
   std::string label;                // for progress and failure lines
-  std::vector<std::string> argv;    // "render" options, as `dsr render` takes them
+  RenderArgs args;                  // as `dsr render` would parse them
   std::vector<std::string> outputs; // the EXR, and the stats and PNG when asked for
+};
+
+// A manifest value given to a render option: the option's long flag ("--brdf"; "scene" is the
+// scene file), the value, and where the manifest gives it (for errors).
+struct OptionValue {
+  std::string option;
+  nlohmann::json value;
+  std::string where;
 };
 
 std::string value_text(const nlohmann::json &v, const std::string &where) {
@@ -48,10 +56,57 @@ std::string value_text(const nlohmann::json &v, const std::string &where) {
   throw Error(where, "must be a string or a number");
 }
 
+// A value option's text as the command line spells it: a string, a number, or a list of numbers
+// joined by commas (an X,Y,Z option).
+std::string option_text(const nlohmann::json &v, const std::string &where) {
+  if (!v.is_array()) return value_text(v, where);
+  std::string text;
+  for (const nlohmann::json &x : v) {
+    if (!x.is_number()) throw Error(where, "a list must hold numbers only");
+    text += (text.empty() ? "" : ",") + x.dump();
+  }
+  return text;
+}
+
+// The render arguments the values set, through the options `dsr render` defines, with their
+// checks: an unknown key, a flag given anything but true or false, or a bad value is an error
+// naming where the manifest gives it.
+RenderArgs parse_job(const std::vector<OptionValue> &values, const std::string &job) {
+  CLI::App app{"dsr batch job"};
+  RenderArgs args;
+  add_view_options(&app, &args);
+  add_output_options(&app, &args);
+  add_lighting_options(&app, &args);
+  add_sampling_options(&app, &args);
+  for (const OptionValue &v : values) {
+    CLI::Option *option = app.get_option_no_throw(v.option);
+    if (!option || v.option == "--help") throw Error(v.where, "is not a dsr render option");
+    const bool flag = option->get_expected_min() == 0;
+    if (flag && !v.value.is_boolean()) throw Error(v.where, "is a flag: true or false");
+    const std::string text = flag ? option->get_flag_value(v.option.substr(2), v.value.get<bool>() ? "true" : "false")
+                                  : option_text(v.value, v.where);
+    try {
+      option->add_result(text);
+      option->run_callback();
+    } catch (const std::exception &e) { // CLI11's and the option's own messages start with its flag
+      const std::string what = e.what(), prefix = v.option + ": ";
+      throw Error(v.where, what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+    }
+  }
+  try {
+    std::vector<std::string> none;
+    app.parse(none); // the checks between options (--ground-truth excludes --spp, ...)
+  } catch (const CLI::Error &e) {
+    throw Error(job, e.what());
+  }
+  return args;
+}
+
 // A manifest job expands over its "cameras" and "sizes" ("WxH") lists; the output gets
 // {camera} and {size} replaced, or a _camera / _WxH suffix when the job expands and the output
 // names neither. Paths are relative to the manifest. Every other key is a render option by its
-// long name: a string or number value, or true for a flag.
+// long name: a string, a number or a list of numbers for an option with a value, true or false
+// for a flag. A malformed job refuses the whole manifest before anything renders.
 std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
   std::ifstream in(manifest, std::ios::binary);
   if (!in) throw Error(manifest.string(), "cannot read");
@@ -76,7 +131,8 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
     const std::string where = manifest.string() + ": jobs[" + std::to_string(k) + "]";
     if (!job.is_object() || !job.contains("scene") || !job.contains("output"))
       throw Error(where, "needs \"scene\" and \"output\"");
-    std::vector<std::string> common = {relative(value_text(job["scene"], where + ".scene"))};
+    std::vector<OptionValue> common = {
+        {"scene", relative(value_text(job["scene"], where + ".scene")), where + ".scene"}};
     std::vector<std::optional<std::string>> cameras = {std::nullopt}, sizes = {std::nullopt};
     std::vector<std::string> camera_objects; // per entry of "cameras": its JSON when it is an object
     std::string stats, png;
@@ -104,21 +160,14 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
         camera_objects.resize(key == "cameras" ? list.size() : camera_objects.size());
         continue;
       }
-      if (key == "gltf-scene") { // `dsr render --scene N`; "scene" is the file in a manifest
-        common.insert(common.end(), {"--scene", value_text(value, at)});
-        continue;
-      }
-      if (value.is_boolean()) {
-        if (value.get<bool>()) common.push_back("--" + key);
-        continue;
-      }
       if (key == "stats" || key == "png") { // outputs: expanded per camera and size like "output"
         (key == "stats" ? stats : png) = value_text(value, at);
         continue;
       }
-      const bool path = key == "lights" || key == "setup";
-      const std::string text = value_text(value, at);
-      common.insert(common.end(), {"--" + key, path ? relative(text) : text});
+      // "gltf-scene" is `dsr render --scene N`: "scene" is the file in a manifest.
+      const std::string option = "--" + (key == "gltf-scene" ? std::string("scene") : key);
+      const bool path = key == "lights" || key == "setup" || key == "asset-root";
+      common.push_back({option, path ? nlohmann::json(relative(value_text(value, at))) : value, at});
     }
     const std::string output = value_text(job["output"], where + ".output");
     const bool expands = cameras.size() * sizes.size() > 1;
@@ -143,26 +192,28 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
           }
           return out;
         };
-        const std::string out = expand(output);
         Job expanded;
         expanded.index = jobs.size();
-        expanded.argv = common;
-        expanded.argv.insert(expanded.argv.end(), {"-o", relative(out)});
-        expanded.outputs = {relative(out)};
-        for (const auto &[option, path] : {std::pair{"--stats", stats}, std::pair{"--png", png}})
+        expanded.label = relative(expand(output));
+        std::vector<OptionValue> values = common;
+        values.push_back({"--output", expanded.label, where + ".output"});
+        expanded.outputs = {expanded.label};
+        for (const auto &[option, path, key] :
+             {std::tuple{"--stats", stats, ".stats"}, std::tuple{"--png", png, ".png"}})
           if (!path.empty()) {
-            expanded.argv.insert(expanded.argv.end(), {option, relative(expand(path))});
+            values.push_back({option, relative(expand(path)), where + key});
             expanded.outputs.push_back(relative(expand(path)));
           }
         if (camera)
-          expanded.argv.insert(expanded.argv.end(), {camera_object.empty() ? "--camera" : "--camera-json",
-                                                     camera_object.empty() ? *camera : camera_object});
+          values.push_back({camera_object.empty() ? "--camera" : "--camera-json",
+                            camera_object.empty() ? *camera : camera_object, where + ".cameras"});
         if (size) {
           const size_t x = size->find('x');
           if (x == std::string::npos) throw Error(where + ".sizes", "'" + *size + "' is not WxH");
-          expanded.argv.insert(expanded.argv.end(), {"--width", size->substr(0, x), "--height", size->substr(x + 1)});
+          values.push_back({"--width", size->substr(0, x), where + ".sizes"});
+          values.push_back({"--height", size->substr(x + 1), where + ".sizes"});
         }
-        expanded.label = relative(out);
+        expanded.args = parse_job(values, where);
         jobs.push_back(std::move(expanded));
       }
   }
@@ -180,22 +231,6 @@ std::vector<Job> expand_manifest(const std::filesystem::path &manifest) {
       if (!added) throw Error(manifest.string(), "job " + job.label + " writes " + output + " twice");
     }
   return jobs;
-}
-
-RenderArgs parse_job(const Job &job) {
-  CLI::App app{"dsr batch job"};
-  RenderArgs args;
-  add_view_options(&app, &args);
-  add_output_options(&app, &args);
-  add_lighting_options(&app, &args);
-  add_sampling_options(&app, &args);
-  std::vector<std::string> reversed(job.argv.rbegin(), job.argv.rend());
-  try {
-    app.parse(reversed);
-  } catch (const CLI::ParseError &e) {
-    throw Error(job.label, std::string("bad option: ") + e.what());
-  }
-  return args;
 }
 
 // A file written in full: an EXR with every chunk present and readable, a PNG that decodes, a
@@ -281,7 +316,7 @@ int run_batch(const BatchArgs &args) {
       const Job &job = jobs[k];
       std::string outcome;
       try {
-        RenderArgs render_args = parse_job(job);
+        RenderArgs render_args = job.args;
         if (render_args.threads == 0) render_args.threads = std::max(1, hardware / parallel);
         if (!args.force && up_to_date(render_args, cache)) {
           outcome = "skipped, up to date: " + job.label;

@@ -20,6 +20,11 @@ int main(int argc, char **argv) {
   auto batch = dsr::app::add_batch_command(cli);
   try {
     cli.parse(argc, argv);
+    if (cli.got_subcommand("render")) return render();
+    if (cli.got_subcommand("info")) return info();
+    if (cli.got_subcommand("validate")) return validate();
+    if (cli.got_subcommand("compare")) return compare();
+    if (cli.got_subcommand("batch")) return batch();
   } catch (const CLI::CallForHelp &e) {
     return cli.exit(e);
   } catch (const CLI::CallForAllHelp &e) {
@@ -27,14 +32,7 @@ int main(int argc, char **argv) {
   } catch (const CLI::ParseError &e) {
     std::cerr << "dsr: " << dsr::app::printable(e.what()) << '\n';
     return 2;
-  }
-  try {
-    if (cli.got_subcommand("render")) return render();
-    if (cli.got_subcommand("info")) return info();
-    if (cli.got_subcommand("validate")) return validate();
-    if (cli.got_subcommand("compare")) return compare();
-    if (cli.got_subcommand("batch")) return batch();
-  } catch (const dsr::Error &e) {
+  } catch (const dsr::Error &e) { // from the run, or from an option's value as it is parsed
     std::cerr << "dsr: " << dsr::app::printable(dsr::app::with_flags(e.what())) << '\n';
     return 2;
   } catch (const std::exception &e) {

@@ -141,15 +141,6 @@ std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, 
   return hex.str();
 }
 
-void add_output_options(CLI::App *cmd, RenderArgs *args) {
-  cmd->add_option("-o,--output", args->output, "output EXR file")->required();
-  cmd->add_option("--aov", args->aov, "G-buffer layers to write: all, or a list such as Z,N,albedo,id");
-  cmd->add_flag("--half", args->half, "write the beauty as half floats");
-  cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
-  cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
-  cmd->add_flag("--quiet", args->quiet, "no progress bar (shown on a terminal for renders over 2 s)");
-}
-
 void refuse_clobbering_inputs(const RenderArgs &args) {
   std::vector<std::pair<std::string, std::filesystem::path>> inputs = {
       {"the scene", args.scene_file}, {"the lights file", args.lights_file}, {"the setup file", args.setup_file}};
@@ -212,7 +203,8 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
         std::to_string(out.lights.lights.size()) + " light(s), " +
         (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
         (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "") +
-        (has_transparency(scene) ? std::string(", alpha BLEND composited (") + args.transparency + ")" : std::string());
+        (has_transparency(scene) ? std::string(", alpha BLEND composited (") + transparency_name(args) + ")"
+                                 : std::string());
     write_exr(args.output, out, exr);
     if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
   }

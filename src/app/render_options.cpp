@@ -25,54 +25,74 @@ glm::vec3 parse_vec3(const std::string &text, const char *option) {
   return v;
 }
 
-// G-buffer layers go to settings.aovs; the shading layers diffuse, specular and lights to the
-// lighting settings.
-void parse_aovs(const std::string &text, RenderSettings &s) {
-  if (text.empty()) return;
+// G-buffer layer names, and the shading layers diffuse, specular, lights and layers; or all.
+OutputLayers parse_aovs(const std::string &text) {
+  OutputLayers out;
   if (text == "all") {
-    s.aovs = LayerSet::all();
-    s.lighting.split_layers = true;
-    s.transparency.layers_layer = true;
-    return;
+    out.gbuffer = LayerSet::all();
+    out.split = true;
+    out.fragments = true;
+    return out;
   }
   std::istringstream in(text);
   std::string name;
   while (std::getline(in, name, ',')) {
     if (name == "diffuse" || name == "specular") {
-      s.lighting.split_layers = true;
+      out.split = true;
     } else if (name == "lights") {
-      s.lighting.lights_layer = true;
+      out.lights = true;
     } else if (name == "layers") {
-      s.transparency.layers_layer = true;
+      out.fragments = true;
     } else if (auto layer = layer_from_name(name)) {
-      s.aovs.insert(*layer);
+      out.gbuffer.insert(*layer);
     } else {
       throw Error("--aov", "'" + name +
                                "' is not a layer (Z, P, N, Ng, albedo, roughness, metallic, occlusion, "
                                "emission, uv, id, diffuse, specular, lights, layers, coverage, or all)");
     }
   }
+  return out;
 }
 
-void parse_transparency(const std::string &text, TransparencySettings &t) {
+// The layers as --aov names them, in one order (the settings record).
+std::string aov_names(const OutputLayers &layers) {
+  std::string names = layers.gbuffer.to_string();
+  for (const auto &[on, name] : {std::pair{layers.split, "diffuse,specular"}, std::pair{layers.lights, "lights"},
+                                 std::pair{layers.fragments, "layers"}})
+    if (on) names += (names.empty() ? "" : ",") + std::string(name);
+  return names;
+}
+
+// exact, sorted-by-object or k-layers=N.
+void parse_transparency(const std::string &text, RenderArgs &a) {
+  a.k_layers = 0;
   if (text == "exact") {
-    t.mode = TransparencyMode::Exact;
+    a.transparency = TransparencyMode::Exact;
   } else if (text == "sorted-by-object") {
-    t.mode = TransparencyMode::SortedByObject;
+    a.transparency = TransparencyMode::SortedByObject;
   } else if (text.rfind("k-layers=", 0) == 0) {
-    t.mode = TransparencyMode::KLayers;
+    a.transparency = TransparencyMode::KLayers;
     size_t used = 0;
     const std::string count = text.substr(9);
     try {
-      t.k_layers = std::stoi(count, &used);
+      a.k_layers = std::stoi(count, &used);
     } catch (const std::exception &) {
       used = 0;
     }
-    if (used == 0 || used != count.size() || t.k_layers < 1)
+    if (used == 0 || used != count.size() || a.k_layers < 1)
       throw Error("--transparency", "'" + text + "': k-layers=N needs a whole number N >= 1");
   } else {
     throw Error("--transparency", "'" + text + "' is not exact, sorted-by-object or k-layers=N");
   }
+}
+
+// Adds `option`, an X,Y,Z vector parsed into *value, to `cmd`.
+template <typename Vec3>
+CLI::Option *add_vec3_option(CLI::App *cmd, const char *option, Vec3 *value, const std::string &help) {
+  return cmd
+      ->add_option_function<std::string>(
+          option, [value, option](const std::string &text) { *value = parse_vec3(text, option); }, help)
+      ->type_name("X,Y,Z");
 }
 
 } // namespace
@@ -83,11 +103,14 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.width = a.width;
   s.height = a.height;
   s.threads = a.threads;
-  parse_aovs(a.aov, s);
+  s.aovs = a.aov.gbuffer;
+  s.lighting.split_layers = a.aov.split;
+  s.lighting.lights_layer = a.aov.lights;
+  s.transparency.layers_layer = a.aov.fragments;
   s.half = a.half;
   s.raster_tile = a.raster_tile;
   s.lighting.tile = a.light_tile;
-  s.lighting.ambient = parse_vec3(a.ambient, "--ambient");
+  s.lighting.ambient = a.ambient;
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;
   s.lighting.shadows = a.shadows;
@@ -97,11 +120,11 @@ ParsedRender to_settings(const RenderArgs &a) {
   if (!a.lights_file.empty()) parsed.lights = read_lights_file(a.lights_file, a.max_memory_mib << 20);
   s.lights_mode = a.lights_mode;
   s.camera.gltf_camera = a.camera;
-  if (!a.eye.empty()) s.camera.eye = parse_vec3(a.eye, "--eye");
-  if (!a.target.empty()) s.camera.target = parse_vec3(a.target, "--target");
+  s.camera.eye = a.eye;
+  s.camera.target = a.target;
   if (s.camera.eye.has_value() != s.camera.target.has_value()) throw Error("--eye/--target", "give both or neither");
   if (s.camera.gltf_camera && s.camera.eye) throw Error("--camera", "cannot be combined with --eye/--target");
-  s.camera.up = parse_vec3(a.up, "--up");
+  s.camera.up = a.up;
   s.camera.yfov_degrees = a.fov;
   s.camera.znear = a.znear;
   s.camera.zfar = a.zfar;
@@ -128,7 +151,8 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.spp = a.spp;
   sample_pattern(s.spp); // rejects an unsupported count here, naming the option
   s.filter = a.filter;
-  parse_transparency(a.transparency, s.transparency);
+  s.transparency.mode = a.transparency;
+  if (a.transparency == TransparencyMode::KLayers) s.transparency.k_layers = a.k_layers;
   s.transparency.shadows = a.transparent_shadows;
   s.transparency.max_fragment_bytes = a.fragment_memory_mib << 20;
   s.max_memory = a.max_memory_mib << 20;
@@ -142,6 +166,15 @@ ParsedRender to_settings(const RenderArgs &a) {
     s.lighting.shadows = true;
   }
   return parsed;
+}
+
+std::string transparency_name(const RenderArgs &a) {
+  switch (a.transparency) {
+  case TransparencyMode::Exact: return "exact";
+  case TransparencyMode::SortedByObject: return "sorted-by-object";
+  case TransparencyMode::KLayers: return "k-layers=" + std::to_string(a.k_layers);
+  }
+  return "?";
 }
 
 void report_ignored_extensions(const Scene &scene, std::ostream &log) {
@@ -167,16 +200,17 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["height"] = s.height;
   if (a.scene) j["scene"] = *a.scene;
   if (a.camera) j["camera"] = *a.camera;
-  if (!a.eye.empty()) {
-    j["eye"] = a.eye;
-    j["target"] = a.target;
-    j["up"] = a.up;
+  const auto array = [](glm::vec3 v) { return nlohmann::json::array({v.x, v.y, v.z}); };
+  if (a.eye) {
+    j["eye"] = array(*a.eye);
+    j["target"] = array(a.target.value_or(glm::vec3(0.0f)));
+    j["up"] = array(a.up);
     j["fov"] = a.fov;
   }
   if (a.znear) j["near"] = *a.znear;
   if (a.zfar) j["far"] = *a.zfar;
   j["reversed_z"] = a.reversed_z;
-  j["aov"] = a.aov;
+  j["aov"] = aov_names(a.aov);
   j["half"] = s.half;
   j["raster_tile"] = s.raster_tile;
   j["tile_size"] = s.lighting.tile;
@@ -194,10 +228,10 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["ground_truth"] = a.ground_truth;
   j["gbuffer_normals"] = name_of(kNormalEncodings, a.gbuffer_normals);
   j["gbuffer_position"] = name_of(kPositionSources, a.gbuffer_position);
-  j["ambient"] = a.ambient;
+  j["ambient"] = array(a.ambient);
   j["spp"] = s.spp;
   j["filter"] = name_of(kPixelFilters, s.filter);
-  j["transparency"] = a.transparency;
+  j["transparency"] = transparency_name(a);
   j["transparent_shadows"] = name_of(kTransparentShadows, a.transparent_shadows);
   if (!a.lights_file.empty()) {
     j["lights"] = a.lights_file;
@@ -230,9 +264,9 @@ void add_view_options(CLI::App *cmd, RenderArgs *args) {
                   "up, yfov_deg, near, far}, lights: [...]} (its lights replace the scene's)");
   cmd->add_option("--scene", args->scene, "glTF scene index (default: the file's default scene)");
   cmd->add_option("--camera", args->camera, "glTF camera, by index or by camera or node name");
-  cmd->add_option("--eye", args->eye, "camera position X,Y,Z (with --target)");
-  cmd->add_option("--target", args->target, "point the camera looks at X,Y,Z");
-  cmd->add_option("--up", args->up, "camera up vector X,Y,Z (default 0,1,0)");
+  add_vec3_option(cmd, "--eye", &args->eye, "camera position X,Y,Z (with --target)");
+  add_vec3_option(cmd, "--target", &args->target, "point the camera looks at X,Y,Z");
+  add_vec3_option(cmd, "--up", &args->up, "camera up vector X,Y,Z (default 0,1,0)");
   cmd->add_option("--fov", args->fov, "vertical field of view in degrees (default 45)");
   cmd->add_option("--near", args->znear, "near plane distance (default: fitted to the scene)");
   cmd->add_option("--far", args->zfar, "far plane distance (default: fitted to the scene; 'inf' for infinite)");
@@ -248,14 +282,26 @@ void add_view_options(CLI::App *cmd, RenderArgs *args) {
       ->check(CLI::Range(uint64_t(1), uint64_t(1) << 40));
 }
 
+void add_output_options(CLI::App *cmd, RenderArgs *args) {
+  cmd->add_option("-o,--output", args->output, "output EXR file")->required();
+  cmd->add_option_function<std::string>(
+      "--aov", [args](const std::string &text) { args->aov = parse_aovs(text); },
+      "G-buffer layers to write: all, or a list such as Z,N,albedo,id");
+  cmd->add_flag("--half", args->half, "write the beauty as half floats");
+  cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
+  cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
+  cmd->add_flag("--quiet", args->quiet, "no progress bar (shown on a terminal for renders over 2 s)");
+}
+
 void add_sampling_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--spp", args->spp,
                   "samples per pixel: 1 (pixel centre), 2, 4, 8, 16 (Direct3D patterns), 64, 256, 1024 (stratified)");
   add_named_option(cmd, "--filter", &args->filter, kPixelFilters,
                    "pixel filter for spp > 1: box, gaussian, blackman-harris (default box)");
-  cmd->add_option("--transparency", args->transparency,
-                  "alpha BLEND compositing: exact (every fragment, depth order), sorted-by-object, or k-layers=N "
-                  "(the N nearest fragments) (default exact)");
+  cmd->add_option_function<std::string>(
+      "--transparency", [args](const std::string &text) { parse_transparency(text, *args); },
+      "alpha BLEND compositing: exact (every fragment, depth order), sorted-by-object, or k-layers=N "
+      "(the N nearest fragments) (default exact)");
   add_named_option(cmd, "--transparent-shadows", &args->transparent_shadows, kTransparentShadows,
                    "what BLEND surfaces do to shadow rays: opaque (cast none) or transmittance (default opaque)");
   cmd->add_option("--fragment-memory", args->fragment_memory_mib,
@@ -277,7 +323,7 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   cmd->add_option("--tile-size", args->light_tile, "light culling tile in pixels (default 16)")
       ->check(CLI::Range(1, 256));
   add_lights_options(cmd, args);
-  cmd->add_option("--ambient", args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
+  add_vec3_option(cmd, "--ambient", &args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
   add_named_option(cmd, "--brdf", &args->brdf, kMaterialMixes,
                    "material mix: spec (glTF specification) or simplified (default spec)");
   cmd->add_option("--min-roughness", args->min_roughness,

@@ -6,6 +6,9 @@
 #include <ostream>
 #include <string>
 
+#include <glm/vec3.hpp>
+
+#include "dsr/gbuffer.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/ray_scene.hpp"
@@ -18,23 +21,33 @@ class App;
 
 namespace dsr::app {
 
+// The layers --aov asks for beside the beauty.
+struct OutputLayers {
+  LayerSet gbuffer;
+  bool split = false;     // diffuse and specular
+  bool lights = false;    // lights: how many lights shaded each pixel
+  bool fragments = false; // layers: how many transparent fragments each pixel composited
+};
+
 struct RenderArgs {
   std::string scene_file;
   std::string output;
   std::optional<int> scene;
   std::optional<std::string> camera;
-  std::string eye, target, up = "0,1,0";
+  std::optional<glm::vec3> eye, target;
+  glm::vec3 up{0.0f, 1.0f, 0.0f};
   float fov = 45.0f;
   std::optional<float> znear, zfar;
   bool reversed_z = false;
-  std::string aov;
+  OutputLayers aov;
   int width = 1280, height = 720, threads = 0, raster_tile = 32, light_tile = 16;
   bool size_given = false; // --width or --height on the command line (a setup file's size yields to it)
   std::string setup_file;
   std::string asset_root;           // URIs may resolve inside this folder (default: the scene's)
   bool allow_outside_files = false; // URIs may resolve anywhere
   std::string camera_json;          // a camera object as in a setup file (a batch manifest's camera entry)
-  std::string lights_file, ambient = "0,0,0";
+  std::string lights_file;
+  glm::vec3 ambient{0.0f};
   LightsMode lights_mode = LightsMode::Add;
   MaterialMix brdf = MaterialMix::Specification;
   bool tiled_culling = true, shadows = true;
@@ -48,7 +61,8 @@ struct RenderArgs {
   bool ground_truth = false;
   int spp = 1;
   PixelFilter filter = PixelFilter::Box;
-  std::string transparency = "exact"; // exact, sorted-by-object or k-layers=N (parse_transparency)
+  TransparencyMode transparency = TransparencyMode::Exact;
+  int k_layers = 0; // with TransparencyMode::KLayers
   TransparentShadows transparent_shadows = TransparentShadows::Opaque;
   uint64_t fragment_memory_mib = 4096;
   uint64_t max_memory_mib = MemoryLimits{}.max_memory >> 20, max_expansion = MemoryLimits{}.max_expansion;
@@ -69,6 +83,9 @@ void add_sampling_options(CLI::App *cmd, RenderArgs *args);
 
 // The output file, layers, half, stats and PNG options.
 void add_output_options(CLI::App *cmd, RenderArgs *args);
+
+// `--transparency`'s value as the command line spells it: exact, sorted-by-object, k-layers=N.
+std::string transparency_name(const RenderArgs &args);
 
 // A loaded scene and its BVH, kept between renders of the same file and glTF scene (dsr batch
 // renders one scene from several cameras or sizes without loading it or building its BVH again).

@@ -32,7 +32,7 @@ fs::path write_manifest(const fs::path &dir, int count, bool with_failures = fal
                     {"target", "0,1,-1"}});
   if (with_failures) {
     jobs.push_back({{"scene", "no_such_scene.gltf"}, {"output", "out/missing.exr"}});
-    jobs.push_back({{"scene", kRoom}, {"output", "out/bad_option.exr"}, {"brdf", "nope"}});
+    jobs.push_back({{"scene", kRoom}, {"output", "out/no_lights.exr"}, {"lights", "no_such_lights.json"}});
   }
   fs::create_directories(dir);
   const fs::path file = dir / "manifest.json";
@@ -109,7 +109,68 @@ TEST(Batch, AFailingJobDoesNotStopTheOthersAndIsReported) {
     EXPECT_TRUE(fs::exists(dir / ("out/r" + std::to_string(i) + ".exr")));
   EXPECT_NE(r.err.find("3 rendered, 0 up to date, 2 failed"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("no_such_scene.gltf"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--brdf"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no_such_lights.json"), std::string::npos) << r.err;
+}
+
+// A manifest's keys go through the options `dsr render` defines, with their checks and typed
+// JSON values: a malformed job is refused before any job renders, naming the job and key.
+TEST(Batch, AMalformedJobRefusesTheManifestBeforeAnythingRenders) {
+  const fs::path dir = test::temp_dir("batch_malformed");
+  const std::pair<nlohmann::json, std::string> cases[] = {
+      {{{"brdf", "nope"}}, "jobs[1].brdf: nope not in {spec,simplified}"},
+      {{{"frobnicate", 1}}, "jobs[1].frobnicate: is not a dsr render option"},
+      {{{"half", "yes"}}, "jobs[1].half: is a flag: true or false"},
+      {{{"spp", true}}, "jobs[1].spp: must be a string or a number"},
+      {{{"eye", "1,2"}, {"target", "0,0,0"}}, "jobs[1].eye: '1,2' is not X,Y,Z"},
+      {{{"aov", "Z,Q"}}, "jobs[1].aov: 'Q' is not a layer"},
+      {{{"transparency", "k-layers=0"}}, "jobs[1].transparency: 'k-layers=0': k-layers=N needs"},
+      {{{"width", 0}}, "jobs[1].width: Value 0 not in range"},
+      {{{"ground-truth", true}, {"spp", 4}}, "jobs[1]: --ground-truth excludes --spp"},
+  };
+  for (const auto &[options, message] : cases) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    nlohmann::json bad = {{"scene", kRoom}, {"output", "out/bad.exr"}};
+    bad.update(options);
+    const nlohmann::json jobs = {{{"scene", kRoom}, {"output", "out/good.exr"}, {"width", 16}, {"height", 12}}, bad};
+    std::ofstream(dir / "manifest.json") << nlohmann::json{{"jobs", jobs}}.dump();
+    const BatchRun r = batch(dir / "manifest.json");
+    EXPECT_EQ(r.status, 2) << options;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out/good.exr")) << options;
+  }
+}
+
+// Typed values: an X,Y,Z option as a list of numbers, a flag as false, a path relative to the
+// manifest (asset-root included); the job renders what the same `dsr render` options render.
+TEST(Batch, TypedManifestValuesRenderAsTheirCommandLine) {
+  const fs::path dir = test::temp_dir("batch_typed");
+  fs::remove_all(dir);
+  fs::create_directories(dir / "out");
+  fs::copy(fs::path(kRoom).parent_path(), dir / "room");
+  const nlohmann::json jobs = {{{"scene", "room/room.gltf"},
+                                {"output", "out/typed.exr"},
+                                {"asset-root", "room"},
+                                {"width", 24},
+                                {"height", 16},
+                                {"eye", {0.25, 1.6, 5.5}},
+                                {"target", "0,1,-1"},
+                                {"ambient", {0.1, 0.2, 0.3}},
+                                {"half", false},
+                                {"no-emission", true}}};
+  std::ofstream(dir / "manifest.json") << nlohmann::json{{"jobs", jobs}}.dump();
+  const BatchRun r = batch(dir / "manifest.json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string cli = std::string(DSR_CLI) + " render " + (dir / "room/room.gltf").string() +
+                          " --width 24 --height 16 --eye 0.25,1.6,5.5 --target 0,1,-1 --ambient 0.1,0.2,0.3 "
+                          "--no-emission --quiet --asset-root " +
+                          (dir / "room").string() + " -o " + (dir / "out/cli.exr").string() + " 2>/dev/null";
+  ASSERT_EQ(std::system(cli.c_str()), 0);
+  const auto bytes = [](const fs::path &file) {
+    std::ifstream in(file, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  EXPECT_EQ(bytes(dir / "out/typed.exr"), bytes(dir / "out/cli.exr"));
 }
 
 TEST(Batch, ResumesAfterAKillAndSkipsWhatIsUpToDate) {
