@@ -1,13 +1,11 @@
 // Embree's view of a scene (docs/design.md §1): built from the same triangles as the rasterizer, one
 // Embree mesh per primitive sharing dsr's vertex and index buffers, placed by one Embree instance
 // per dsr instance; alpha-MASK materials are honoured by a filter function. Serves shadow rays
-// (the lighting stage) and primary rays (`dsr validate`). Embree types stay out of this header.
+// (the lighting stage) and primary rays (`dsr validate`). Embree types, and the ray packets dsr's
+// stages trace (src/raytrace/ray_packets.hpp), stay out of this header.
 #pragma once
 
-#include <cstddef>
-#include <cstdint>
 #include <memory>
-#include <span>
 
 #include "dsr/counters.hpp"
 #include "dsr/scene.hpp"
@@ -37,51 +35,11 @@ public:
 
   bool transmissive_blend() const;
 
-  // Packets of up to 16 occlusion rays (structure of arrays, lanes with valid[i] == 0 are
-  // ignored), traced one after the other: sets, in each packet,
-  // occluded[i] to 1 when something opaque lies on the segment [tnear, tfar] of ray i, else 0,
-  // and transmittance[i] to the product of (1 - alpha) over the BLEND surfaces it crosses (1
-  // without transmissive BLEND; multiplied in increasing order of alpha, so that it does not
-  // depend on Embree's traversal order). Traced as
-  // one rtcOccluded16 packet each, or (`as_packet` false) as one rtcOccluded1 call per valid lane:
-  // the same answers, for measuring which is faster. Returns the time-stamp counter ticks spent in
-  // those Embree calls alone (its traversal and dsr's filter functions; not the reading of the
-  // results, nor the floating-point mode switch around the calls): the calls of a batch run back
-  // to back between two counter reads.
-  // The packet is 64-byte aligned, as Embree requires of 16-wide packets and their valid masks,
-  // and its rays are laid out as Embree's RTCRay16 (ray_scene.cpp checks each offset), so that
-  // rtcOccluded16 reads them in place. Embree overwrites tfar and nothing else, so time, mask, id
-  // and flags keep the values they are made with, and a packet can be traced again (another
-  // light's directions and segments from the same origins) without resetting them.
-  struct alignas(64) OcclusionPacket {
-    float origin[3][16];
-    float tnear[16];
-    float direction[3][16];
-    float time[16] = {};
-    float tfar[16];
-    uint32_t mask[16] = {~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u, ~0u};
-    uint32_t id[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-    uint32_t flags[16] = {};
-    int32_t valid[16];
-    uint8_t occluded[16];
-    float transmittance[16];
-  };
-  uint64_t occluded(std::span<OcclusionPacket *const> packets, bool as_packet = true) const;
-
-  // The nearest hit of up to 16 rays as the rasterizer would see it (alpha test; back faces of
-  // single-sided materials ignored); instance = kNoHit (id.inst) where a ray hits nothing.
-  struct alignas(64) HitPacket {
-    int32_t valid[16];
-    float origin[3][16];
-    float direction[3][16];
-    float tfar[16];
-    uint32_t instance[16], triangle[16];
-    float t[16], u[16], v[16]; // barycentrics of the hit: (1 - u - v, u, v)
-  };
-  void intersect(HitPacket &packet) const;
+  // dsr's own stages trace rays through it (src/raytrace/ray_packets.hpp); Impl stays in ray_scene.cpp.
+  struct Impl;
+  const Impl &impl() const { return *impl_; }
 
 private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

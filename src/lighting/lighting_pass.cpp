@@ -16,6 +16,7 @@
 
 #include "dsr/lighting_pass.hpp"
 #include "lighting/shade_kernel.hpp"
+#include "raytrace/ray_packets.hpp"
 
 namespace dsr {
 
@@ -64,9 +65,9 @@ struct TileScratch {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   hwy::AlignedFreeUniquePtr<float[]> visibility; // per light of the tile's list, `capacity` floats
   size_t visibility_lights = 0;
-  std::vector<RayScene::OcclusionPacket> packets; // the tile's shadow packets, 16 samples each
-  std::vector<RayScene::OcclusionPacket *> cast;  // those a light casts rays in
-  std::vector<uint32_t> lanes;                    // per packet, the lanes a light casts in
+  std::vector<OcclusionPacket> packets; // the tile's shadow packets, 16 samples each
+  std::vector<OcclusionPacket *> cast;  // those a light casts rays in
+  std::vector<uint32_t> lanes;          // per packet, the lanes a light casts in
 
   float *visibility_for(size_t lights) {
     if (lights > visibility_lights) {
@@ -152,16 +153,16 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
                       float *visibility, TileCounters &tc) {
   // Packet p holds samples 16p to 16p + 15 for every light: its origins are made once, and each
   // light sets the directions, segments and lanes it casts.
-  std::vector<RayScene::OcclusionPacket> &packet = scratch.packets;
+  std::vector<OcclusionPacket> &packet = scratch.packets;
   packet.resize((count + 15) / 16);
   scratch.lanes.resize(packet.size());
-  RayScene::OcclusionPacket &first = packet[0];
+  OcclusionPacket &first = packet[0];
   const kernel::RayPackets layout{{first.origin[0], first.origin[1], first.origin[2]},
                                   first.tnear,
                                   {first.direction[0], first.direction[1], first.direction[2]},
                                   first.tfar,
                                   first.valid,
-                                  sizeof(RayScene::OcclusionPacket) / sizeof(float)};
+                                  sizeof(OcclusionPacket) / sizeof(float)};
   // The samples' ray origins, made for the first light that needs them: a tile no light reaches
   // reads no geometric normal.
   bool origins_made = false;
@@ -180,7 +181,7 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
     kernel::ray_origins(count, position.data(), ng.data(), layout);
     origins_made = true;
   };
-  std::vector<RayScene::OcclusionPacket *> &cast = scratch.cast;
+  std::vector<OcclusionPacket *> &cast = scratch.cast;
   for (size_t k = 0; k < list_size; ++k) {
     float *v = visibility + k * scratch.capacity;
     // The lanes the light reaches (for a light behind the surface there are none), then one call
@@ -193,10 +194,10 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
     cast.clear();
     for (size_t p = 0; p < packet.size(); ++p)
       if (scratch.lanes[p]) cast.push_back(&packet[p]);
-    tc.shadow_trace_ticks += rays.occluded(cast, packets);
+    tc.shadow_trace_ticks += trace_occlusion(rays, cast, packets);
     // Lanes not cast come back not occluded with transmittance 1: v * 1 leaves them as they were.
     uint32_t occluded = 0;
-    for (const RayScene::OcclusionPacket *traced : cast) {
+    for (const OcclusionPacket *traced : cast) {
       float *pair = v + 16 * size_t(traced - packet.data());
       for (uint32_t j = 0; j < 16; ++j) {
         occluded += traced->occluded[j];

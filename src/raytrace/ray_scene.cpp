@@ -1,4 +1,4 @@
-#include "dsr/ray_scene.hpp"
+#include "raytrace/ray_packets.hpp"
 
 #include <algorithm>
 #include <array>
@@ -18,6 +18,7 @@
 #include "dsr/gbuffer.hpp"
 #include "dsr/stats.hpp"
 #include "texture/surface_textures.hpp"
+#include "util/clock.hpp"
 
 namespace dsr {
 
@@ -275,21 +276,22 @@ RayScene::~RayScene() = default;
 bool RayScene::transmissive_blend() const { return impl_->transmissive_blend; }
 
 // OcclusionPacket begins with an RTCRay16, field for field.
-static_assert(offsetof(RayScene::OcclusionPacket, origin) == offsetof(RTCRay16, org_x) &&
-              offsetof(RayScene::OcclusionPacket, origin[1]) == offsetof(RTCRay16, org_y) &&
-              offsetof(RayScene::OcclusionPacket, origin[2]) == offsetof(RTCRay16, org_z) &&
-              offsetof(RayScene::OcclusionPacket, tnear) == offsetof(RTCRay16, tnear) &&
-              offsetof(RayScene::OcclusionPacket, direction) == offsetof(RTCRay16, dir_x) &&
-              offsetof(RayScene::OcclusionPacket, direction[1]) == offsetof(RTCRay16, dir_y) &&
-              offsetof(RayScene::OcclusionPacket, direction[2]) == offsetof(RTCRay16, dir_z) &&
-              offsetof(RayScene::OcclusionPacket, time) == offsetof(RTCRay16, time) &&
-              offsetof(RayScene::OcclusionPacket, tfar) == offsetof(RTCRay16, tfar) &&
-              offsetof(RayScene::OcclusionPacket, mask) == offsetof(RTCRay16, mask) &&
-              offsetof(RayScene::OcclusionPacket, id) == offsetof(RTCRay16, id) &&
-              offsetof(RayScene::OcclusionPacket, flags) == offsetof(RTCRay16, flags) &&
-              offsetof(RayScene::OcclusionPacket, valid) == sizeof(RTCRay16) && alignof(RTCRay16) <= 64);
+static_assert(offsetof(OcclusionPacket, origin) == offsetof(RTCRay16, org_x) &&
+              offsetof(OcclusionPacket, origin[1]) == offsetof(RTCRay16, org_y) &&
+              offsetof(OcclusionPacket, origin[2]) == offsetof(RTCRay16, org_z) &&
+              offsetof(OcclusionPacket, tnear) == offsetof(RTCRay16, tnear) &&
+              offsetof(OcclusionPacket, direction) == offsetof(RTCRay16, dir_x) &&
+              offsetof(OcclusionPacket, direction[1]) == offsetof(RTCRay16, dir_y) &&
+              offsetof(OcclusionPacket, direction[2]) == offsetof(RTCRay16, dir_z) &&
+              offsetof(OcclusionPacket, time) == offsetof(RTCRay16, time) &&
+              offsetof(OcclusionPacket, tfar) == offsetof(RTCRay16, tfar) &&
+              offsetof(OcclusionPacket, mask) == offsetof(RTCRay16, mask) &&
+              offsetof(OcclusionPacket, id) == offsetof(RTCRay16, id) &&
+              offsetof(OcclusionPacket, flags) == offsetof(RTCRay16, flags) &&
+              offsetof(OcclusionPacket, valid) == sizeof(RTCRay16) && alignof(RTCRay16) <= 64);
 
-uint64_t RayScene::occluded(std::span<OcclusionPacket *const> packets, bool as_packet) const {
+uint64_t trace_occlusion(const RayScene &rays, std::span<OcclusionPacket *const> packets, bool as_packet) {
+  const RayScene::Impl &impl = rays.impl();
   // One context per packet: the transmittance filter keeps each lane's crossings in it. Kept per
   // thread, with their crossing lists.
   thread_local std::vector<OcclusionContext> contexts;
@@ -309,7 +311,7 @@ uint64_t RayScene::occluded(std::span<OcclusionPacket *const> packets, bool as_p
     FlushDenormals ftz;
     const uint64_t start = __rdtsc();
     for (size_t k = 0; k < packets.size(); ++k)
-      rtcOccluded16(packets[k]->valid, impl_->top, &contexts[k].base, reinterpret_cast<RTCRay16 *>(packets[k]));
+      rtcOccluded16(packets[k]->valid, impl.top, &contexts[k].base, reinterpret_cast<RTCRay16 *>(packets[k]));
     ticks = __rdtsc() - start;
   } else {
     FlushDenormals ftz;
@@ -320,7 +322,7 @@ uint64_t RayScene::occluded(std::span<OcclusionPacket *const> packets, bool as_p
         RTCRay ray{p.origin[0][i],    p.origin[1][i], p.origin[2][i], p.tnear[i], p.direction[0][i], p.direction[1][i],
                    p.direction[2][i], p.time[i],      p.tfar[i],      p.mask[i],  p.id[i],           p.flags[i]};
         const uint64_t start = __rdtsc();
-        rtcOccluded1(impl_->top, &contexts[k].base, &ray);
+        rtcOccluded1(impl.top, &contexts[k].base, &ray);
         ticks += __rdtsc() - start;
         p.tfar[i] = ray.tfar; // as rtcOccluded16 leaves it
       }
@@ -342,7 +344,8 @@ uint64_t RayScene::occluded(std::span<OcclusionPacket *const> packets, bool as_p
   return ticks;
 }
 
-void RayScene::intersect(HitPacket &p) const {
+void trace_nearest(const RayScene &rays, HitPacket &p) {
+  const RayScene::Impl &impl = rays.impl();
   RTCRayHit16 rh;
   for (int i = 0; i < 16; ++i) {
     rh.ray.org_x[i] = p.origin[0][i];
@@ -365,12 +368,12 @@ void RayScene::intersect(HitPacket &p) const {
   context.direction = p.direction;
   {
     FlushDenormals ftz;
-    rtcIntersect16(p.valid, impl_->top, &context.base, &rh);
+    rtcIntersect16(p.valid, impl.top, &context.base, &rh);
   }
   for (int i = 0; i < 16; ++i) {
     const unsigned inst = rh.hit.instID[0][i];
     const bool hit = p.valid[i] && inst != RTC_INVALID_GEOMETRY_ID;
-    p.instance[i] = hit ? impl_->instance_of_geometry[inst] : kNoHit;
+    p.instance[i] = hit ? impl.instance_of_geometry[inst] : kNoHit;
     p.triangle[i] = hit ? rh.hit.primID[i] : kNoHit;
     p.t[i] = hit ? rh.ray.tfar[i] : 0.0f;
     p.u[i] = hit ? rh.hit.u[i] : 0.0f;

@@ -14,7 +14,9 @@
 #include "dsr/render.hpp"
 #include "dsr/scene_info.hpp"
 #include "dsr/stats.hpp"
+#include "raytrace/ray_packets.hpp"
 #include "surface/surface_writer.hpp"
+#include "util/clock.hpp"
 
 namespace dsr {
 
@@ -128,7 +130,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
   // Timed: Embree's primary rays in packets of 16 along a row (4x4 blocks measured no faster),
   // the hits' ids, depth, P and Ng, and the misses' ids and depth.
   tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int> &rows) {
-    RayScene::HitPacket packet;
+    HitPacket packet;
     for (int y = rows.begin(); y != rows.end(); ++y) {
       const size_t row = size_t(y) * size_t(W);
       for (int x0 = 0; x0 < W; x0 += 16) {
@@ -142,7 +144,7 @@ ValidationReport validate(const Scene &scene, const RenderSettings &settings, co
           }
           packet.tfar[j] = rb.tfar[i];
         }
-        rays.intersect(packet);
+        trace_nearest(rays, packet);
         for (int j = 0; j < 16; ++j) {
           if (!packet.valid[j]) continue;
           const size_t i = row + size_t(x0 + j);

@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 #include <hwy/targets.h>
 
-#include "dsr/ray_scene.hpp"
 #include "dsr/render.hpp"
 #include "dsr/shading.hpp"
+#include "raytrace/ray_packets.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -333,7 +333,7 @@ TEST(Shadows, TransmittanceIsTheProductInIncreasingOrderOfAlpha) {
   }
   RaySceneStats stats;
   const RayScene rays(b.scene, stats, true);
-  RayScene::OcclusionPacket p;
+  OcclusionPacket p;
   for (int i = 0; i < 16; ++i) {
     const bool backwards = i % 2 == 1; // from x = 4 towards -x: the quads in the other order
     p.origin[0][i] = backwards ? 4.0f : 0.0f;
@@ -345,8 +345,8 @@ TEST(Shadows, TransmittanceIsTheProductInIncreasingOrderOfAlpha) {
     p.tfar[i] = 4.0f;
     p.valid[i] = -1;
   }
-  RayScene::OcclusionPacket *packets[] = {&p};
-  rays.occluded(packets);
+  OcclusionPacket *packets[] = {&p};
+  trace_occlusion(rays, packets);
   const float increasing = ((1.0f * (1.0f - 0.1f)) * (1.0f - 0.3f)) * (1.0f - 0.7f);
   const float decreasing = ((1.0f * (1.0f - 0.7f)) * (1.0f - 0.3f)) * (1.0f - 0.1f);
   ASSERT_NE(increasing, decreasing);
@@ -364,7 +364,7 @@ TEST(Shadows, TransmittanceIsTheProductInIncreasingOrderOfAlpha) {
   m.double_sided = true;
   m.base_color_factor.a = 0.5f;
   const RayScene twice(folded.scene, stats, true);
-  twice.occluded(packets);
+  trace_occlusion(twice, packets);
   for (int i = 0; i < 16; ++i)
     EXPECT_EQ(p.transmittance[i], 0.25f) << "lane " << i;
 }
@@ -375,7 +375,7 @@ TEST(Shadows, APacketTracedAgainAnswersAsANewOne) {
   RaySceneStats stats;
   const RayScene rays(b.scene, stats);
   // Rays from x = -3 toward +x: lanes 0-7 at heights inside the box, 8-15 above it.
-  const auto aim = [](RayScene::OcclusionPacket &p, float dx, float dy) {
+  const auto aim = [](OcclusionPacket &p, float dx, float dy) {
     for (int i = 0; i < 16; ++i) {
       p.origin[0][i] = -3.0f;
       p.origin[1][i] = i < 8 ? 0.1f * float(i) - 0.2f : 1.2f + 0.05f * float(i - 8);
@@ -389,18 +389,18 @@ TEST(Shadows, APacketTracedAgainAnswersAsANewOne) {
       p.valid[i] = -1;
     }
   };
-  RayScene::OcclusionPacket reused, fresh;
+  OcclusionPacket reused, fresh;
   aim(reused, 1.0f, 0.0f);
-  RayScene::OcclusionPacket *first[] = {&reused};
-  rays.occluded(first);
+  OcclusionPacket *first[] = {&reused};
+  trace_occlusion(rays, first);
   for (int i = 0; i < 16; ++i)
     EXPECT_EQ(reused.occluded[i], i < 8 ? 1 : 0) << "lane " << i;
   // Aimed down, every lane meets the box's face x = -1 (at heights -0.8 to 0.95).
   aim(reused, 1.0f, -0.3f);
   aim(fresh, 1.0f, -0.3f);
-  RayScene::OcclusionPacket *second[] = {&reused, &fresh};
-  rays.occluded(second);
-  const RayScene::OcclusionPacket made{};
+  OcclusionPacket *second[] = {&reused, &fresh};
+  trace_occlusion(rays, second);
+  const OcclusionPacket made{};
   for (int i = 0; i < 16; ++i) {
     EXPECT_EQ(fresh.occluded[i], 1) << "lane " << i;
     EXPECT_EQ(reused.occluded[i], 1) << "lane " << i;
