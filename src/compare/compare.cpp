@@ -12,7 +12,7 @@
 #include "compare/compare_image.hpp"
 #include "compare/edge_mask.hpp"
 #include "dsr/error.hpp"
-#include "dsr/limits.hpp"
+#include "limits/memory_budget.hpp"
 
 namespace dsr {
 

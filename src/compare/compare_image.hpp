@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "dsr/limits.hpp"
+#include "limits/memory_budget.hpp"
 
 namespace dsr {
 

@@ -11,7 +11,7 @@
 #include <glm/glm.hpp>
 
 #include "dsr/geometry_pass.hpp"
-#include "dsr/limits.hpp"
+#include "limits/memory_budget.hpp"
 #include "dsr/scene.hpp"
 
 namespace dsr {

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dsr/error.hpp"
-#include "dsr/limits.hpp"
+#include "limits/memory_budget.hpp"
 #include "dsr/shading.hpp"
 #include "limits/json_depth.hpp"
 

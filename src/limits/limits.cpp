@@ -1,4 +1,4 @@
-#include "dsr/limits.hpp"
+#include "limits/memory_budget.hpp"
 
 #include <algorithm>
 

@@ -11,6 +11,8 @@
 #include "dsr/geometry_pass.hpp"
 #include "dsr/sampling.hpp"
 #include "dsr/scene_info.hpp"
+#include "limits/memory_budget.hpp"
+#include "util/clock.hpp"
 
 namespace dsr {
 

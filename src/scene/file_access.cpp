@@ -9,7 +9,7 @@
 
 #include <tiny_gltf.h>
 
-#include "dsr/limits.hpp"
+#include "limits/memory_budget.hpp"
 
 namespace dsr {
 

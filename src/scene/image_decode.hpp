@@ -6,7 +6,7 @@
 
 #include <glm/glm.hpp>
 
-#include "dsr/limits.hpp"
+#include "limits/memory_budget.hpp"
 
 namespace dsr {
 

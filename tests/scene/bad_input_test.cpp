@@ -7,9 +7,9 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include "dsr/error.hpp"
-#include "dsr/limits.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/render.hpp"
+#include "limits/memory_budget.hpp"
 #include "scene/gltf_fixture.hpp"
 #include "test_util.hpp"
 
