@@ -20,6 +20,7 @@
 #include "dsr/load_gltf.hpp"
 #include "dsr/scene_info.hpp"
 #include "dsr/stats.hpp"
+#include "util/clock.hpp"
 
 namespace {
 

@@ -23,6 +23,7 @@
 #include "dsr/load_gltf.hpp"
 #include "dsr/ray_scene.hpp"
 #include "dsr/stats.hpp"
+#include "util/clock.hpp"
 
 namespace {
 

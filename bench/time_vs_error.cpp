@@ -25,6 +25,7 @@
 #include "dsr/output.hpp"
 #include "dsr/render.hpp"
 #include "dsr/stats.hpp"
+#include "util/clock.hpp"
 
 namespace {
 

@@ -2,7 +2,6 @@
 // written as the `--stats` JSON of docs/formats.md.
 #pragma once
 
-#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -39,24 +38,6 @@ template <typename Counters> void add_counters(RenderStats &stats, const Counter
     }
   });
 }
-
-// Process CPU time in milliseconds (all threads).
-double process_cpu_ms();
-
-// Adds the wall and CPU time between construction and destruction to stats.stages[stage].
-class StageTimer {
-public:
-  StageTimer(RenderStats &stats, std::string stage);
-  ~StageTimer();
-  StageTimer(const StageTimer &) = delete;
-  StageTimer &operator=(const StageTimer &) = delete;
-
-private:
-  RenderStats &stats_;
-  std::string stage_;
-  std::chrono::steady_clock::time_point wall_start_;
-  double cpu_start_;
-};
 
 // Written atomically (temporary file, then rename).
 void write_stats_json(const std::filesystem::path &file, const RenderStats &stats);

@@ -22,6 +22,7 @@
 #include "limits/json_depth.hpp"
 #include "output/output_paths.hpp"
 #include "scene/file_access.hpp"
+#include "util/clock.hpp"
 
 namespace dsr::app {
 

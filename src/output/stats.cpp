@@ -1,6 +1,5 @@
 #include "dsr/stats.hpp"
 
-#include <ctime>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -9,16 +8,6 @@
 #include "output/atomic_file.hpp"
 
 namespace dsr {
-
-StageTimer::StageTimer(RenderStats &stats, std::string stage)
-    : stats_(stats), stage_(std::move(stage)), wall_start_(std::chrono::steady_clock::now()),
-      cpu_start_(process_cpu_ms()) {}
-
-StageTimer::~StageTimer() {
-  StageTime &t = stats_.stages[stage_];
-  t.wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start_).count();
-  t.cpu_ms += process_cpu_ms() - cpu_start_;
-}
 
 std::string RenderStats::to_json() const {
   nlohmann::ordered_json j;
