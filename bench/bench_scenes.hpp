@@ -14,6 +14,7 @@
 #include "dsr/load_gltf.hpp"
 #include "dsr/scene_info.hpp"
 #include "scene_files.hpp"
+#include "scene_gen/lcg.hpp"
 #include "scene_gen/scene_gen.hpp"
 
 namespace dsr::bench {
@@ -61,11 +62,8 @@ inline const Frame *frame(const std::string &name) {
 inline std::vector<Light> point_lights(const Scene &scene, int count, bool unbounded = false) {
   std::vector<Light> out;
   const glm::vec3 lo = scene.bounds.min, hi = scene.bounds.max;
-  uint32_t state = 5;
-  auto rnd = [&] {
-    state = state * 1664525u + 1013904223u;
-    return float(state >> 8) / float(1 << 24);
-  };
+  gen::Lcg lcg{5};
+  auto rnd = [&] { return lcg.uniform(); };
   for (int i = 0; i < count; ++i) {
     Light l;
     l.position = lo + glm::vec3(rnd(), rnd(), rnd()) * (hi - lo);

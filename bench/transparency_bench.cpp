@@ -11,6 +11,8 @@
 #include "bench_scenes.hpp"
 #include "dsr/render.hpp"
 #include "dsr/stats.hpp"
+#include "scene_gen/lcg.hpp"
+#include "util/clock.hpp"
 
 namespace {
 
@@ -31,11 +33,8 @@ dsr::Scene overlapping_quads(int quads) {
     s.bounds.extend(s.instances.back().world_bounds);
   };
   add({{-20, -12, -10}, {20, -12, -10}, {20, 12, -10}, {-20, 12, -10}}, dsr::Material{});
-  uint32_t state = 7;
-  auto rnd = [&] {
-    state = state * 1664525u + 1013904223u;
-    return float(state >> 8) / float(1 << 24);
-  };
+  dsr::gen::Lcg lcg{7};
+  auto rnd = [&] { return lcg.uniform(); };
   for (int q = 0; q < quads; ++q) {
     dsr::Material m;
     m.alpha_mode = dsr::AlphaMode::Blend;

@@ -4,6 +4,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "scene_gen/lcg.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -25,11 +26,8 @@ std::vector<uint32_t> coverage_of(const Scene &scene, int w = W, int h = H, Geom
 // moves interior vertices by whole 1/256-pixel steps so that edges take every direction.
 Scene grid_scene(int n, float lo, float hi, bool jitter) {
   std::vector<glm::vec3> v;
-  uint32_t state = 12345;
-  auto next = [&] {
-    state = state * 1664525u + 1013904223u;
-    return int((state >> 16) % 513) - 256; // -1 .. +1 pixel in 1/256 steps
-  };
+  gen::Lcg lcg{12345};
+  auto next = [&] { return int((lcg.next() >> 16) % 513) - 256; }; // -1 .. +1 pixel in 1/256 steps
   for (int j = 0; j <= n; ++j)
     for (int i = 0; i <= n; ++i) {
       float x = lo + (hi - lo) * float(i) / float(n), y = lo + (hi - lo) * float(j) / float(n);

@@ -16,6 +16,7 @@
 #include "dsr/load_gltf.hpp"
 #include "dsr/render.hpp"
 #include "dsr/texture.hpp"
+#include "scene_gen/lcg.hpp"
 #include "scene_gen/scene_gen.hpp"
 #include "test_util.hpp"
 
@@ -85,11 +86,8 @@ std::vector<Light> light_field(const Scene &scene, int count, bool with_range) {
   std::vector<Light> out;
   const glm::vec3 lo = scene.bounds.min, hi = scene.bounds.max;
   const float diagonal = glm::length(hi - lo);
-  uint32_t state = 99;
-  auto rnd = [&] {
-    state = state * 1664525u + 1013904223u;
-    return float(state >> 8) / float(1 << 24);
-  };
+  gen::Lcg lcg{99};
+  auto rnd = [&] { return lcg.uniform(); };
   for (int i = 0; i < count; ++i) {
     Light l;
     l.type = (i % 4 == 3) ? LightType::Spot : LightType::Point;

@@ -14,6 +14,7 @@
 #include "dsr/render.hpp"
 #include "dsr/texture.hpp"
 #include "scene/gltf_fixture.hpp"
+#include "scene_gen/lcg.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -227,11 +228,8 @@ TEST(Stress, TenThousandLightsCullWithinTheThresholdBoundAndMatchDouble) {
   s.materials.push_back(dielectric());
   add(s, square(glm::vec3(0.0f), 4.0f, 0));
   std::vector<Light> lights;
-  uint32_t state = 7;
-  auto rnd = [&] {
-    state = state * 1664525u + 1013904223u;
-    return float(state >> 8) / float(1 << 24);
-  };
+  gen::Lcg lcg{7};
+  auto rnd = [&] { return lcg.uniform(); };
   for (int i = 0; i < 10000; ++i)
     lights.push_back(point_light(glm::vec3(rnd() * 20.0f - 10.0f, rnd() * 20.0f - 10.0f, 0.1f + rnd() * 3.0f), 0.01f));
   test::LitSettings r = view(48, 48, glm::vec3(0.0f, 0.0f, 5.0f), glm::vec3(0.0f), lights);

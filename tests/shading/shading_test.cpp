@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "dsr/shading.hpp"
+#include "scene_gen/lcg.hpp"
 
 namespace dsr {
 namespace {
@@ -176,11 +177,8 @@ TEST(ShadingProperties, WhiteFurnaceDielectricHalvesNeverExceedOne) {
 }
 
 TEST(ShadingProperties, BrdfIsReciprocal) {
-  uint32_t state = 7;
-  auto rnd = [&] {
-    state = state * 1664525u + 1013904223u;
-    return double(state >> 8) / double(1 << 24);
-  };
+  gen::Lcg lcg{7};
+  auto rnd = [&] { return double(lcg.uniform()); };
   auto direction = [&] {
     const double z = 0.05 + 0.95 * rnd(), phi = 2 * kPiL * rnd(), r = std::sqrt(1 - z * z);
     return Vec3<double>(r * std::cos(phi), r * std::sin(phi), z);
