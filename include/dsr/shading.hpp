@@ -13,6 +13,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 
 #include <glm/glm.hpp>
 
@@ -20,7 +21,7 @@
 
 namespace dsr {
 
-template <typename T> inline constexpr T kPi = T(3.14159265358979323846264338327950288);
+template <typename T> inline constexpr T kPi = std::numbers::pi_v<T>;
 // The perceptual-roughness floor of Filament and the engines that follow it (the smallest value
 // its half-float D_GGX keeps finite); dsr's default floor is 0, the glTF specification's.
 template <typename T> inline constexpr T kFilamentMinRoughness = T(0.045);

@@ -2,6 +2,7 @@
 // culling against brute force, the light threshold's error bound, lights files and the default light.
 #include <cmath>
 #include <fstream>
+#include <numbers>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <hwy/targets.h>
@@ -24,7 +25,7 @@ namespace dsr {
 namespace {
 
 using LD = long double;
-constexpr LD kPiL = 3.141592653589793238462643383279502884L;
+constexpr LD kPiL = std::numbers::pi_v<LD>;
 
 // The glTF specification's BRDF written out in long double, independent of shading.hpp.
 LD reference_brdf(glm::dvec3 n, glm::dvec3 v, glm::dvec3 l, LD base, LD metallic, LD roughness) {

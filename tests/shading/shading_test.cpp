@@ -3,6 +3,7 @@
 // white furnace, reciprocity, Fresnel limits, no NaN or infinity).
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -14,7 +15,7 @@ namespace dsr {
 namespace {
 
 using LD = long double;
-constexpr LD kPiL = 3.141592653589793238462643383279502884L;
+constexpr LD kPiL = std::numbers::pi_v<LD>;
 
 // The specification's formulas written the textbook way, in long double.
 LD reference_D(LD NoH, LD alpha) {

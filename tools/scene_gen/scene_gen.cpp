@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <numbers>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -14,7 +15,7 @@
 namespace dsr::gen {
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
+constexpr float kPi = std::numbers::pi_v<float>;
 
 // std::mt19937 is specified bit for bit; the standard distributions are not, so floats are made here.
 struct Rng {
