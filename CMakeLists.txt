@@ -30,6 +30,12 @@ if(DSR_FUZZ)
 endif()
 
 include(GNUInstallDirs)
+# libdsr_image_io.so, the module dsr opens when a job needs OpenImageIO (src/image_io/image_io.hpp),
+# is found through the run path: the build tree's lib/ for every program built here, and the
+# installed lib/dsr for the installed dsr and for programs linking the installed library.
+set(DSR_MODULE_DIR ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_BUILD_RPATH ${DSR_MODULE_DIR})
+set(DSR_INSTALL_MODULE_DIR ${CMAKE_INSTALL_LIBDIR}/dsr)
 
 include(cmake/DsrDependencies.cmake)
 find_package(CLI11 REQUIRED)
@@ -50,6 +56,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
 endif()
 
 add_library(dsr
+  src/image_io/image_io.cpp
   src/limits/limits.cpp
   src/limits/json_depth.cpp
   src/scene/scene.cpp
@@ -110,8 +117,15 @@ if(DSR_SANITIZE)
 endif()
 target_link_libraries(dsr
   PUBLIC glm::glm
-  PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy embree OpenEXR::OpenEXR PkgConfig::OpenImageIO
-          TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy embree OpenEXR::OpenEXR
+          TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+target_link_options(dsr INTERFACE "$<INSTALL_INTERFACE:LINKER:-rpath,$<INSTALL_PREFIX>/${DSR_INSTALL_MODULE_DIR}>")
+
+add_library(dsr_image_io MODULE src/image_io/oiio_module.cpp src/limits/limits.cpp)
+set_target_properties(dsr_image_io PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DSR_MODULE_DIR})
+target_include_directories(dsr_image_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(dsr_image_io PRIVATE dsr_build_options glm::glm PkgConfig::OpenImageIO)
+add_dependencies(dsr dsr_image_io)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp
   src/app/render_options.cpp src/app/validate_command.cpp src/app/compare_command.cpp
@@ -119,7 +133,9 @@ add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)
-target_link_libraries(dsr_cli PRIVATE CLI11::CLI11 PkgConfig::OpenImageIO OpenEXR::OpenEXR)
+target_link_libraries(dsr_cli PRIVATE CLI11::CLI11 OpenEXR::OpenEXR)
+file(RELATIVE_PATH DSR_BIN_TO_MODULES /${CMAKE_INSTALL_BINDIR} /${DSR_INSTALL_MODULE_DIR})
+set_target_properties(dsr_cli PROPERTIES INSTALL_RPATH "$ORIGIN/${DSR_BIN_TO_MODULES}")
 
 add_library(dsr_scene_gen STATIC tools/scene_gen/scene_gen.cpp)
 target_include_directories(dsr_scene_gen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
@@ -132,6 +148,7 @@ install(TARGETS dsr dsr_cli EXPORT dsrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS dsr-gen RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS dsr_image_io LIBRARY DESTINATION ${DSR_INSTALL_MODULE_DIR})
 install(DIRECTORY include/dsr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT dsrTargets NAMESPACE dsr:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dsr)
 include(CMakePackageConfigHelpers)

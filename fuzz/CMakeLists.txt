@@ -6,7 +6,9 @@ function(dsr_fuzz_target name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE dsr dsr_build_options)
-  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  # -rdynamic: the image module dsr opens (libdsr_image_io.so) is instrumented too, and finds the
+  # coverage and sanitizer callbacks in the program.
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer -rdynamic)
 endfunction()
 
 dsr_fuzz_target(fuzz_gltf fuzz_gltf.cpp)

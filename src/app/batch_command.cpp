@@ -14,8 +14,11 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
-#include <OpenImageIO/imageio.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
@@ -23,6 +26,7 @@
 #include "app/printable.hpp"
 #include "app/render_options.hpp"
 #include "dsr/error.hpp"
+#include "image_io/image_io.hpp"
 #include "limits/json_depth.hpp"
 
 namespace dsr::app {
@@ -243,20 +247,26 @@ bool complete(const std::filesystem::path &file) {
     if (ext == ".exr") {
       // isComplete() checks the offset table; a truncated last chunk still passes it, so one
       // channel is decoded too (OpenEXR reads every chunk's data for it).
-      if (!Imf::InputFile(file.c_str()).isComplete()) return false;
-      auto in = OIIO::ImageInput::open(file.string());
-      if (!in) return false;
-      std::vector<float> channel(size_t(in->spec().width) * size_t(in->spec().height));
-      return in->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, channel.data());
+      Imf::InputFile in(file.c_str());
+      if (!in.isComplete()) return false;
+      const Imath::Box2i window = in.header().dataWindow();
+      const Imf::ChannelList &channels = in.header().channels();
+      if (channels.begin() == channels.end()) return false;
+      const size_t width = size_t(window.max.x - window.min.x + 1);
+      std::vector<float> rows(width * size_t(window.max.y - window.min.y + 1));
+      Imf::FrameBuffer frame; // the first channel, as float, placed at the data window's origin
+      char *origin = reinterpret_cast<char *>(rows.data()) -
+                     (ptrdiff_t(window.min.x) + ptrdiff_t(window.min.y) * ptrdiff_t(width)) * ptrdiff_t(sizeof(float));
+      frame.insert(channels.begin().name(), Imf::Slice(Imf::FLOAT, origin, sizeof(float), sizeof(float) * width));
+      in.setFrameBuffer(frame);
+      in.readPixels(window.min.y, window.max.y);
+      return true;
     }
     if (ext == ".json") {
       std::ifstream in(file);
       return !nlohmann::json::parse(in, nullptr, false).is_discarded();
     }
-    auto in = OIIO::ImageInput::open(file.string());
-    if (!in) return false;
-    std::vector<unsigned char> pixels(size_t(in->spec().image_bytes()));
-    return in->read_image(0, 0, 0, in->spec().nchannels, OIIO::TypeDesc::UINT8, pixels.data());
+    return image_io("checking " + file.string()).decodes_fully(file);
   } catch (const std::exception &) {
     return false;
   }
@@ -266,9 +276,13 @@ bool complete(const std::filesystem::path &file) {
 bool up_to_date(const RenderArgs &args, SceneCache &cache) {
   for (const std::string &file : {args.output, args.stats_file, args.png_file})
     if (!file.empty() && !complete(file)) return false;
-  auto in = OIIO::ImageInput::open(args.output);
-  if (!in) return false;
-  return in->spec().get_string_attribute("dsr:inputs") == inputs_hash(args, to_settings(args).settings, &cache);
+  try {
+    const Imf::InputFile in(args.output.c_str());
+    const auto *recorded = in.header().findTypedAttribute<Imf::StringAttribute>("dsr:inputs");
+    return recorded && recorded->value() == inputs_hash(args, to_settings(args).settings, &cache);
+  } catch (const std::exception &) {
+    return false;
+  }
 }
 
 std::string seconds(double s) {

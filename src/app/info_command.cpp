@@ -21,6 +21,13 @@ struct InfoArgs {
   bool allow_outside_files = false;
 };
 
+// When a render of the scene loads OpenImageIO (libdsr_image_io.so, 0.3-0.5 s of start-up): to
+// decode its texture images, or to write a PNG.
+std::string openimageio_use(const SceneInfo &info) {
+  return info.images > 0 ? "loaded: decodes " + std::to_string(info.images) + " texture image(s)"
+                         : "not loaded, unless a PNG is written (--png)";
+}
+
 nlohmann::ordered_json to_json(const SceneInfo &info, const Scene &scene) {
   nlohmann::ordered_json j;
   j["file"] = scene.file;
@@ -44,6 +51,7 @@ nlohmann::ordered_json to_json(const SceneInfo &info, const Scene &scene) {
   j["extensions_required"] = info.extensions_required;
   j["extensions_ignored"] = ignored_extensions(scene);
   j["stages"] = info.stages;
+  j["openimageio"] = openimageio_use(info);
   j["gbuffer_planes"] = info.planes.to_string();
   const LoadCounters &c = scene.counters;
   j["skipped"] = {{"point_primitives", c.point_primitives_skipped},
@@ -86,7 +94,8 @@ int run_info(const InfoArgs &args) {
   std::cout << "  extensions  used: " << join(info.extensions_used) << "; required: " << join(info.extensions_required)
             << "; ignored: " << join(ignored_extensions(scene)) << "\n"
             << "  stages      " << join(info.stages) << "\n"
-            << "  G-buffer    " << info.planes.to_string() << "\n";
+            << "  G-buffer    " << info.planes.to_string() << "\n"
+            << "  OpenImageIO " << openimageio_use(info) << "\n";
   const LoadCounters &c = scene.counters;
   if (c.point_primitives_skipped || c.line_primitives_skipped || c.nonfinite_triangles_dropped)
     std::cout << "  skipped     " << c.point_primitives_skipped << " point and " << c.line_primitives_skipped

@@ -19,6 +19,7 @@
 #include "dsr/load_gltf.hpp"
 #include "dsr/output.hpp"
 #include "dsr/render.hpp"
+#include "image_io/image_io.hpp"
 #include "limits/json_depth.hpp"
 #include "output/output_paths.hpp"
 #include "scene/file_access.hpp"
@@ -209,6 +210,8 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     write_exr(args.output, out, exr);
     if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
   }
+  // Whether this process opened OpenImageIO (for a texture, the PNG, ...): start-up pays for it.
+  stats.run["openimageio"] = image_io_loaded() ? "loaded" : "not loaded";
   if (!args.stats_file.empty()) write_stats_json(args.stats_file, stats);
 }
 

@@ -1,12 +1,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-
 #include "dsr/error.hpp"
 #include "dsr/output.hpp"
 #include "dsr/texture.hpp"
+#include "image_io/image_io.hpp"
 #include "output/atomic_file.hpp"
 
 namespace dsr {
@@ -22,13 +20,8 @@ void write_png_preview(const std::filesystem::path &file, const ShadedImage &bea
     }
   // Encoded in memory, then written with every error checked (OpenImageIO's PNG writer does not
   // report a full disk).
-  std::vector<unsigned char> png;
-  OIIO::Filesystem::IOVecOutput memory(png);
-  auto out = OIIO::ImageOutput::create("png");
-  if (!out || !out->set_ioproxy(&memory)) throw Error(file.string(), "cannot create a PNG writer: " + OIIO::geterror());
-  const OIIO::ImageSpec spec(beauty.width, beauty.height, 3, OIIO::TypeDesc::UINT8);
-  if (!out->open(file.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, rgb.data()) || !out->close())
-    throw Error(file.string(), "cannot encode the PNG: " + out->geterror());
+  const std::vector<unsigned char> png = image_io("writing the PNG " + file.string())
+                                             .encode_png(beauty.width, beauty.height, 3, rgb.data(), file.string());
   write_atomically(file, [&](const std::filesystem::path &tmp) {
     write_file_bytes(tmp, std::string_view(reinterpret_cast<const char *>(png.data()), png.size()), file);
   });

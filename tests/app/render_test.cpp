@@ -106,6 +106,41 @@ TEST(Cli, DefaultSceneRendersToExrPngAndStats) {
   EXPECT_TRUE(target == "AVX2" || target == "AVX3") << target;
 }
 
+// OpenImageIO (and the hundreds of libraries Debian's build of it links) is opened only by a job
+// that needs it: a texture to decode or a PNG to write. The loader's own record (LD_DEBUG=files)
+// says which files the process opened.
+TEST(Cli, OpenImageIoIsLoadedOnlyWhenAJobNeedsIt) {
+  const auto dir = test::temp_dir("cli_image_io");
+  const std::string room = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
+  const std::string helmet = test::scene_file("DamagedHelmet").string();
+  const auto opened = [&](const std::string &name, const std::string &args) {
+    const std::filesystem::path log = dir / (name + ".log"), stats = dir / (name + ".json");
+    const std::string cmd = "LD_DEBUG=files " + std::string(DSR_CLI) + " render " + args +
+                            " --width 32 --height 24 --quiet -o " + (dir / (name + ".exr")).string() + " --stats " +
+                            stats.string() + " 2> " + log.string();
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << name;
+    const bool loaded = slurp(log).find("libOpenImageIO") != std::string::npos;
+    EXPECT_EQ(nlohmann::json::parse(slurp(stats))["run"]["openimageio"], loaded ? "loaded" : "not loaded") << name;
+    return loaded;
+  };
+  EXPECT_FALSE(opened("untextured", room + " --camera 0"));
+  EXPECT_TRUE(opened("png", room + " --camera 0 --png " + (dir / "room.png").string()));
+  EXPECT_TRUE(opened("textured", helmet));
+  // Without the module, what needs it fails with one line naming it and the job; the rest works.
+  const std::string missing =
+      "DSR_IMAGE_IO_MODULE=/nonexistent/libdsr_image_io.so " + std::string(DSR_CLI) + " render ";
+  const std::filesystem::path err = dir / "missing.txt";
+  EXPECT_EQ(std::system(
+                (missing + room + " --camera 0 --width 16 --height 12 -o " + (dir / "m.exr").string() + " 2>/dev/null")
+                    .c_str()),
+            0);
+  const int status = std::system(
+      (missing + helmet + " --width 16 --height 12 -o " + (dir / "h.exr").string() + " 2> " + err.string()).c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(slurp(err).find("libdsr_image_io.so: cannot be opened, and decoding the texture"), std::string::npos)
+      << slurp(err);
+}
+
 TEST(Cli, ThreadCountDoesNotChangeTheFile) {
   const auto dir = test::temp_dir("cli_threads");
   const std::string scene = test::scene_file("DamagedHelmet").string();
