@@ -10,13 +10,20 @@
 
 namespace dsr {
 
+// OpenEXR's compressions. Pxr24 (floats rounded to 24 bits), B44 (halves in 4x4 blocks) and Dwaa
+// (a DCT of halves and floats) lose precision: write_exr refuses them for G-buffer layers.
+enum class ExrCompression : uint8_t { None, Rle, Zips, Zip, Piz, Pxr24, B44, Dwaa };
+bool is_lossy(ExrCompression compression);
+
 struct ExrOptions {
   bool half_beauty = false;
-  LayerSet layers;                             // G-buffer layers to write (those the G-buffer holds)
-  std::string scene_file;                      // recorded in the header
-  std::string settings_json;                   // recorded in the header
-  std::string beauty_note;                     // what the beauty holds (header dsr:beauty)
-  std::string inputs_hash;                     // fingerprint of the scene files and settings (header dsr:inputs)
+  ExrCompression compression = ExrCompression::Zip;
+  int threads = 0;           // OpenEXR's threads compressing chunks, 0: one per hardware thread (bytes are the same)
+  LayerSet layers;           // G-buffer layers to write (those the G-buffer holds)
+  std::string scene_file;    // recorded in the header
+  std::string settings_json; // recorded in the header
+  std::string beauty_note;   // what the beauty holds (header dsr:beauty)
+  std::string inputs_hash;   // fingerprint of the scene files and settings (header dsr:inputs)
   std::vector<std::string> ignored_extensions; // extensionsUsed dsr does not implement (dsr:ignoredExtensions)
 };
 

@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "dsr/error.hpp"
+#include "dsr/output.hpp"
 #include "dsr/settings.hpp"
 
 namespace dsr::app {
@@ -35,6 +36,10 @@ inline constexpr Named<PixelFilter> kPixelFilters[] = {
     {"box", PixelFilter::Box}, {"gaussian", PixelFilter::Gaussian}, {"blackman-harris", PixelFilter::BlackmanHarris}};
 inline constexpr Named<TransparentShadows> kTransparentShadows[] = {
     {"opaque", TransparentShadows::Opaque}, {"transmittance", TransparentShadows::Transmittance}};
+inline constexpr Named<ExrCompression> kExrCompressions[] = {
+    {"none", ExrCompression::None}, {"rle", ExrCompression::Rle},  {"zips", ExrCompression::Zips},
+    {"zip", ExrCompression::Zip},   {"piz", ExrCompression::Piz},  {"pxr24", ExrCompression::Pxr24},
+    {"b44", ExrCompression::B44},   {"dwaa", ExrCompression::Dwaa}};
 inline constexpr Named<LightsMode> kLightsModes[] = {{"add", LightsMode::Add}, {"replace", LightsMode::Replace}};
 
 template <typename E, size_t N> const char *name_of(const Named<E> (&table)[N], E value) {
@@ -78,6 +83,7 @@ inline std::string with_flags(std::string message) {
       {"limits.max_expansion", "--max-expansion"},
       {"transparency.max_fragment_bytes", "--fragment-memory"},
       {"settings.spp", "--spp"},
+      {"options.compression", "--compression"},
       {"options.scene", "--scene"},
       {"camera.gltf_camera", "--camera"},
       {"camera.yfov_degrees", "--fov"},

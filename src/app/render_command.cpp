@@ -186,6 +186,8 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     StageTimer timer(stats, "write");
     ExrOptions exr;
     exr.half_beauty = settings.half;
+    exr.compression = args.compression;
+    exr.threads = settings.threads;
     exr.layers = settings.aovs;
     exr.scene_file = args.scene_file;
     exr.settings_json = settings_json(args, settings);

@@ -212,6 +212,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["reversed_z"] = a.reversed_z;
   j["aov"] = aov_names(a.aov);
   j["half"] = s.half;
+  j["compression"] = name_of(kExrCompressions, a.compression);
   j["raster_tile"] = s.raster_tile;
   j["tile_size"] = s.lighting.tile;
   j["brdf"] = name_of(kMaterialMixes, a.brdf);
@@ -288,6 +289,9 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
       "--aov", [args](const std::string &text) { args->aov = parse_aovs(text); },
       "G-buffer layers to write: all, or a list such as Z,N,albedo,id");
   cmd->add_flag("--half", args->half, "write the beauty as half floats");
+  add_named_option(cmd, "--compression", &args->compression, kExrCompressions,
+                   "EXR compression: none, rle, zips, zip, piz; lossy, for a beauty without G-buffer layers: pxr24, "
+                   "b44, dwaa (default zip)");
   cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
   cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
   cmd->add_flag("--quiet", args->quiet, "no progress bar (shown on a terminal for renders over 2 s)");

@@ -11,6 +11,7 @@
 #include "dsr/gbuffer.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
+#include "dsr/output.hpp"
 #include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
@@ -67,6 +68,7 @@ struct RenderArgs {
   uint64_t fragment_memory_mib = 4096;
   uint64_t max_memory_mib = MemoryLimits{}.max_memory >> 20, max_expansion = MemoryLimits{}.max_expansion;
   bool half = false;
+  ExrCompression compression = ExrCompression::Zip;
   std::string stats_file, png_file;
   bool quiet = false; // no progress bar
 };

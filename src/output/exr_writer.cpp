@@ -1,6 +1,8 @@
+#include <algorithm>
 #include <cstring>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -10,6 +12,7 @@
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfThreading.h>
 
 #include "dsr/error.hpp"
 #include "dsr/output.hpp"
@@ -34,8 +37,30 @@ std::string channel_name(const LayerInfo &info, int channel) {
   return std::string(info.name) + "." + std::string(info.channels[size_t(channel)]);
 }
 
+Imf::Compression to_imf(ExrCompression c) {
+  switch (c) {
+  case ExrCompression::None: return Imf::NO_COMPRESSION;
+  case ExrCompression::Rle: return Imf::RLE_COMPRESSION;
+  case ExrCompression::Zips: return Imf::ZIPS_COMPRESSION;
+  case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
+  case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
+  case ExrCompression::Pxr24: return Imf::PXR24_COMPRESSION;
+  case ExrCompression::B44: return Imf::B44_COMPRESSION;
+  case ExrCompression::Dwaa: return Imf::DWAA_COMPRESSION;
+  }
+  return Imf::ZIP_COMPRESSION;
+}
+
+// OpenEXR compresses the chunks of one file in parallel on its global thread pool; each chunk is
+// compressed alone and written in order, so the bytes do not depend on the thread count.
+void use_threads(int threads) {
+  const int wanted = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  if (Imf::globalThreadCount() != wanted) Imf::setGlobalThreadCount(wanted);
+}
+
 void write_header_and_pixels(const std::filesystem::path &file, const Imf::Header &header, const Imf::FrameBuffer &fb,
-                             int height) {
+                             int height, int threads) {
+  use_threads(threads);
   write_atomically(file, [&](const std::filesystem::path &tmp) {
     try {
       Imf::OutputFile out(tmp.c_str(), header);
@@ -49,6 +74,10 @@ void write_header_and_pixels(const std::filesystem::path &file, const Imf::Heade
 
 } // namespace
 
+bool is_lossy(ExrCompression c) {
+  return c == ExrCompression::Pxr24 || c == ExrCompression::B44 || c == ExrCompression::Dwaa;
+}
+
 void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options) {
   for (size_t l = 0; l < kLayerCount; ++l)
     if (options.layers.contains(Layer(l)) && render.gbuffer.layers.contains(Layer(l)) &&
@@ -58,8 +87,14 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
   const GBuffer &gb = render.gbuffer;
   const ShadedImage &beauty = render.beauty;
   const int w = beauty.width, h = beauty.height;
+  if (is_lossy(options.compression))
+    for (size_t l = 0; l < kLayerCount; ++l)
+      if (options.layers.contains(Layer(l)) && gb.layers.contains(Layer(l)))
+        throw Error("options.compression", "is lossy: refused for the G-buffer layer " +
+                                               std::string(layer_info(Layer(l)).name) +
+                                               " (a reference's layers are compared exactly)");
   Imf::Header header(w, h);
-  header.compression() = Imf::ZIP_COMPRESSION;
+  header.compression() = to_imf(options.compression);
   Imf::addWorldToCamera(header, to_imath(render.camera.world_to_camera));
   // dsr's NDC is Direct3D clip space divided by w (docs/design.md §2), not OpenEXR's screen-window NDC.
   Imf::addWorldToNDC(header, to_imath(render.camera.world_to_clip()));
@@ -141,7 +176,7 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
   };
   insert_counts("lights", beauty.lights);
   insert_counts("layers", render.transparent_layers);
-  write_header_and_pixels(file, header, fb, h);
+  write_header_and_pixels(file, header, fb, h, options.threads);
 }
 
 void write_exr_channels(const std::filesystem::path &file, int width, int height,
@@ -155,7 +190,7 @@ void write_exr_channels(const std::filesystem::path &file, int width, int height
     fb.insert(name,
               Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(width)));
   }
-  write_header_and_pixels(file, header, fb, height);
+  write_header_and_pixels(file, header, fb, height, 0);
 }
 
 } // namespace dsr

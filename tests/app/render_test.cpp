@@ -141,6 +141,46 @@ TEST(Cli, OpenImageIoIsLoadedOnlyWhenAJobNeedsIt) {
       << slurp(err);
 }
 
+// Every lossless compression stores the same pixels; a lossy one is refused for G-buffer layers
+// (a reference's layers are compared exactly) and allowed for a beauty alone.
+TEST(Cli, ExrCompressionsKeepThePixelsAndLossyOnesSpareTheGBuffer) {
+  const auto dir = test::temp_dir("cli_compression");
+  const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf --camera 0";
+  const auto render_to = [&](const std::string &name, const std::string &options) {
+    return run("render " + scene + " --width 40 --height 30 --quiet -o " + (dir / (name + ".exr")).string() + " " +
+               options + " 2> " + (dir / (name + ".txt")).string());
+  };
+  const auto channel = [&](const std::string &name, const char *channel_name, Imf::PixelType type) {
+    Imf::InputFile in((dir / (name + ".exr")).c_str());
+    std::vector<uint32_t> values(40 * 30); // float bits or uint ids
+    Imf::FrameBuffer fb;
+    fb.insert(channel_name, Imf::Slice(type, reinterpret_cast<char *>(values.data()), 4, 4 * 40));
+    in.setFrameBuffer(fb);
+    in.readPixels(0, 29);
+    return std::pair{values, in.header().compression()};
+  };
+  ASSERT_EQ(render_to("zip", "--aov Z,id"), 0);
+  const auto [zip_z, zip_kind] = channel("zip", "Z", Imf::FLOAT);
+  EXPECT_EQ(zip_kind, Imf::ZIP_COMPRESSION);
+  for (const char *c : {"none", "rle", "zips", "piz"}) {
+    ASSERT_EQ(render_to(c, std::string("--aov Z,id --compression ") + c), 0) << c;
+    EXPECT_EQ(channel(c, "Z", Imf::FLOAT).first, zip_z) << c;
+    EXPECT_EQ(channel(c, "id.prim", Imf::UINT).first, channel("zip", "id.prim", Imf::UINT).first) << c;
+    EXPECT_EQ(channel(c, "R", Imf::FLOAT).first, channel("zip", "R", Imf::FLOAT).first) << c;
+  }
+  EXPECT_EQ(channel("none", "Z", Imf::FLOAT).second, Imf::NO_COMPRESSION);
+  EXPECT_GT(std::filesystem::file_size(dir / "none.exr"), std::filesystem::file_size(dir / "zip.exr"));
+  for (const char *c : {"pxr24", "b44", "dwaa"}) {
+    EXPECT_EQ(render_to(std::string("lossy_") + c, std::string("--aov Z --compression ") + c), 2) << c;
+    EXPECT_NE(slurp(dir / (std::string("lossy_") + c + ".txt"))
+                  .find("--compression: is lossy: refused for the G-buffer layer Z"),
+              std::string::npos)
+        << slurp(dir / (std::string("lossy_") + c + ".txt"));
+    EXPECT_EQ(render_to(std::string("beauty_") + c, std::string("--compression ") + c), 0) << c;
+  }
+  EXPECT_EQ(render_to("unknown", "--compression lzma"), 2);
+}
+
 TEST(Cli, ThreadCountDoesNotChangeTheFile) {
   const auto dir = test::temp_dir("cli_threads");
   const std::string scene = test::scene_file("DamagedHelmet").string();
