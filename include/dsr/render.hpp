@@ -9,7 +9,9 @@
 #include <vector>
 
 #include "dsr/camera.hpp"
+#include "dsr/forward_pass.hpp"
 #include "dsr/gbuffer.hpp"
+#include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/ray_scene.hpp"
@@ -36,6 +38,17 @@ struct RenderProgress {
   std::atomic<uint64_t> tiles_done{0}, tiles{0}; // lighting tiles of the sample pass under way
 };
 
+// Memory one render leaves for the next (dsr batch renders many images with one per worker): the
+// geometry and forward passes' arrays, and the planes of an output given back after it is written
+// (std::move(output.gbuffer), std::move(output.beauty)). A render overwrites every plane it
+// uses, so its bytes never depend on what the workspace held; it only skips fresh pages.
+struct RenderWorkspace {
+  GeometryWorkspace geometry;
+  ForwardPassWorkspace forward;
+  GBuffer gbuffer;
+  ShadedImage beauty;
+};
+
 // What a render may use besides the scene and its settings.
 struct RenderResources {
   // Lights given beside the scene (a lights or setup file), in world space: added to the scene's
@@ -44,7 +57,8 @@ struct RenderResources {
   // The shadow stage uses *bvh when it holds one (built for this same scene) and leaves the one it
   // builds there, so that renders of one scene from several cameras build it once.
   std::unique_ptr<RayScene> *bvh = nullptr;
-  RenderProgress *progress = nullptr; // may be null
+  RenderProgress *progress = nullptr;   // may be null
+  RenderWorkspace *workspace = nullptr; // may be null: the render allocates its own
 };
 
 // Runs the pipeline with settings.threads worker threads; adds timings and counters to stats.

@@ -177,7 +177,8 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     RenderProgress progress;
     std::optional<ProgressBar> bar;
     if (&log == &std::cerr) bar.emplace(progress, args.quiet); // a batch draws its own progress
-    RenderOutput out = render(scene, settings, stats, {parsed.lights ? &*parsed.lights : nullptr, &c.bvh, &progress});
+    RenderOutput out =
+        render(scene, settings, stats, {parsed.lights ? &*parsed.lights : nullptr, &c.bvh, &progress, &c.workspace});
     bar.reset();
     if (out.camera.auto_framed) log << "dsr: no camera given: framing the scene's bounds from the default direction\n";
     if (out.lights.default_added)
@@ -211,6 +212,8 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
                                  : std::string());
     write_exr(args.output, out, exr);
     if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
+    c.workspace.gbuffer = std::move(out.gbuffer); // for the next job of a batch
+    c.workspace.beauty = std::move(out.beauty);
   }
   // Whether this process opened OpenImageIO (for a texture, the PNG, ...): start-up pays for it.
   stats.run["openimageio"] = image_io_loaded() ? "loaded" : "not loaded";

@@ -13,6 +13,7 @@
 #include "dsr/load_gltf.hpp"
 #include "dsr/output.hpp"
 #include "dsr/ray_scene.hpp"
+#include "dsr/render.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
 
@@ -97,7 +98,8 @@ struct SceneCache {
   MaterialFeatures features;
   std::unique_ptr<Scene> loaded;
   std::unique_ptr<RayScene> bvh;
-  std::string hashed_file; // the scene file whose files_hash this is (inputs_hash)
+  RenderWorkspace workspace; // the last render's memory, for the next
+  std::string hashed_file;   // the scene file whose files_hash this is (inputs_hash)
   std::optional<uint64_t> files_hash;
 };
 

@@ -134,7 +134,11 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
   const std::vector<SamplePosition> samples = sample_pattern(settings.spp);
   tbb::task_arena arena(std::max(threads, 1));
+  RenderWorkspace own;
+  RenderWorkspace &reused = resources.workspace ? *resources.workspace : own;
   RenderOutput out;
+  out.gbuffer = std::move(reused.gbuffer);
+  out.beauty = std::move(reused.beauty);
   out.sampling = sampling_description(settings.spp, settings.filter);
   out.sample_count = int(samples.size());
   out.first_sample = "(" + std::to_string(samples[0].x / 256.0) + ", " + std::to_string(samples[0].y / 256.0) + ")";
@@ -144,8 +148,6 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     out.camera = make_camera(scene, settings.camera, settings.width, settings.height);
     out.lights = resolve_lights(scene, out.camera, resources.lights, settings.lights_mode);
     std::unique_ptr<RayScene> local;
-    GeometryWorkspace workspace;
-    ForwardPassWorkspace forward;
     SampleSpan span{256, 256, -1, -1};
     for (const SamplePosition &p : samples)
       span = {std::min(span.x0, p.x), std::min(span.y0, p.y), std::max(span.x1, p.x), std::max(span.y1, p.y)};
@@ -154,7 +156,8 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       StageTimer timer(stats, "geometry");
       // Sky pixels are cleared only in the layers that are written out: shading reads none there.
       check_render_memory(scene, settings, layers.gbuffer);
-      geometry.emplace(scene, out.camera, raster_params(settings), layers.gbuffer, layers.sky_cleared, span, workspace);
+      geometry.emplace(scene, out.camera, raster_params(settings), layers.gbuffer, layers.sky_cleared, span,
+                       reused.geometry);
     }
     const RenderContext ctx{scene,
                             settings,
@@ -165,7 +168,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
                             has_transparency(scene),
                             layers.forward,
                             *geometry,
-                            forward,
+                            reused.forward,
                             progress};
     std::vector<uint32_t> *counts = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {

@@ -68,16 +68,21 @@ TEST(Batch, CamerasAndSizesExpandIntoSeveralOutputs) {
   EXPECT_TRUE(fs::exists(dir / "out/view_40x30.exr")) << r.err;
 }
 
+// Consecutive jobs of one worker reuse the scene, its BVH and the last render's memory (planes
+// overwritten whole): each output is byte for byte the render of a fresh process, whatever size
+// and layers the job before it had.
 TEST(Batch, JobsOfOneSceneLoadItAndBuildItsBvhOnce) {
   const fs::path dir = test::temp_dir("batch_reuse");
   fs::remove_all(dir / "out");
+  const char *aovs[3] = {"all", "", "Z,N,albedo"};
   nlohmann::json jobs = nlohmann::json::array();
   for (int i = 0; i < 3; ++i)
     jobs.push_back({{"scene", kRoom},
                     {"output", "out/v" + std::to_string(i) + ".exr"},
                     {"stats", "out/v" + std::to_string(i) + ".json"},
-                    {"width", 40 + 8 * i},
-                    {"height", 30}});
+                    {"width", 56 - 8 * i},
+                    {"height", 30 + 4 * i},
+                    {"aov", aovs[i]}});
   std::ofstream(dir / "manifest.json") << nlohmann::json{{"jobs", jobs}}.dump();
   const BatchRun r = batch(dir / "manifest.json", "--jobs 1");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -89,15 +94,19 @@ TEST(Batch, JobsOfOneSceneLoadItAndBuildItsBvhOnce) {
     EXPECT_EQ(stats["counters"].value("bvh_reused", 0), i == 0 ? 0 : 1) << i;
     EXPECT_GT(stats["counters"]["shadow_rays_cast"].get<uint64_t>(), 0u) << i;
   }
-  // A render with the reused scene and BVH is byte for byte the render of a fresh process.
-  const fs::path solo = dir / "solo.exr";
-  ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + kRoom + " --width 48 --height 30 -o " + solo.string() +
-                         " 2> /dev/null")
-                            .c_str()),
-            0);
-  std::ifstream a(solo, std::ios::binary), b(dir / "out/v1.exr", std::ios::binary);
-  const std::string bytes_a((std::istreambuf_iterator<char>(a)), {}), bytes_b((std::istreambuf_iterator<char>(b)), {});
-  EXPECT_EQ(bytes_a, bytes_b);
+  const auto bytes = [](const fs::path &file) {
+    std::ifstream in(file, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  for (int i = 1; i < 3; ++i) {
+    const fs::path solo = dir / ("solo" + std::to_string(i) + ".exr");
+    const std::string aov = *aovs[i] ? std::string(" --aov ") + aovs[i] : std::string();
+    ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + kRoom + " --width " + std::to_string(56 - 8 * i) +
+                           " --height " + std::to_string(30 + 4 * i) + aov + " -o " + solo.string() + " 2> /dev/null")
+                              .c_str()),
+              0);
+    EXPECT_EQ(bytes(solo), bytes(dir / ("out/v" + std::to_string(i) + ".exr"))) << i;
+  }
 }
 
 TEST(Batch, AFailingJobDoesNotStopTheOthersAndIsReported) {
