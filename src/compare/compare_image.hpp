@@ -1,6 +1,6 @@
 // An image as dsr compare reads it: one plane per channel over the display window, whatever the
-// file format (OpenImageIO), with each channel's storage type kept so that display-encoded
-// integers are never mistaken for linear values.
+// file format (OpenEXR files with OpenEXR, the others with OpenImageIO, in its module), with each
+// channel's storage type kept so that display-encoded integers are never mistaken for linear values.
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // The image work that needs OpenImageIO — decoding PNG and JPEG textures, encoding PNGs, reading
-// the images dsr compare is given, drawing the heat map's legend — lives in a module of its own,
+// compare's inputs that are not OpenEXR, drawing the heat map's legend — lives in a module of its own,
 // libdsr_image_io.so, opened on first use. Debian's OpenImageIO links ffmpeg, OpenCV, GStreamer
 // and more: loading it costs 0.3-0.5 s of start-up, which a render of an untextured scene to EXR
 // does not need (bench/README.md, start-up).

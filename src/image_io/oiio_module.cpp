@@ -147,39 +147,6 @@ std::vector<unsigned char> encode_heatmap_png(const CompareReport &report, Heatm
 
 // ---- Images for dsr compare ----
 
-// OpenEXR allocates each header attribute at the size its header declares before reading it:
-// a 4 kB file that declares a 2 GB attribute makes it allocate 2 GB. The headers are walked here
-// first (OpenEXR file layout: magic, version, then per part attributes "name\0type\0" + int32
-// size + value up to an empty name) and a size beyond the end of the file is refused.
-void check_exr_headers(const std::filesystem::path &file) {
-  std::ifstream in(file, std::ios::binary);
-  const uint64_t file_size = std::filesystem::file_size(file);
-  uint32_t magic = 0, version = 0;
-  in.read(reinterpret_cast<char *>(&magic), 4).read(reinterpret_cast<char *>(&version), 4);
-  if (!in || magic != 20000630u) return; // not OpenEXR: OpenImageIO says what it is
-  const bool multipart = version & 0x1000;
-  auto read_name = [&](std::string &name) {
-    name.clear();
-    for (char c; in.get(c) && c != '\0';)
-      if (name.size() < 256) name.push_back(c);
-    return bool(in);
-  };
-  for (std::string name, type;;) {
-    if (!read_name(name)) return; // truncated: OpenEXR reports it
-    if (name.empty()) {
-      if (!multipart || in.peek() == 0) return; // end of the (last) header
-      continue;
-    }
-    int32_t size = 0;
-    if (!read_name(type) || !in.read(reinterpret_cast<char *>(&size), 4)) return;
-    const uint64_t at = uint64_t(in.tellg());
-    if (size < 0 || uint64_t(size) > file_size - std::min(at, file_size))
-      throw Error(file.string(), "header attribute '" + name + "' declares " + std::to_string(size) +
-                                     " bytes, more than the file holds after it");
-    in.seekg(size, std::ios::cur);
-  }
-}
-
 constexpr int kStripRows = 16; // rows of a scanline file read at a time (a ZIP chunk of OpenEXR)
 
 int code_bits_of(const OIIO::ImageSpec &spec, int c) {
@@ -196,7 +163,6 @@ CompareImage read_image(const std::filesystem::path &file, MemoryBudget &budget)
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec))
     throw Error(file.string(), std::filesystem::exists(file, ec) ? "is not a regular file" : "does not exist");
-  check_exr_headers(file);
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1); // PNG's colour as stored, not multiplied by its alpha
   auto in = OIIO::ImageInput::open(file.string(), &config);

@@ -126,6 +126,16 @@ TEST(Cli, OpenImageIoIsLoadedOnlyWhenAJobNeedsIt) {
   EXPECT_FALSE(opened("untextured", room + " --camera 0"));
   EXPECT_TRUE(opened("png", room + " --camera 0 --png " + (dir / "room.png").string()));
   EXPECT_TRUE(opened("textured", helmet));
+  // dsr compare reads EXRs with OpenEXR: two EXRs need no OpenImageIO, a PNG does.
+  const std::string exr = (dir / "untextured.exr").string(), log = (dir / "compare.log").string();
+  const auto compare_opens = [&](const std::string &files) {
+    const std::string cmd = "LD_DEBUG=files " + std::string(DSR_CLI) + " compare " + files + " > /dev/null 2> " + log;
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << files;
+    return slurp(log).find("libOpenImageIO") != std::string::npos;
+  };
+  EXPECT_FALSE(compare_opens(exr + " " + exr + " --channels R"));
+  const std::string png = (dir / "room.png").string();
+  EXPECT_TRUE(compare_opens(png + " " + png + " --display srgb"));
   // Without the module, what needs it fails with one line naming it and the job; the rest works.
   const std::string missing =
       "DSR_IMAGE_IO_MODULE=/nonexistent/libdsr_image_io.so " + std::string(DSR_CLI) + " render ";

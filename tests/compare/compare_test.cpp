@@ -7,8 +7,16 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <gtest/gtest.h>
 
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfTiledOutputFile.h>
+
+#include "compare/compare_image.hpp"
 #include "dsr/compare.hpp"
 #include "dsr/error.hpp"
+#include "image_io/image_io.hpp"
 #include "test_util.hpp"
 
 namespace dsr {
@@ -313,6 +321,84 @@ TEST(Compare, FuzzRegressionInputsAreAnsweredNotCrashedOn) {
     }
   }
   EXPECT_GE(files.size(), 2u);
+}
+
+// dsr compare reads OpenEXR files with OpenEXR itself and every other format through
+// OpenImageIO: for an EXR, the two give the same image — channel names in the same order, the same
+// types, every value and id bit for bit — whatever its windows, tiling, channel types and names.
+TEST(Compare, ExrReadNativelyEqualsOpenImageIoRead) {
+  const auto dir = test::temp_dir("compare_native_exr");
+  const std::string room = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf --camera 0";
+  ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + room + " --width 40 --height 30 --aov all -o " +
+                         (dir / "all.exr").string() + " 2>/dev/null")
+                            .c_str()),
+            0);
+  ASSERT_EQ(std::system((std::string(DSR_CLI) + " render " + room + " --width 40 --height 30 --half --aov Z -o " +
+                         (dir / "half.exr").string() + " 2>/dev/null")
+                            .c_str()),
+            0);
+  // Tiled, a data window offset from a larger display window, mixed types, names OpenImageIO
+  // reorders (an XYZ layer, RGBA suffixes, Y and Z without X).
+  {
+    const int w = 37, h = 21;
+    Imf::Header header(Imath::Box2i({-4, -3}, {50, 30}), Imath::Box2i({3, 2}, {3 + w - 1, 2 + h - 1}));
+    header.setTileDescription(Imf::TileDescription(16, 8));
+    const char *names[] = {"A",   "B",   "G",   "R",      "Z",      "depth.Y", "depth.Z",
+                           "n.X", "n.Y", "n.Z", "rgba.A", "rgba.R", "x.id",    "zeta"};
+    std::vector<std::vector<uint32_t>> planes;
+    Imf::FrameBuffer fb;
+    uint32_t state = 1;
+    for (const char *name : names) {
+      const Imf::PixelType type = std::string(name) == "x.id" ? Imf::UINT : (name[0] == 'G' ? Imf::HALF : Imf::FLOAT);
+      header.channels().insert(name, Imf::Channel(type));
+      planes.emplace_back(size_t(w) * size_t(h));
+      for (size_t k = 0; k < planes.back().size(); ++k) {
+        uint32_t &v = planes.back()[k];
+        state = state * 1664525u + 1013904223u;
+        const float f = float(state >> 8) / float(1 << 24) * 8.0f - 4.0f;
+        if (type == Imf::UINT)
+          v = k % 2 ? state : 0xFFFFFFFFu - uint32_t(k); // near the top too, where roundings differ
+        else if (type == Imf::HALF)
+          v = Imath::half(f).bits();
+        else
+          std::memcpy(&v, &f, 4);
+      }
+      const size_t pixel = type == Imf::HALF ? 2 : 4;
+      std::vector<uint32_t> &plane = planes.back();
+      if (type == Imf::HALF) { // pack the halves
+        std::vector<uint32_t> packed((plane.size() + 1) / 2);
+        std::memcpy(packed.data(), std::vector<uint16_t>(plane.begin(), plane.end()).data(), plane.size() * 2);
+        plane = packed;
+      }
+      fb.insert(name,
+                Imf::Slice(type, reinterpret_cast<char *>(plane.data()) - (3 + 2 * ptrdiff_t(w)) * ptrdiff_t(pixel),
+                           pixel, pixel * size_t(w)));
+    }
+    Imf::TiledOutputFile out((dir / "tiled.exr").c_str(), header);
+    out.setFrameBuffer(fb);
+    out.writeTiles(0, out.numXTiles() - 1, 0, out.numYTiles() - 1);
+  }
+  std::vector<std::filesystem::path> files = {dir / "all.exr", dir / "half.exr", dir / "tiled.exr"};
+  for (const char *gpu : {"BoxTextured", "DamagedHelmet", "MetalRoughSpheresNoTextures"})
+    files.push_back(std::filesystem::path(DSR_SOURCE_DIR) / "tests/data/gpu-images" / gpu / "llvmpipe.exr");
+  for (const auto &file : files) {
+    SCOPED_TRACE(file.string());
+    MemoryBudget budget_a(uint64_t(1) << 30, "test"), budget_b(uint64_t(1) << 30, "test");
+    const CompareImage native = read_compare_image(file, budget_a);
+    const CompareImage oiio = image_io("the test").read_image(file, budget_b);
+    ASSERT_EQ(native.width, oiio.width);
+    ASSERT_EQ(native.height, oiio.height);
+    ASSERT_EQ(native.channels.size(), oiio.channels.size());
+    for (size_t c = 0; c < native.channels.size(); ++c) {
+      const ImageChannel &a = native.channels[c], &b = oiio.channels[c];
+      EXPECT_EQ(a.name, b.name) << c;
+      EXPECT_EQ(a.integer_id, b.integer_id) << a.name;
+      EXPECT_EQ(a.code_bits, b.code_bits) << a.name;
+      EXPECT_EQ(a.ids, b.ids) << a.name;
+      ASSERT_EQ(a.values.size(), b.values.size()) << a.name;
+      EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * 4), 0) << a.name;
+    }
+  }
 }
 
 } // namespace
