@@ -11,8 +11,8 @@
 #include <glm/glm.hpp>
 
 #include "dsr/geometry_pass.hpp"
-#include "limits/memory_budget.hpp"
 #include "dsr/scene.hpp"
+#include "limits/memory_budget.hpp"
 
 namespace dsr {
 

@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "dsr/error.hpp"
-#include "limits/memory_budget.hpp"
 #include "dsr/shading.hpp"
 #include "limits/json_depth.hpp"
+#include "limits/memory_budget.hpp"
 
 namespace dsr {
 namespace {
