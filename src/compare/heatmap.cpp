@@ -1,10 +1,6 @@
-#include <OpenEXR/ImfChannelList.h>
-#include <OpenEXR/ImfFrameBuffer.h>
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/ImfOutputFile.h>
-
 #include "dsr/compare.hpp"
 #include "dsr/error.hpp"
+#include "dsr/output.hpp"
 #include "image_io/image_io.hpp"
 #include "output/atomic_file.hpp"
 
@@ -12,22 +8,8 @@ namespace dsr {
 
 void write_heatmap(const std::filesystem::path &file, const CompareReport &report, HeatmapScale scale) {
   const std::string ext = file.extension().string();
-  if (ext == ".exr") { // the error itself, one float channel; OpenEXR reports every write error itself
-    write_atomically(file, [&](const std::filesystem::path &tmp) {
-      try {
-        Imf::Header header(report.width, report.height);
-        header.channels().insert("error", Imf::Channel(Imf::FLOAT));
-        Imf::FrameBuffer frame;
-        frame.insert("error",
-                     Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(report.error.data())),
-                                sizeof(float), sizeof(float) * size_t(report.width)));
-        Imf::OutputFile out(tmp.c_str(), header);
-        out.setFrameBuffer(frame);
-        out.writePixels(report.height);
-      } catch (const std::exception &e) {
-        throw Error(file.string(), std::string("cannot write the heat map: ") + e.what());
-      }
-    });
+  if (ext == ".exr") { // the error itself, one float channel
+    write_exr_channels(file, report.width, report.height, {{"error", report.error.data()}});
     return;
   }
   if (ext != ".png") throw Error(file.string(), "a heat map is .png or .exr");

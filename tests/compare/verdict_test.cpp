@@ -410,6 +410,15 @@ TEST(CompareVerdict, HeatmapScalesToP99AndGreysWhatWasNotCompared) {
   OIIO::ImageBuf linear(linear_png.string());
   linear.getpixel(20, 12, row, 3);
   EXPECT_LT(row[0], 0.3f); // 0.1 of 10: near the dark end
+  // The EXR heat map is the error itself, one float channel, value for value.
+  const auto exr = test::temp_dir("verdict") / "heat.exr";
+  write_heatmap(exr, report, HeatmapScale::P99);
+  OIIO::ImageBuf error(exr.string());
+  ASSERT_EQ(error.spec().nchannels, 1);
+  EXPECT_EQ(error.spec().channel_name(0), "error");
+  std::vector<float> values(size_t(report.width) * size_t(report.height));
+  ASSERT_TRUE(error.get_pixels(error.roi(), OIIO::TypeDesc::FLOAT, values.data()));
+  EXPECT_EQ(values, report.error);
 }
 
 TEST(CompareVerdict, BadInputIsOneClearLine) {
