@@ -89,6 +89,7 @@ add_library(dsr
   src/validate/validate.cpp
   src/compare/compare.cpp
   src/compare/compare_image.cpp
+  src/compare/image_planes.cpp
   src/compare/edge_mask.cpp
   src/compare/heatmap.cpp
   src/compare/html_report.cpp
@@ -121,7 +122,7 @@ target_link_libraries(dsr
           TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 target_link_options(dsr INTERFACE "$<INSTALL_INTERFACE:LINKER:-rpath,$<INSTALL_PREFIX>/${DSR_INSTALL_MODULE_DIR}>")
 
-add_library(dsr_image_io MODULE src/image_io/oiio_module.cpp src/limits/limits.cpp)
+add_library(dsr_image_io MODULE src/image_io/oiio_module.cpp src/compare/image_planes.cpp src/limits/limits.cpp)
 set_target_properties(dsr_image_io PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DSR_MODULE_DIR})
 target_include_directories(dsr_image_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dsr_image_io PRIVATE dsr_build_options glm::glm PkgConfig::OpenImageIO)

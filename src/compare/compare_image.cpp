@@ -18,12 +18,6 @@
 
 namespace dsr {
 
-int CompareImage::find(const std::string &name) const {
-  for (size_t c = 0; c < channels.size(); ++c)
-    if (channels[c].name == name) return int(c);
-  return -1;
-}
-
 namespace {
 
 // OpenEXR allocates each header attribute at the size its header declares before reading it:
@@ -72,7 +66,6 @@ constexpr std::array<std::string_view, 21> kSuffixPriorityXyz = {"R",  "Red", "G
                                                                  "Y",  "Z",   "real", "imag",  "A",  "Alpha", "AR",
                                                                  "RA", "AG",  "GA",   "AB",    "BA", "Depth", "Zback"};
 constexpr int kNoPriority = 10000;
-constexpr int kStripRows = 16; // rows of a scanline file read at a time (a ZIP chunk of OpenEXR)
 // OpenImageIO reads a 32-bit unsigned channel as float normalized by its maximum, in float.
 constexpr float kUintToUnit = 1.0f / 4294967295.0f;
 
@@ -152,78 +145,42 @@ std::optional<CompareImage> read_exr(const std::filesystem::path &file, MemoryBu
     const Imf::Header &header = in.header();
     if (!plain_exr(header)) return std::nullopt;
     const Imath::Box2i data = header.dataWindow(), display = header.displayWindow();
-    const int width = data.max.x - data.min.x + 1, height = data.max.y - data.min.y + 1;
-    const std::vector<ExrChannel> channels = channels_in_oiio_order(header.channels());
-    const int nch = int(channels.size());
-    if (width <= 0 || height <= 0 || nch <= 0)
-      throw Error(file.string(), "has no pixels (" + std::to_string(width) + "x" + std::to_string(height) + ", " +
-                                     std::to_string(nch) + " channels)");
-    CompareImage img;
-    img.file = file;
-    const int full_width = display.max.x - display.min.x + 1, full_height = display.max.y - display.min.y + 1;
-    const bool has_display = full_width > 0 && full_height > 0;
-    img.width = has_display ? full_width : width;
-    img.height = has_display ? full_height : height;
-    const int origin_x = has_display ? display.min.x : data.min.x, origin_y = has_display ? display.min.y : data.min.y;
-    const uint64_t plane_values = uint64_t(img.width) * uint64_t(img.height) * uint64_t(nch);
-    const std::string what =
-        "a " + std::to_string(width) + "x" + std::to_string(height) + " image of " + std::to_string(nch) + " channels";
-    const uint64_t file_bytes = std::filesystem::file_size(file);
-    const uint64_t data_values = uint64_t(width) * uint64_t(height) * uint64_t(nch);
-    if (data_values * sizeof(float) > file_bytes * kMaxImageExpansion + kExpansionAllowance)
-      throw Error(file.string(), what + " cannot come from a file of " + format_bytes(file_bytes) +
-                                     ": the header claims more pixels than the file can hold");
-    // Scanline files are read in strips of rows, tiled ones whole: the pixels are held once, in
-    // planes, plus one strip (as the OpenImageIO path charges them).
-    const int strip_rows = header.hasTileDescription() ? height : std::max(1, std::min(height, kStripRows));
-    budget.charge((plane_values + uint64_t(strip_rows) * uint64_t(width) * uint64_t(nch)) * sizeof(float),
-                  file.string(), what);
-    const int dx = data.min.x - origin_x, dy = data.min.y - origin_y;
-    const size_t W = size_t(img.width), strip_size = size_t(strip_rows) * size_t(width);
-    img.channels.resize(size_t(nch));
-    std::vector<std::vector<uint32_t>> strips{size_t(nch)}; // float bits or ids, one channel each
-    for (int c = 0; c < nch; ++c) {
-      ImageChannel &ch = img.channels[size_t(c)];
-      ch.name = channels[size_t(c)].name;
-      ch.integer_id = channels[size_t(c)].type == Imf::UINT; // dsr's id.*: kept exactly
-      ch.values.assign(W * size_t(img.height), 0.0f);
-      if (ch.integer_id) {
-        budget.charge(uint64_t(W) * uint64_t(img.height) * 4, file.string(), "channel " + ch.name);
-        ch.ids.assign(W * size_t(img.height), 0xFFFFFFFFu);
-      }
-      strips[size_t(c)].resize(strip_size);
+    const ImageWindows w{
+        data.min.x,    data.min.y,    data.max.x - data.min.x + 1,       data.max.y - data.min.y + 1,
+        display.min.x, display.min.y, display.max.x - display.min.x + 1, display.max.y - display.min.y + 1};
+    const std::vector<ExrChannel> exr_channels = channels_in_oiio_order(header.channels());
+    std::vector<ImageChannel> channels(exr_channels.size());
+    for (size_t c = 0; c < channels.size(); ++c) {
+      channels[c].name = exr_channels[c].name;
+      channels[c].integer_id = exr_channels[c].type == Imf::UINT; // dsr's id.*: kept exactly
     }
-    for (int y0 = data.min.y; y0 <= data.max.y; y0 += strip_rows) {
-      const int y1 = std::min(data.max.y + 1, y0 + strip_rows);
+    const int strip_rows = header.hasTileDescription() ? w.height : std::max(1, std::min(w.height, kCompareStripRows));
+    CompareImage img = allocate_compare_image(file, w, std::move(channels), strip_rows, budget);
+    // One strip per channel: float bits or ids.
+    std::vector<std::vector<uint32_t>> strips(img.channels.size(),
+                                              std::vector<uint32_t>(size_t(strip_rows) * size_t(w.width)));
+    for (int y0 = w.y; y0 < w.y + w.height; y0 += strip_rows) {
+      const int y1 = std::min(w.y + w.height, y0 + strip_rows);
       Imf::FrameBuffer frame;
-      for (int c = 0; c < nch; ++c) {
+      for (size_t c = 0; c < strips.size(); ++c) {
         // The slice's origin is pixel (0, 0) of the data window's coordinates, strip-relative in y.
-        char *base = reinterpret_cast<char *>(strips[size_t(c)].data()) -
-                     (ptrdiff_t(data.min.x) + ptrdiff_t(y0) * ptrdiff_t(width)) * 4;
-        frame.insert(channels[size_t(c)].name, Imf::Slice(img.channels[size_t(c)].integer_id ? Imf::UINT : Imf::FLOAT,
-                                                          base, 4, 4 * size_t(width)));
+        char *base =
+            reinterpret_cast<char *>(strips[c].data()) - (ptrdiff_t(w.x) + ptrdiff_t(y0) * ptrdiff_t(w.width)) * 4;
+        frame.insert(img.channels[c].name,
+                     Imf::Slice(img.channels[c].integer_id ? Imf::UINT : Imf::FLOAT, base, 4, 4 * size_t(w.width)));
       }
       in.setFrameBuffer(frame);
       in.readPixels(y0, y1 - 1);
-      for (int c = 0; c < nch; ++c) {
-        ImageChannel &ch = img.channels[size_t(c)];
-        const std::vector<uint32_t> &strip = strips[size_t(c)];
-        for (int y = y0; y < y1; ++y) {
-          const int py = y - data.min.y + dy;
-          if (py < 0 || py >= img.height) continue;
-          for (int x = 0; x < width; ++x) {
-            const int px = x + dx;
-            if (px < 0 || px >= img.width) continue;
-            const uint32_t v = strip[size_t(y - y0) * size_t(width) + size_t(x)];
-            const size_t to = size_t(py) * W + size_t(px);
-            if (ch.integer_id) {
-              ch.ids[to] = v;
-              ch.values[to] = float(v) * kUintToUnit;
-            } else {
-              std::memcpy(&ch.values[to], &v, 4);
-            }
-          }
-        }
+      for (size_t c = 0; c < strips.size(); ++c) {
+        ImageChannel &ch = img.channels[c];
+        const std::vector<uint32_t> &strip = strips[c];
+        if (ch.integer_id)
+          place_strip(img, w, y0, y1, [&](size_t from, size_t to) {
+            ch.ids[to] = strip[from];
+            ch.values[to] = float(strip[from]) * kUintToUnit;
+          });
+        else
+          place_strip(img, w, y0, y1, [&](size_t from, size_t to) { std::memcpy(&ch.values[to], &strip[from], 4); });
       }
     }
     return img;

@@ -30,6 +30,41 @@ struct CompareImage {
   int find(const std::string &name) const;
 };
 
+// Where a file's pixels lie: its data window, and its display window (full_width <= 0: none, the
+// data window is the image). The planes cover the display window.
+struct ImageWindows {
+  int x = 0, y = 0, width = 0, height = 0;
+  int full_x = 0, full_y = 0, full_width = 0, full_height = 0;
+  bool has_display() const { return full_width > 0 && full_height > 0; }
+};
+
+// Rows of a scanline file read at a time (a ZIP chunk of OpenEXR); tiled files are read whole.
+inline constexpr int kCompareStripRows = 16;
+
+// The image of `file` with every channel's plane allocated over the display window (0, and kNoHit
+// ids, where the data window does not reach), after refusing a data window larger than the file
+// can hold and charging `budget` for the planes and one strip of `strip_rows` rows of every
+// channel. `channels` give each name, integer_id and code_bits. Both readers share it (the
+// OpenEXR one here and OpenImageIO's in its module), so that they charge and lay out alike.
+CompareImage allocate_compare_image(const std::filesystem::path &file, const ImageWindows &windows,
+                                    std::vector<ImageChannel> channels, int strip_rows, MemoryBudget &budget);
+
+// For rows [y0, y1) of the data window: store(index in the strip, index in the planes) for each
+// pixel that falls inside the display window.
+template <typename Store>
+void place_strip(const CompareImage &image, const ImageWindows &w, int y0, int y1, Store &&store) {
+  const int dx = w.x - (w.has_display() ? w.full_x : w.x), dy = w.y - (w.has_display() ? w.full_y : w.y);
+  for (int y = y0; y < y1; ++y) {
+    const int py = y - w.y + dy;
+    if (py < 0 || py >= image.height) continue;
+    for (int x = 0; x < w.width; ++x) {
+      const int px = x + dx;
+      if (px < 0 || px >= image.width) continue;
+      store(size_t(y - y0) * size_t(w.width) + size_t(x), size_t(py) * size_t(image.width) + size_t(px));
+    }
+  }
+}
+
 // Reads every channel of `file` into its display window (pixels outside the data window are 0, as
 // OpenEXR defines them). PFM's bottom-up rows come out top row first (OpenImageIO turns them); PNG
 // colour is read as stored, not premultiplied. Every allocation is charged to `budget` first; an

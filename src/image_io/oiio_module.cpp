@@ -147,8 +147,6 @@ std::vector<unsigned char> encode_heatmap_png(const CompareReport &report, Heatm
 
 // ---- Images for dsr compare ----
 
-constexpr int kStripRows = 16; // rows of a scanline file read at a time (a ZIP chunk of OpenEXR)
-
 int code_bits_of(const OIIO::ImageSpec &spec, int c) {
   switch (spec.channelformat(c).basetype) {
   case OIIO::TypeDesc::UINT8:
@@ -169,46 +167,18 @@ CompareImage read_image(const std::filesystem::path &file, MemoryBudget &budget)
   if (!in) throw Error(file.string(), "cannot read: " + OIIO::geterror());
   const OIIO::ImageSpec spec = in->spec();
   const int nch = spec.nchannels;
-  if (spec.width <= 0 || spec.height <= 0 || nch <= 0)
-    throw Error(file.string(), "has no pixels (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                                   ", " + std::to_string(nch) + " channels)");
-  CompareImage img;
-  img.file = file;
-  const bool has_display = spec.full_width > 0 && spec.full_height > 0;
-  img.width = has_display ? spec.full_width : spec.width;
-  img.height = has_display ? spec.full_height : spec.height;
-  const int origin_x = has_display ? spec.full_x : spec.x, origin_y = has_display ? spec.full_y : spec.y;
-
-  const uint64_t plane_values = uint64_t(img.width) * uint64_t(img.height) * uint64_t(nch);
-  const std::string what = "a " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " image of " +
-                           std::to_string(nch) + " channels";
-  const uint64_t file_bytes = std::filesystem::file_size(file);
-  const uint64_t data_values = uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(nch);
-  if (data_values * sizeof(float) > file_bytes * kMaxImageExpansion + kExpansionAllowance)
-    throw Error(file.string(), what + " cannot come from a file of " + format_bytes(file_bytes) +
-                                   ": the header claims more pixels than the file can hold");
-  // Scanline files are read in strips of rows, tiled ones whole (OpenImageIO reads tiles by
-  // read_image): the pixels are held once, in planes, plus one strip.
-  const bool tiled = spec.tile_width > 0;
-  const int strip_rows = tiled ? spec.height : std::max(1, std::min(spec.height, kStripRows));
-  budget.charge((plane_values + uint64_t(strip_rows) * uint64_t(spec.width) * uint64_t(nch)) * sizeof(float),
-                file.string(), what);
-
-  // Where the data window lies in the display window.
-  const int dx = spec.x - origin_x, dy = spec.y - origin_y;
-  const size_t W = size_t(img.width);
-  img.channels.resize(size_t(nch));
+  const ImageWindows w{spec.x,      spec.y,      spec.width,      spec.height,
+                       spec.full_x, spec.full_y, spec.full_width, spec.full_height};
+  std::vector<ImageChannel> channels(size_t(std::max(nch, 0)));
   for (int c = 0; c < nch; ++c) {
-    ImageChannel &ch = img.channels[size_t(c)];
-    ch.name = spec.channel_name(c);
-    ch.code_bits = code_bits_of(spec, c);
-    ch.integer_id = spec.channelformat(c).basetype == OIIO::TypeDesc::UINT32; // dsr's id.*: kept exactly
-    ch.values.assign(W * size_t(img.height), 0.0f);
-    if (ch.integer_id) {
-      budget.charge(uint64_t(W) * uint64_t(img.height) * 4, file.string(), "channel " + ch.name);
-      ch.ids.assign(W * size_t(img.height), 0xFFFFFFFFu);
-    }
+    channels[size_t(c)].name = spec.channel_name(c);
+    channels[size_t(c)].code_bits = code_bits_of(spec, c);
+    channels[size_t(c)].integer_id = spec.channelformat(c).basetype == OIIO::TypeDesc::UINT32; // kept exactly
   }
+  // Scanline files are read in strips of rows, tiled ones whole (OpenImageIO reads tiles by read_image).
+  const bool tiled = spec.tile_width > 0;
+  const int strip_rows = tiled ? spec.height : std::max(1, std::min(spec.height, kCompareStripRows));
+  CompareImage img = allocate_compare_image(file, w, std::move(channels), strip_rows, budget);
   std::vector<float> strip(size_t(strip_rows) * size_t(spec.width) * size_t(nch));
   std::vector<uint32_t> id_strip(size_t(strip_rows) * size_t(spec.width));
   for (int y0 = spec.y; y0 < spec.y + spec.height; y0 += strip_rows) {
@@ -216,26 +186,15 @@ CompareImage read_image(const std::filesystem::path &file, MemoryBudget &budget)
     const bool read = tiled ? in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, strip.data())
                             : in->read_scanlines(0, 0, y0, y1, 0, 0, nch, OIIO::TypeDesc::FLOAT, strip.data());
     if (!read) throw Error(file.string(), "cannot read pixels: " + in->geterror());
-    // The strip's rows and columns that fall inside the display window.
-    auto place = [&](auto &&store) {
-      for (int y = y0; y < y1; ++y) {
-        const int py = y - spec.y + dy;
-        if (py < 0 || py >= img.height) continue;
-        for (int x = 0; x < spec.width; ++x) {
-          const int px = x + dx;
-          if (px < 0 || px >= img.width) continue;
-          store(size_t(y - y0) * size_t(spec.width) + size_t(x), size_t(py) * W + size_t(px));
-        }
-      }
-    };
     for (int c = 0; c < nch; ++c) {
       ImageChannel &ch = img.channels[size_t(c)];
-      place([&](size_t from, size_t to) { ch.values[to] = strip[from * size_t(nch) + size_t(c)]; });
+      place_strip(img, w, y0, y1,
+                  [&](size_t from, size_t to) { ch.values[to] = strip[from * size_t(nch) + size_t(c)]; });
       if (!ch.integer_id) continue;
       const bool ids = tiled ? in->read_image(0, 0, c, c + 1, OIIO::TypeDesc::UINT32, id_strip.data())
                              : in->read_scanlines(0, 0, y0, y1, 0, c, c + 1, OIIO::TypeDesc::UINT32, id_strip.data());
       if (!ids) throw Error(file.string(), "cannot read channel " + ch.name + ": " + in->geterror());
-      place([&](size_t from, size_t to) { ch.ids[to] = id_strip[from]; });
+      place_strip(img, w, y0, y1, [&](size_t from, size_t to) { ch.ids[to] = id_strip[from]; });
     }
   }
   return img;
