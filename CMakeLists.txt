@@ -15,6 +15,12 @@ option(DSR_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 set(DSR_ARCH_FLAGS "-march=x86-64-v3" CACHE STRING "Architecture baseline flags")
 # Sanitizers for every target, e.g. -DDSR_SANITIZE=address,undefined (tools/sanitize.sh runs the suite so).
 set(DSR_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+# Fills every plane element resize() leaves unwritten with 0xA5 bytes, so that reading one changes
+# an image (the pinned hashes, determinism tests) instead of reading a fresh page's zero.
+option(DSR_POISON_PLANES "Fill unwritten plane elements with a pattern (test builds; tools/sanitize.sh)" OFF)
+if(DSR_POISON_PLANES)
+  add_compile_definitions(DSR_POISON_PLANES)
+endif()
 # libFuzzer targets in fuzz/ (clang only; tools/fuzz.sh builds and runs them).
 option(DSR_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 if(DSR_SANITIZE)
@@ -69,6 +75,7 @@ add_library(dsr
   src/camera/camera.cpp
   src/texture/texture.cpp
   src/gbuffer/gbuffer.cpp
+  src/gbuffer/plane.cpp
   src/geometry/setup.cpp
   src/geometry/clip.cpp
   src/geometry/resolve.cpp

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Builds dsr with AddressSanitizer and UndefinedBehaviorSanitizer (-DDSR_SANITIZE=address,undefined,
 # GCC) in build-sanitize/ and runs the whole test suite there; any sanitizer report fails its test.
+# Planes are poisoned (DSR_POISON_PLANES): an element read before it is written changes an image.
 #   tools/sanitize.sh [ctest arguments, e.g. -R Shading]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDSR_SANITIZE=address,undefined \
-  -DDSR_BUILD_BENCH=OFF > /dev/null
+  -DDSR_POISON_PLANES=ON -DDSR_BUILD_BENCH=OFF > /dev/null
 cmake --build build-sanitize
 # Leaks are reported too; TBB's and Embree's worker threads keep their arenas until exit, which LSan
 # does not count as a leak.

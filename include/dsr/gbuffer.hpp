@@ -12,6 +12,8 @@
 
 #include <glm/glm.hpp>
 
+#include "dsr/plane.hpp"
+
 namespace dsr {
 
 enum class Layer : uint8_t {
@@ -74,12 +76,12 @@ struct GBuffer {
   LayerSet sky_cleared;
   bool reversed_z = false;
   // The depth buffer (window z, docs/design.md §3). Always present: it is what the depth test uses.
-  std::vector<float> depth;
+  Plane<float> depth;
   // Float planes, indexed [layer][channel]; empty vectors for layers not allocated.
-  std::array<std::array<std::vector<float>, 3>, kLayerCount> planes;
+  std::array<std::array<Plane<float>, 3>, kLayerCount> planes;
   // uint planes: id.prim, id.inst, id.mat, and the coverage counter.
-  std::array<std::vector<uint32_t>, 3> id;
-  std::vector<uint32_t> coverage;
+  std::array<Plane<uint32_t>, 3> id;
+  Plane<uint32_t> coverage;
   // The least and greatest Z of the covered pixels of each block of depth_block x depth_block
   // pixels (row-major; +infinity and -infinity for a block of sky): what light culling needs of Z,
   // as the depth-tile metadata a GPU keeps beside its depth buffer. Empty when not known:
@@ -97,22 +99,6 @@ struct GBuffer {
   // writer, which writes every pixel: a G-buffer reused for the next frame is not cleared twice.
   void allocate(int width, int height, LayerSet layers, bool reversed_z);
 };
-
-// Asks the kernel to back [data, data + bytes) with transparent huge pages where it can (2 MB
-// pages: a 1080p plane then costs 4 page faults instead of 2,000). Only advice: no effect on
-// contents, and none where THP is off.
-void advise_huge_pages(void *data, size_t bytes);
-
-// Sizes a full-image plane to n elements. Growing it allocates anew (the old contents are not
-// kept: a plane's writer writes every element) with the huge-page advice given before first touch.
-template <typename T> void size_plane(std::vector<T> &plane, size_t n) {
-  if (plane.capacity() < n) {
-    std::vector<T>().swap(plane);
-    plane.reserve(n);
-    advise_huge_pages(plane.data(), n * sizeof(T));
-  }
-  plane.resize(n);
-}
 
 // What a float plane holds where nothing is hit: infinity for Z, 0 elsewhere.
 float clear_value(Layer layer);

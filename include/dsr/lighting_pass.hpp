@@ -75,10 +75,10 @@ struct LightingCounters {
 
 struct ShadedImage {
   int width = 0, height = 0;
-  std::array<std::vector<float>, 4> rgba;     // linear radiance; A = coverage
-  std::array<std::vector<float>, 3> diffuse;  // when split_layers
-  std::array<std::vector<float>, 3> specular; // when split_layers
-  std::vector<uint32_t> lights;               // when lights_layer
+  std::array<Plane<float>, 4> rgba;     // linear radiance; A = coverage
+  std::array<Plane<float>, 3> diffuse;  // when split_layers
+  std::array<Plane<float>, 3> specular; // when split_layers
+  Plane<uint32_t> lights;               // when lights_layer
 };
 
 // The Highway target shade() runs on this CPU ("AVX2", "AVX3" for AVX-512); the output is the

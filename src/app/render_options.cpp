@@ -10,6 +10,7 @@
 
 #include "dsr/error.hpp"
 #include "dsr/lights.hpp"
+#include "dsr/output.hpp"
 #include "dsr/sampling.hpp"
 
 namespace dsr::app {
@@ -104,6 +105,10 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.height = a.height;
   s.threads = a.threads;
   s.aovs = a.aov.gbuffer;
+  if (is_lossy(a.compression) && !(a.aov.gbuffer == LayerSet{})) // refused before rendering, not after
+    throw Error("--compression", std::string(name_of(kExrCompressions, a.compression)) +
+                                     " is lossy: not with the G-buffer layers of --aov (" + a.aov.gbuffer.to_string() +
+                                     "; a reference's layers are compared exactly)");
   s.lighting.split_layers = a.aov.split;
   s.lighting.lights_layer = a.aov.lights;
   s.transparency.layers_layer = a.aov.fragments;

@@ -5,8 +5,6 @@
 #include <cstdint>
 #include <limits>
 
-#include <sys/mman.h>
-
 namespace dsr {
 
 namespace {
@@ -78,13 +76,6 @@ void GBuffer::allocate(int w, int h, LayerSet requested, bool reversed) {
   for (auto &plane : id)
     size_plane(plane, true);
   size_plane(coverage, layers.contains(Layer::Coverage));
-}
-
-void advise_huge_pages(void *data, size_t bytes) {
-  constexpr uintptr_t kHugePage = uintptr_t(2) << 20;
-  const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHugePage - 1) & ~(kHugePage - 1);
-  const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(kHugePage - 1);
-  if (end > begin) madvise(reinterpret_cast<void *>(begin), end - begin, MADV_HUGEPAGE);
 }
 
 float clear_value(Layer layer) { return layer == Layer::Z ? std::numeric_limits<float>::infinity() : 0.0f; }

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cstring>
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <thread>
 
@@ -168,7 +169,7 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
                            4 * size_t(w)));
     }
   }
-  auto insert_counts = [&](const char *name, const std::vector<uint32_t> &counts) {
+  auto insert_counts = [&](const char *name, std::span<const uint32_t> counts) {
     if (counts.empty()) return;
     header.channels().insert(name, Imf::Channel(Imf::UINT));
     fb.insert(name, Imf::Slice(Imf::UINT, const_cast<char *>(reinterpret_cast<const char *>(counts.data())), 4,

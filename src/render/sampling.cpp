@@ -189,7 +189,7 @@ void SampleAccumulator::add(const ShadedImage &sample, SamplePosition position) 
 void SampleAccumulator::resolve(ShadedImage &out) const {
   const size_t n = size_t(width_) * size_t(height_);
   for (size_t c = 0; c < sums_.size(); ++c) {
-    std::vector<float> &plane = c < 4 ? out.rgba[c] : c < 7 ? out.diffuse[c - 4] : out.specular[c - 7];
+    Plane<float> &plane = c < 4 ? out.rgba[c] : c < 7 ? out.diffuse[c - 4] : out.specular[c - 7];
     plane.resize(n);
     for (size_t i = 0; i < n; ++i) {
       const float weight = filter_ == PixelFilter::Box ? float(box_samples_) : weights_[i];

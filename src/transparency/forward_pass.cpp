@@ -13,7 +13,7 @@ namespace {
 
 // out = color * alpha + out * (1 - alpha), the glTF BLEND operator, for each (out, color) pair of
 // planes, where layer k has a fragment.
-void blend_over(const std::vector<std::pair<std::vector<float> *, const std::vector<float> *>> &planes,
+void blend_over(const std::vector<std::pair<Plane<float> *, const Plane<float> *>> &planes,
                 const std::vector<float> &alpha, const std::vector<uint32_t> &counts, uint32_t k) {
   tbb::parallel_for(tbb::blocked_range<size_t>(0, counts.size(), 4096), [&](const tbb::blocked_range<size_t> &r) {
     for (size_t i = r.begin(); i != r.end(); ++i)
@@ -74,7 +74,7 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
     combine_counters(counters.lighting, lighting);
     counters.lighting.shadow_trace_ns += lighting.shadow_trace_ns;
     // A too, A = alpha + A_behind * (1 - alpha): the shaded layer's A is 1 at its fragments.
-    std::vector<std::pair<std::vector<float> *, const std::vector<float> *>> planes;
+    std::vector<std::pair<Plane<float> *, const Plane<float> *>> planes;
     for (size_t c = 0; c < 4; ++c)
       planes.emplace_back(&image.rgba[c], &shaded.rgba[c]);
     if (settings.lighting.split_layers)

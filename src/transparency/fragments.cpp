@@ -67,9 +67,9 @@ void keep_nearest(TileFragments &out, int k_layers, size_t pixels) {
 
 // One tile's fragments: every BLEND sample in front of `opaque_depth` (window depth, row-major),
 // in compositing order, within the budget.
-void collect_tile(const Bins &bins, int tile, SamplePosition sample, bool reversed_z,
-                  const std::vector<float> &opaque_depth, const TransparencySettings &settings, FragmentBudget &budget,
-                  TileFragments &out, GeometryCounters &counters) {
+void collect_tile(const Bins &bins, int tile, SamplePosition sample, bool reversed_z, const Plane<float> &opaque_depth,
+                  const TransparencySettings &settings, FragmentBudget &budget, TileFragments &out,
+                  GeometryCounters &counters) {
   const auto start = std::chrono::steady_clock::now();
   const TileRect rect = bins.view.tile_rect(tile);
   out.visited.clear();

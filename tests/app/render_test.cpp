@@ -183,9 +183,15 @@ TEST(Cli, ExrCompressionsKeepThePixelsAndLossyOnesSpareTheGBuffer) {
   for (const char *c : {"pxr24", "b44", "dwaa"}) {
     EXPECT_EQ(render_to(std::string("lossy_") + c, std::string("--aov Z --compression ") + c), 2) << c;
     EXPECT_NE(slurp(dir / (std::string("lossy_") + c + ".txt"))
-                  .find("--compression: is lossy: refused for the G-buffer layer Z"),
+                  .find(std::string("--compression: ") + c + " is lossy: not with the G-buffer layers of --aov (Z;"),
               std::string::npos)
         << slurp(dir / (std::string("lossy_") + c + ".txt"));
+    // Refused as the options are read, before the scene is opened: not after rendering.
+    const std::string missing = dir / "missing.txt";
+    EXPECT_EQ(run("render " + (dir / "no_such_scene.gltf").string() + " --aov Z --compression " + c + " -o " +
+                  (dir / "missing.exr").string() + " 2> " + missing),
+              2);
+    EXPECT_NE(slurp(missing).find("--compression: "), std::string::npos) << slurp(missing);
     EXPECT_EQ(render_to(std::string("beauty_") + c, std::string("--compression ") + c), 0) << c;
   }
   EXPECT_EQ(render_to("unknown", "--compression lzma"), 2);

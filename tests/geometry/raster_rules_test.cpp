@@ -19,7 +19,7 @@ constexpr int W = 64, H = 64;
 
 std::vector<uint32_t> coverage_of(const Scene &scene, int w = W, int h = H, GeometryCounters *c = nullptr) {
   GBuffer gb = rasterize(scene, window_camera(w, h), settings(w, h), {Layer::Coverage}, c);
-  return gb.coverage;
+  return {gb.coverage.begin(), gb.coverage.end()};
 }
 
 // A (n x n)-cell grid of shared vertices over [lo, hi]^2, two triangles per cell; `jitter`

@@ -101,7 +101,7 @@ TEST(Transparency, CoplanarFragmentsCompositeInSubmissionOrder) {
 
 TEST(Transparency, StackedQuadsGiveTheClosedFormInEveryFileOrder) {
   std::array<int, 3> order = {0, 1, 2};
-  std::vector<float> first;
+  Plane<float> first;
   do {
     const Scene scene = stacked_quads(order);
     RenderStats stats;
