@@ -171,7 +171,7 @@ void BM_Frame(benchmark::State &state) {
   s.width = 1920;
   s.height = 1080;
   dsr::LightingSettings lighting;
-  lighting.shadows = false; // the unshadowed frame: no Ng plane
+  lighting.shadows = dsr::ShadowMethod::None; // the unshadowed frame: no Ng plane
   const dsr::LayerSet layers = dsr::gbuffer_layers_needed(f->scene, dsr::lighting_inputs(lighting));
   tbb::task_arena arena(int(state.range(0)));
   dsr::GBuffer gbuffer;

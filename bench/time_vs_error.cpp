@@ -282,7 +282,7 @@ int main(int argc, char **argv) {
         dsr::RenderSettings r = render_settings(name, width, height);
         r.spp = s.spp;
         r.lighting.light_threshold = s.threshold;
-        r.lighting.shadows = s.shadows;
+        r.lighting.shadows = s.shadows ? dsr::ShadowMethod::RayTraced : dsr::ShadowMethod::None;
         r.lighting.precision = s.double_precision ? dsr::ShadingPrecision::Double : dsr::ShadingPrecision::Float;
         r.lighting.tile = s.tile;
         r.gbuffer_format.normals = s.oct16 ? dsr::NormalEncoding::Octahedral16 : dsr::NormalEncoding::Float32;

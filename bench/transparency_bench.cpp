@@ -54,7 +54,7 @@ dsr::RenderSettings settings_1080p(int threads) {
   s.width = 1920;
   s.height = 1080;
   s.threads = threads;
-  s.lighting.shadows = false;
+  s.lighting.shadows = dsr::ShadowMethod::None;
   return s;
 }
 

@@ -17,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     dsr::RenderSettings settings;
     settings.width = settings.height = 16;
     settings.threads = 1;
-    settings.lighting.shadows = false;
+    settings.lighting.shadows = ShadowMethod::None;
     settings.max_memory = load.limits.max_memory;
     dsr::RenderStats stats;
     dsr::render(scene, settings, stats);

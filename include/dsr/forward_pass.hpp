@@ -61,7 +61,7 @@ bool has_transparency(const Scene &scene);
 // of fragments composited per pixel.
 void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
                             SamplePosition sample, const GBuffer &opaque, const std::vector<Light> &lights,
-                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *counts,
+                            Occluders shadows, ShadedImage &image, std::vector<uint32_t> *counts,
                             TransparencyCounters &counters, ForwardPassWorkspace *workspace = nullptr);
 
 } // namespace dsr

@@ -61,6 +61,11 @@ struct RasterParams {
   GBufferFormat gbuffer_format;
   int anisotropy = 1;    // texture filtering's maximum anisotropy (1: isotropic)
   SamplePosition sample; // where each pixel is sampled
+  // Rasterizer state: back faces of single-sided materials culled (D3D11_CULL_BACK) or every
+  // triangle drawn (D3D11_CULL_NONE, what dsr's shadow maps use: a ray is stopped by either face);
+  // the depth bias added to each sample's depth.
+  bool cull_back_faces = true;
+  DepthBias depth_bias;
 };
 
 // The rasterizer's parameters of a render with `settings`, sampled at `sample`.
@@ -92,17 +97,13 @@ void render_gbuffer(const Scene &scene, const Camera &camera, const RasterParams
                     GBuffer &gbuffer, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr,
                     LayerSet sky_layers = LayerSet::all());
 
-// How a depth buffer stores window depth: as float32 (D32_FLOAT), or as unsigned normalized
-// integers of 16 or 24 bits (D16_UNORM, D24_UNORM), round(z * (2^n - 1)), to which the depth test
-// then applies.
-enum class DepthFormat : uint8_t { Float32, Unorm16, Unorm24 };
-
 // The depth-only pass: the window depth (row-major, `params` size) of the nearest opaque or
 // alpha-MASK surface at each pixel's sample, with the rasterizer's rules, stored and tested in
 // `format` (the stored value as a float: q / (2^n - 1) for the UNORM formats); the clear depth
-// (1, or 0 with reversed Z) where nothing is drawn. What a shadow map renders from a light's view.
+// (1, or 0 with reversed Z) where nothing is drawn; params.depth_bias applied with `format`'s r.
+// What a shadow map renders from a light's view.
 void render_depth(const Scene &scene, const Camera &camera, const RasterParams &params, DepthFormat format,
-                  std::vector<float> &depth, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr);
+                  Plane<float> &depth, GeometryCounters &counters, GeometryWorkspace *workspace = nullptr);
 
 // The geometry pass of a multi-sample render: triangle setup and binning once (with pixel bounds
 // that hold every position of `span`), then one rasterization per sample position. Each G-buffer

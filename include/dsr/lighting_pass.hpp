@@ -64,7 +64,8 @@ LightGrid cull_lights(const GBuffer &gbuffer, const Camera &camera, const std::v
   X(shadow_rays_occluded, "shadow_rays_occluded", Sum)                                                                 \
   X(shadow_rays_skipped, "shadow_rays_skipped", Sum) /* = unreached + culled */                                        \
   X(shadow_rays_skipped_unreached, "shadow_rays_skipped_unreached", Sum)                                               \
-  X(shadow_rays_skipped_culled, "shadow_rays_skipped_culled", Sum)
+  X(shadow_rays_skipped_culled, "shadow_rays_skipped_culled", Sum)                                                     \
+  X(shadow_map_lookups, "shadow_map_lookups", Sum)
 
 struct LightingCounters {
   DSR_COUNTERS(LightingCounters, DSR_LIGHTING_COUNTERS)
@@ -81,6 +82,22 @@ struct ShadedImage {
   Plane<uint32_t> lights;               // when lights_layer
 };
 
+struct ShadowMaps;
+
+// What occludes the lights at shading: nothing, Embree rays (the exact answer), or shadow maps
+// (include/dsr/shadow_maps.hpp). A RayScene pointer converts: `nullptr` is unshadowed.
+struct Occluders {
+  const RayScene *rays = nullptr;
+  const ShadowMaps *maps = nullptr;
+  Occluders(const RayScene *traced = nullptr) : rays(traced) {} // NOLINT(google-explicit-constructor)
+  static Occluders shadow_maps(const ShadowMaps &m) {
+    Occluders o;
+    o.maps = &m;
+    return o;
+  }
+  bool any() const { return rays || maps; }
+};
+
 // The Highway target shade() runs on this CPU ("AVX2", "AVX3" for AVX-512); the output is the
 // same on every target.
 const char *shading_simd_target();
@@ -89,12 +106,12 @@ const char *shading_simd_target();
 LayerSet lighting_inputs(const LightingSettings &settings);
 
 // Shades every visible pixel into `out` (resized; its storage is reused across frames):
-// emission + ambient + the sum over the tile's lights, each times its visibility along a shadow
-// ray through `shadows` (nullptr: unshadowed; needs the G-buffer's Ng); unlit materials
+// emission + ambient + the sum over the tile's lights, each times its visibility by `occluders`
+// (a shadow ray, or a shadow-map lookup; none: unshadowed; either needs the G-buffer's Ng); unlit materials
 // (KHR_materials_unlit) give their base color. Sky pixels are 0 with A = 0.
 // `tiles_done`, when given, counts the tiles finished (for a progress display).
 void shade(const Scene &scene, const GBuffer &gbuffer, const Camera &camera, const std::vector<Light> &lights,
-           const LightGrid &grid, const RayScene *shadows, const LightingSettings &settings, ShadedImage &out,
+           const LightGrid &grid, Occluders occluders, const LightingSettings &settings, ShadedImage &out,
            LightingCounters &counters, std::atomic<uint64_t> *tiles_done = nullptr);
 
 } // namespace dsr

@@ -77,10 +77,11 @@ struct RenderLayers {
 RenderLayers render_layers(const Scene &scene, const RenderSettings &settings);
 
 // Estimates what a render of `scene` with `settings` and `layers` allocates that grows with the
-// image or the scene (G-buffer planes, images, accumulator, per-triangle memory), plus
-// `extra_per_pixel` bytes per pixel a caller adds, and throws dsr::Error naming max_memory when it
-// passes settings.max_memory. render() calls it before allocating.
+// image or the scene (G-buffer planes, images, accumulator, per-triangle memory, and
+// `shadow_map_views` maps of settings.lighting.shadow_map.size^2 texels), plus `extra_per_pixel`
+// bytes per pixel a caller adds, and throws dsr::Error naming max_memory when it passes
+// settings.max_memory. render() calls it before allocating.
 void check_render_memory(const Scene &scene, const RenderSettings &settings, LayerSet layers,
-                         uint64_t extra_per_pixel = 0);
+                         uint64_t extra_per_pixel = 0, uint64_t shadow_map_views = 0);
 
 } // namespace dsr

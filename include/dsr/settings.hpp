@@ -28,6 +28,47 @@ struct CameraRequest {
   std::optional<glm::mat4> view, projection;
 };
 
+// How a depth buffer stores window depth: as float32 (D32_FLOAT), or as unsigned normalized
+// integers of 16 or 24 bits (D16_UNORM, D24_UNORM), round(z * (2^n - 1)), to which the depth test
+// then applies.
+enum class DepthFormat : uint8_t { Float32, Unorm16, Unorm24 };
+
+// Direct3D's rasterizer depth bias (D3D11 functional spec §15.10, D3D12_RASTERIZER_DESC), added to
+// each sample's window depth before the depth test: bias = constant * r + slope_scaled *
+// MaxDepthSlope, MaxDepthSlope = max(|dz/dx|, |dz/dy|) of the triangle in pixels, r = 1 / (2^n - 1)
+// for an n-bit UNORM buffer and 2^(exponent(max z of the triangle) - 23) for float32; |bias| at most
+// |clamp| when clamp is not 0 (with clamp's sign). The biased depth is clamped to [0, 1].
+struct DepthBias {
+  float constant = 0.0f;     // DepthBias (an integer in Direct3D 11; any value here)
+  float slope_scaled = 0.0f; // SlopeScaledDepthBias
+  float clamp = 0.0f;        // DepthBiasClamp
+};
+
+// How shadowed lights are occluded: not at all, by Embree rays (the exact answer), or by shadow
+// maps rendered and filtered as a GPU does (ShadowMapSettings).
+enum class ShadowMethod : uint8_t { None, RayTraced, ShadowMap };
+
+// How a shadow map is filtered where a receiver looks it up (docs/design.md §6); each tap compares
+// the receiver's depth with a texel's, lit when depth <= texel (COMPARISON_LESS_EQUAL).
+enum class ShadowFilter : uint8_t {
+  Hard,     // one comparison at the nearest texel
+  Bilinear, // SampleCmp's 2x2: four comparisons, then bilinear weights
+  Pcf       // the mean of pcf_size x pcf_size comparisons at whole-texel offsets around the nearest texel
+};
+
+// Shadow maps: one perspective map over a spot light's outer cone, six 90-degree maps for a point
+// light (its cube faces), one orthographic map fitted to the view for a directional light.
+struct ShadowMapSettings {
+  int size = 2048; // texels per side, 16..16384
+  DepthFormat format = DepthFormat::Float32;
+  DepthBias bias{1.0f, 1.5f, 0.0f}; // applied while the maps are rasterized
+  // The receiver moved along its geometric normal by this many of the map's texels (at its
+  // distance from the light) before the lookup; 0: not moved.
+  float normal_offset = 0.0f;
+  ShadowFilter filter = ShadowFilter::Bilinear;
+  int pcf_size = 3; // odd, 3..15; for ShadowFilter::Pcf
+};
+
 // Which BRDF mixes the metal and dielectric lobes (include/dsr/shading.hpp): the glTF
 // specification's, or the simplified mix of engines that share one Fresnel term.
 enum class MaterialMix { Specification, Simplified };
@@ -51,10 +92,11 @@ struct LightingSettings {
   // surface); with every range finite, culling drops nothing. 0: no cut-off (range-less lights
   // reach everywhere).
   float light_threshold = 1e-4f;
-  bool shadows = true;        // ray-traced shadows (Embree); false: every light is unoccluded
-  bool shadow_packets = true; // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)
-  bool split_layers = false;  // also keep the diffuse and specular halves
-  bool lights_layer = false;  // also keep the number of lights evaluated per pixel
+  ShadowMethod shadows = ShadowMethod::RayTraced;
+  ShadowMapSettings shadow_map; // for ShadowMethod::ShadowMap
+  bool shadow_packets = true;   // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)
+  bool split_layers = false;    // also keep the diffuse and specular halves
+  bool lights_layer = false;    // also keep the number of lights evaluated per pixel
 };
 
 // How lights given beside the scene (a lights or setup file) combine with the scene's own.

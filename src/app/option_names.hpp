@@ -25,7 +25,10 @@ template <typename E> struct Named {
 inline constexpr Named<MaterialMix> kMaterialMixes[] = {{"spec", MaterialMix::Specification},
                                                         {"simplified", MaterialMix::Simplified}};
 inline constexpr Named<bool> kCullingModes[] = {{"tiled", true}, {"none", false}};
-inline constexpr Named<bool> kShadowModes[] = {{"raytraced", true}, {"none", false}};
+inline constexpr Named<ShadowMethod> kShadowModes[] = {
+    {"raytraced", ShadowMethod::RayTraced}, {"shadowmap", ShadowMethod::ShadowMap}, {"none", ShadowMethod::None}};
+inline constexpr Named<DepthFormat> kDepthFormats[] = {
+    {"d16", DepthFormat::Unorm16}, {"d24", DepthFormat::Unorm24}, {"d32f", DepthFormat::Float32}};
 inline constexpr Named<ShadingPrecision> kPrecisions[] = {{"float", ShadingPrecision::Float},
                                                           {"double", ShadingPrecision::Double}};
 inline constexpr Named<NormalEncoding> kNormalEncodings[] = {{"float32", NormalEncoding::Float32},

@@ -206,8 +206,10 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
                                                   : std::string("no light cut-off")) +
         ", " + (settings.lighting.mix == MaterialMix::Simplified ? "simplified" : "spec") + " BRDF, " +
         std::to_string(out.lights.lights.size()) + " light(s), " +
-        (settings.lighting.shadows ? "ray-traced shadows" : "unshadowed") + ", emission" +
-        (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "") +
+        (settings.lighting.shadows == ShadowMethod::RayTraced   ? "ray-traced shadows"
+         : settings.lighting.shadows == ShadowMethod::ShadowMap ? "shadow-mapped"
+                                                                : "unshadowed") +
+        ", emission" + (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "") +
         (has_transparency(scene) ? std::string(", alpha BLEND composited (") + transparency_name(args) + ")"
                                  : std::string());
     write_exr(args.output, out, exr);

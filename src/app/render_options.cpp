@@ -3,6 +3,8 @@
 #include "app/option_names.hpp"
 #include "app/printable.hpp"
 
+#include <cctype>
+#include <cmath>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
@@ -87,6 +89,51 @@ void parse_transparency(const std::string &text, RenderArgs &a) {
   }
 }
 
+// CONSTANT,SLOPE or CONSTANT,SLOPE,CLAMP: Direct3D's DepthBias, SlopeScaledDepthBias, DepthBiasClamp.
+DepthBias parse_depth_bias(const std::string &text) {
+  std::vector<float> values;
+  bool numbers = true;
+  std::istringstream in(text);
+  for (std::string field; std::getline(in, field, ',');) {
+    std::istringstream number(field);
+    float v = 0.0f;
+    numbers = numbers && (number >> v) && (number >> std::ws).eof() && std::isfinite(v);
+    values.push_back(v);
+  }
+  if (!numbers || (values.size() != 2 && values.size() != 3))
+    throw Error("--shadow-bias", "'" + text + "' is not CONSTANT,SLOPE or CONSTANT,SLOPE,CLAMP (finite numbers)");
+  return {values[0], values[1], values.size() == 3 ? values[2] : 0.0f};
+}
+
+// hard, bilinear, or pcfN (N odd, 3..15).
+void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
+  if (text == "hard") {
+    s.filter = ShadowFilter::Hard;
+  } else if (text == "bilinear") {
+    s.filter = ShadowFilter::Bilinear;
+  } else {
+    int n = 0;
+    size_t used = 0;
+    if (text.rfind("pcf", 0) == 0 && text.size() > 3 && std::isdigit(static_cast<unsigned char>(text[3]))) {
+      n = std::stoi(text.substr(3), &used);
+      used += 3;
+    }
+    if (used != text.size() || n < 3 || n > 15 || n % 2 == 0)
+      throw Error("--shadow-filter", "'" + text + "' is not hard, bilinear or pcfN (N odd, 3..15)");
+    s.filter = ShadowFilter::Pcf;
+    s.pcf_size = n;
+  }
+}
+
+std::string shadow_filter_name(const ShadowMapSettings &s) {
+  switch (s.filter) {
+  case ShadowFilter::Hard: return "hard";
+  case ShadowFilter::Bilinear: return "bilinear";
+  case ShadowFilter::Pcf: return "pcf" + std::to_string(s.pcf_size);
+  }
+  return "?";
+}
+
 // Adds `option`, an X,Y,Z vector parsed into *value, to `cmd`.
 template <typename Vec3>
 CLI::Option *add_vec3_option(CLI::App *cmd, const char *option, Vec3 *value, const std::string &help) {
@@ -119,6 +166,9 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;
   s.lighting.shadows = a.shadows;
+  s.lighting.shadow_map = a.shadow_map;
+  if (!a.shadow_map_option.empty() && a.shadows != ShadowMethod::ShadowMap)
+    throw Error(a.shadow_map_option, "sets up shadow maps: it needs --shadows shadowmap");
   s.lighting.light_threshold = a.light_threshold;
   s.lighting.min_roughness = a.min_roughness;
   s.anisotropy = a.anisotropy;
@@ -168,7 +218,7 @@ ParsedRender to_settings(const RenderArgs &a) {
     s.filter = PixelFilter::Box;
     s.lighting.precision = ShadingPrecision::Double;
     s.lighting.light_threshold = 0.0f;
-    s.lighting.shadows = true;
+    s.lighting.shadows = ShadowMethod::RayTraced;
   }
   return parsed;
 }
@@ -223,6 +273,12 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["brdf"] = name_of(kMaterialMixes, a.brdf);
   j["culling"] = name_of(kCullingModes, a.tiled_culling);
   j["shadows"] = name_of(kShadowModes, a.shadows);
+  if (a.shadows == ShadowMethod::ShadowMap)
+    j["shadow_map"] = {{"size", a.shadow_map.size},
+                       {"depth_format", name_of(kDepthFormats, a.shadow_map.format)},
+                       {"bias", {a.shadow_map.bias.constant, a.shadow_map.bias.slope_scaled, a.shadow_map.bias.clamp}},
+                       {"normal_offset", a.shadow_map.normal_offset},
+                       {"filter", shadow_filter_name(a.shadow_map)}};
   j["light_threshold"] = s.lighting.light_threshold;
   j["min_roughness"] = s.lighting.min_roughness;
   j["anisotropy"] = s.anisotropy;
@@ -351,7 +407,50 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   add_named_option(cmd, "--culling", &args->tiled_culling, kCullingModes,
                    "tiled, or none: every light shades every pixel (default tiled)");
   add_named_option(cmd, "--shadows", &args->shadows, kShadowModes,
-                   "raytraced (Embree occlusion rays) or none (default raytraced)");
+                   "raytraced (Embree occlusion rays, the exact answer), shadowmap (depth maps rendered and "
+                   "filtered as a GPU does) or none (default raytraced)");
+  const auto shadow_map_option = [args](const char *name) { args->shadow_map_option = name; };
+  cmd->add_option_function<int>(
+         "--shadow-map-size",
+         [args, shadow_map_option](int n) {
+           args->shadow_map.size = n;
+           shadow_map_option("--shadow-map-size");
+         },
+         "texels per side of each shadow map (default 2048)")
+      ->check(CLI::Range(16, 16384));
+  cmd->add_option_function<std::string>(
+         "--shadow-depth-format",
+         [args, shadow_map_option](const std::string &text) {
+           args->shadow_map.format = parse_named(kDepthFormats, text, "--shadow-depth-format");
+           shadow_map_option("--shadow-depth-format");
+         },
+         "the maps' depth format: d16 (D16_UNORM), d24 (D24_UNORM), d32f (D32_FLOAT) (default d32f)")
+      ->check(CLI::IsMember({"d16", "d24", "d32f"}));
+  cmd->add_option_function<std::string>(
+         "--shadow-bias",
+         [args, shadow_map_option](const std::string &text) {
+           args->shadow_map.bias = parse_depth_bias(text);
+           shadow_map_option("--shadow-bias");
+         },
+         "Direct3D rasterizer depth bias of the maps: DepthBias,SlopeScaledDepthBias[,DepthBiasClamp] "
+         "(default 1,1.5)")
+      ->type_name("C,S[,CLAMP]");
+  cmd->add_option_function<float>(
+         "--shadow-normal-offset",
+         [args, shadow_map_option](float texels) {
+           args->shadow_map.normal_offset = texels;
+           shadow_map_option("--shadow-normal-offset");
+         },
+         "move each receiver along its geometric normal by this many map texels before the lookup (default 0)")
+      ->check(CLI::Range(0.0f, 64.0f));
+  cmd->add_option_function<std::string>(
+      "--shadow-filter",
+      [args, shadow_map_option](const std::string &text) {
+        parse_shadow_filter(text, args->shadow_map);
+        shadow_map_option("--shadow-filter");
+      },
+      "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2) or pcfN (NxN texels, N odd "
+      "3..15) (default bilinear)");
   cmd->add_option("--light-threshold", args->light_threshold,
                   "illuminance (lux) below which a light without range is culled; 0: never (default 1e-4)")
       ->check(CLI::NonNegativeNumber);

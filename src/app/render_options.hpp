@@ -52,7 +52,10 @@ struct RenderArgs {
   glm::vec3 ambient{0.0f};
   LightsMode lights_mode = LightsMode::Add;
   MaterialMix brdf = MaterialMix::Specification;
-  bool tiled_culling = true, shadows = true;
+  bool tiled_culling = true;
+  ShadowMethod shadows = ShadowMethod::RayTraced;
+  ShadowMapSettings shadow_map;
+  std::string shadow_map_option; // a --shadow-* option given (they need --shadows shadowmap)
   float light_threshold = 1e-4f;
   float min_roughness = 0.0f;
   int anisotropy = 1;

@@ -3,6 +3,7 @@
 // G-buffer (resolve.cpp); and the depth-only pass of the same rasterizer.
 #include "dsr/geometry_pass.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -18,7 +19,14 @@
 namespace dsr {
 
 RasterParams raster_params(const RenderSettings &settings, SamplePosition sample) {
-  return {settings.width, settings.height, settings.raster_tile, settings.gbuffer_format, settings.anisotropy, sample};
+  RasterParams params;
+  params.width = settings.width;
+  params.height = settings.height;
+  params.raster_tile = settings.raster_tile;
+  params.gbuffer_format = settings.gbuffer_format;
+  params.anisotropy = settings.anisotropy;
+  params.sample = sample;
+  return params;
 }
 
 GeometryWorkspace::GeometryWorkspace() : buffers_(std::make_unique<Buffers>()) {}
@@ -33,7 +41,7 @@ bool nearer(bool reversed_z, float z, float stored) { return reversed_z ? z > st
 
 // One tile's nearest surface at each sample: its window depth and the triangle (an index into
 // `visited`, kNoRecord for none), after the depth test and the alpha-MASK test; `stored` maps
-// the interpolated depth to what the depth buffer holds. Counts the samples of every triangle
+// the interpolated depth (and its triangle) to what the depth buffer holds. Counts the samples of every triangle
 // into `coverage` (image-wide, optional).
 template <typename Store>
 void nearest_surfaces(const Scene &scene, const Camera &camera, const Bins &bins, int tile, const TileRect &rect,
@@ -48,7 +56,7 @@ void nearest_surfaces(const Scene &scene, const Camera &camera, const Bins &bins
   rasterize_tile(bins, tile, rect, sample, visited,
                  [&](size_t local, int px, int py, float z, const TriangleRecord &r, const Chunk &chunk, uint32_t ref) {
                    if (coverage) ++coverage[size_t(py) * size_t(bins.view.width) + size_t(px)];
-                   const float zs = stored(z);
+                   const float zs = stored(z, r);
                    if (!nearer(reversed, zs, depth[local])) return;
                    if ((r.flags & kAlphaMask) &&
                        !alpha_mask_passes(scene, bins, r, chunk, sample, px, py, anisotropy)) {
@@ -58,6 +66,53 @@ void nearest_surfaces(const Scene &scene, const Camera &camera, const Bins &bins
                    depth[local] = zs;
                    winner[local] = ref;
                  });
+}
+
+// What a depth buffer of `format` stores for window depth z in [0, 1].
+float stored_depth(DepthFormat format, float z) {
+  constexpr double kUnorm16Max = 65535.0, kUnorm24Max = 16777215.0; // 2^n - 1
+  switch (format) {
+  case DepthFormat::Float32: return z;
+  case DepthFormat::Unorm16: return float(std::nearbyint(double(z) * kUnorm16Max) / kUnorm16Max);
+  case DepthFormat::Unorm24: return float(std::nearbyint(double(z) * kUnorm24Max) / kUnorm24Max);
+  }
+  return z;
+}
+
+// Direct3D's depth bias of one triangle in a `format` buffer (DepthBias in settings.hpp: D3D11
+// functional spec §15.10), in double, rounded once to float.
+float triangle_depth_bias(const TriangleRecord &r, DepthFormat format, const DepthBias &bias) {
+  constexpr int kFloat32MantissaBits = 23;
+  double unit = 0.0; // r: the format's least resolvable depth difference
+  switch (format) {
+  case DepthFormat::Unorm16: unit = 1.0 / 65535.0; break;
+  case DepthFormat::Unorm24: unit = 1.0 / 16777215.0; break;
+  case DepthFormat::Float32: {
+    const float max_z = std::max({r.z[0], r.z[1], r.z[2]});
+    unit = max_z > 0.0f ? std::ldexp(1.0, std::ilogb(max_z) - kFloat32MantissaBits) : 0.0;
+  } break;
+  }
+  // The plane z = a x + b y of the triangle, x and y in pixels.
+  const double x1 = double(r.x[1] - r.x[0]) / kSubpixel, y1 = double(r.y[1] - r.y[0]) / kSubpixel;
+  const double x2 = double(r.x[2] - r.x[0]) / kSubpixel, y2 = double(r.y[2] - r.y[0]) / kSubpixel;
+  const double z1 = double(r.z[1]) - r.z[0], z2 = double(r.z[2]) - r.z[0];
+  const double det = x1 * y2 - x2 * y1; // not 0: degenerate triangles are not binned
+  const double max_slope = std::max(std::abs((z1 * y2 - z2 * y1) / det), std::abs((x1 * z2 - x2 * z1) / det));
+  double b = double(bias.constant) * unit + double(bias.slope_scaled) * max_slope;
+  if (bias.clamp > 0.0f) b = std::min(b, double(bias.clamp));
+  if (bias.clamp < 0.0f) b = std::max(b, double(bias.clamp));
+  return float(b);
+}
+
+bool has_bias(const DepthBias &b) { return b.constant != 0.0f || b.slope_scaled != 0.0f; }
+
+// The depth a sample of triangle r tests and stores: biased (then clamped to [0, 1], the viewport's
+// depth range) when the pass has a bias, and rounded to `format`.
+auto depth_store(const RasterParams &params, DepthFormat format) {
+  return [bias = params.depth_bias, biased = has_bias(params.depth_bias), format](float z, const TriangleRecord &r) {
+    if (biased) z = std::clamp(z + triangle_depth_bias(r, format, bias), 0.0f, 1.0f);
+    return stored_depth(format, z);
+  };
 }
 
 // The opaque pass at one sample position, from bins set up for its span.
@@ -82,22 +137,11 @@ void rasterize_gbuffer(const Scene &scene, const Camera &camera, const RasterPar
     std::vector<uint32_t> winner;
     VisitedRecords visited;
     nearest_surfaces(scene, camera, bins, t, rect, params.sample, params.anisotropy, depth, winner, visited, coverage,
-                     c, [](float z) { return z; });
+                     c, depth_store(params, DepthFormat::Float32));
     c.raster_ns += elapsed_ns(start);
     resolve_tile(writer, bins, rect, depth.data(), winner.data(), visited, gb, nullptr, c);
   });
   counters = pass_counters(bins, tile_counters);
-}
-
-// What a depth buffer of `format` stores for window depth z in [0, 1].
-float stored_depth(DepthFormat format, float z) {
-  constexpr double kUnorm16Max = 65535.0, kUnorm24Max = 16777215.0; // 2^n - 1
-  switch (format) {
-  case DepthFormat::Float32: return z;
-  case DepthFormat::Unorm16: return float(std::nearbyint(double(z) * kUnorm16Max) / kUnorm16Max);
-  case DepthFormat::Unorm24: return float(std::nearbyint(double(z) * kUnorm24Max) / kUnorm24Max);
-  }
-  return z;
 }
 
 } // namespace
@@ -136,11 +180,11 @@ void render_gbuffer(const Scene &scene, const Camera &camera, const RasterParams
 }
 
 void render_depth(const Scene &scene, const Camera &camera, const RasterParams &params, DepthFormat format,
-                  std::vector<float> &depth, GeometryCounters &counters, GeometryWorkspace *workspace) {
+                  Plane<float> &depth, GeometryCounters &counters, GeometryWorkspace *workspace) {
   GeometryWorkspace local;
   const Bins bins = setup_triangles(scene, camera, params, PassKind::Opaque, SampleSpan::of(params.sample),
                                     (workspace ? *workspace : local).buffers());
-  depth.resize(size_t(params.width) * size_t(params.height));
+  size_plane(depth, size_t(params.width) * size_t(params.height));
   std::vector<GeometryCounters> tile_counters(size_t(bins.view.tile_count()));
   for_each_tile_parallel(bins.view, [&](int t) {
     const auto start = std::chrono::steady_clock::now();
@@ -150,7 +194,7 @@ void render_depth(const Scene &scene, const Camera &camera, const RasterParams &
     VisitedRecords visited;
     GeometryCounters &c = tile_counters[size_t(t)];
     nearest_surfaces(scene, camera, bins, t, rect, params.sample, params.anisotropy, tile_depth, winner, visited,
-                     nullptr, c, [format](float z) { return stored_depth(format, z); });
+                     nullptr, c, depth_store(params, format));
     for (int py = rect.y0; py <= rect.y1; ++py)
       std::copy_n(tile_depth.data() + size_t(py - rect.y0) * size_t(rect.width()), rect.width(),
                   depth.data() + size_t(py) * size_t(params.width) + size_t(rect.x0));

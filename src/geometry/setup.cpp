@@ -27,6 +27,7 @@ struct Setup {
   const Scene &scene;
   const Camera &camera;
   PassKind kind;
+  bool cull_back_faces;
   GuardBand guard;
   glm::mat4 world_to_clip;
   GeometryWorkspace::Buffers &work;
@@ -163,7 +164,7 @@ struct Setup {
     }
     // glTF front faces are counter-clockwise in NDC (y up), which is a negative area here (y down).
     const bool front = (area < 0) != iv.inst->flips_winding;
-    if (!front && !iv.material->double_sided) {
+    if (!front && !iv.material->double_sided && cull_back_faces) {
       ++chunk.counters.triangles_backface;
       return;
     }
@@ -269,9 +270,17 @@ Bins setup_triangles(const Scene &scene, const Camera &camera, const RasterParam
                (params.width + params.raster_tile - 1) / params.raster_tile,
                (params.height + params.raster_tile - 1) / params.raster_tile};
   bins.span = span;
-  Setup setup{
-      scene, camera, kind, GuardBand::for_viewport(params.width, params.height), camera.world_to_clip(), work, bins,
-      {},    {},     {}};
+  Setup setup{scene,
+              camera,
+              kind,
+              params.cull_back_faces,
+              GuardBand::for_viewport(params.width, params.height),
+              camera.world_to_clip(),
+              work,
+              bins,
+              {},
+              {},
+              {}};
   for (int x = 0; x < params.width; ++x)
     setup.tile_column.push_back(uint16_t(x / params.raster_tile));
   for (int y = 0; y < params.height; ++y)

@@ -15,6 +15,7 @@
 #include <tbb/parallel_for.h>
 
 #include "dsr/lighting_pass.hpp"
+#include "dsr/shadow_maps.hpp"
 #include "lighting/shade_kernel.hpp"
 #include "raytrace/ray_packets.hpp"
 
@@ -24,7 +25,7 @@ LayerSet lighting_inputs(const LightingSettings &settings) {
   LayerSet in{Layer::Z,         Layer::P,        Layer::N,        Layer::Albedo,
               Layer::Roughness, Layer::Metallic, Layer::Emission, Layer::Id};
   if (settings.ambient != glm::vec3(0.0f)) in.insert(Layer::Occlusion);
-  if (settings.shadows) in.insert(Layer::Ng);
+  if (settings.shadows != ShadowMethod::None) in.insert(Layer::Ng);
   return in;
 }
 
@@ -36,7 +37,7 @@ glm::vec3 read3(const GBuffer &gb, Layer layer, size_t i) {
 
 struct TileCounters {
   uint64_t pixels = 0, evaluations = 0, nonfinite = 0;
-  uint64_t shadow_rays = 0, shadow_rays_occluded = 0, shadow_trace_ticks = 0;
+  uint64_t shadow_rays = 0, shadow_rays_occluded = 0, shadow_trace_ticks = 0, shadow_map_lookups = 0;
   uint64_t lit = 0; // pixels given to the kernel (covered, not unlit)
 };
 
@@ -148,6 +149,35 @@ void zero_row(float *row, size_t n) {
 // call, back to back. Time inside Embree is counted in time-stamp counter ticks
 // (`shadow_trace_ticks`): a steady_clock read cost 28-58 ns on this project's virtual machines, a
 // counter read 16 ns, and two are made per light and tile.
+// The gathered samples' geometric normals, read from the G-buffer into the scratch planes.
+std::array<float *, 3> gather_geometric_normals(const GBuffer &gb, TileScratch &scratch, size_t count) {
+  const std::array<float *, 3> ng = scratch.planes3(TileScratch::kRayNormal);
+  const float *const ng_plane[3] = {gb.plane(Layer::Ng, 0), gb.plane(Layer::Ng, 1), gb.plane(Layer::Ng, 2)};
+  const uint32_t *sample = scratch.sample_of.data();
+  for (int y = scratch.y0; y < scratch.y1; ++y) // in memory order, as the other planes were read
+    for (int x = scratch.x0; x < scratch.x1; ++x, ++sample)
+      if (*sample < count)
+        for (int c = 0; c < 3; ++c)
+          ng[size_t(c)][*sample] = ng_plane[c][size_t(y) * size_t(gb.width) + size_t(x)];
+  return ng;
+}
+
+// Each light's visibility at the samples it reaches (visibility > 0), times its shadow-map lookup.
+void look_up_shadow_maps(const ShadowMaps &maps, const GBuffer &gb, TileScratch &scratch, size_t count,
+                         const uint32_t *list, size_t list_size, float *visibility, TileCounters &tc) {
+  const std::array<float *, 3> ng = gather_geometric_normals(gb, scratch, count);
+  const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition);
+  for (size_t k = 0; k < list_size; ++k) {
+    float *v = visibility + k * scratch.capacity;
+    for (size_t i = 0; i < count; ++i) {
+      if (!(v[i] > 0.0f)) continue;
+      v[i] *= shadow_map_visibility(maps, list[k], {position[0][i], position[1][i], position[2][i]},
+                                    {ng[0][i], ng[1][i], ng[2][i]});
+      ++tc.shadow_map_lookups;
+    }
+  }
+}
+
 void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, TileScratch &scratch, size_t count,
                       const std::vector<kernel::KernelLight> &lights, const uint32_t *list, size_t list_size,
                       float *visibility, TileCounters &tc) {
@@ -167,14 +197,7 @@ void cast_shadow_rays(const RayScene &rays, bool packets, const GBuffer &gb, Til
   // reads no geometric normal.
   bool origins_made = false;
   const auto make_origins = [&] {
-    const std::array<float *, 3> ng = scratch.planes3(TileScratch::kRayNormal);
-    const float *const ng_plane[3] = {gb.plane(Layer::Ng, 0), gb.plane(Layer::Ng, 1), gb.plane(Layer::Ng, 2)};
-    const uint32_t *sample = scratch.sample_of.data();
-    for (int y = scratch.y0; y < scratch.y1; ++y) // in memory order, as the other planes were read
-      for (int x = scratch.x0; x < scratch.x1; ++x, ++sample)
-        if (*sample < count)
-          for (int c = 0; c < 3; ++c)
-            ng[size_t(c)][*sample] = ng_plane[c][size_t(y) * size_t(gb.width) + size_t(x)];
+    const std::array<float *, 3> ng = gather_geometric_normals(gb, scratch, count);
     // The rays start off the surface; hits nearer than the offset are ignored as well: they are a
     // surface that the shaded point lies on, such as the other face of a corner (touched, not crossed).
     const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition);
@@ -252,7 +275,7 @@ struct ShadingPass {
   const Scene &scene;
   const GBuffer &gb;
   const LightGrid &grid;
-  const RayScene *shadows;
+  Occluders occluders;
   const LightingSettings &settings;
   ShadedImage &out;
   std::vector<kernel::KernelLight> kernel_lights{}; // also make the shadow rays of either precision
@@ -360,7 +383,11 @@ struct ShadingPass {
       shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
     else
       kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-    cast_shadow_rays(*shadows, settings.shadow_packets, gb, scratch, lit, kernel_lights, list, list_size, v, tc);
+    if (occluders.rays)
+      cast_shadow_rays(*occluders.rays, settings.shadow_packets, gb, scratch, lit, kernel_lights, list, list_size, v,
+                       tc);
+    else
+      look_up_shadow_maps(*occluders.maps, gb, scratch, lit, list, list_size, v, tc);
     // Again: Embree's traversal has evicted part of the next tile's lines by now (atrium, one
     // light: the shadow part of the stage 1.24 -> 1.19 times Embree's time).
     if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
@@ -403,7 +430,8 @@ struct ShadingPass {
     view_vectors(scratch, lit);
     kernel::SampleBlock block = scratch.block(lit);
     block.min_roughness = settings.min_roughness;
-    const float *v = shadows && list_size > 0 ? visibility(t, block, scratch, lit, list, list_size, tc) : nullptr;
+    const float *v =
+        occluders.any() && list_size > 0 ? visibility(t, block, scratch, lit, list, list_size, tc) : nullptr;
     tc.nonfinite +=
         exact ? shade_block_double(block, double_lights, list, list_size, settings.mix, v, scratch.capacity, nullptr)
               : kernel::shade_block(block, kernel_lights.data(), list, list_size, settings.mix, v, scratch.capacity);
@@ -418,7 +446,7 @@ struct ShadingPass {
 const char *shading_simd_target() { return kernel::shade_block_target(); }
 
 void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const std::vector<Light> &lights,
-           const LightGrid &grid, const RayScene *shadows, const LightingSettings &settings, ShadedImage &out,
+           const LightGrid &grid, Occluders occluders, const LightingSettings &settings, ShadedImage &out,
            LightingCounters &counters, std::atomic<uint64_t> *tiles_done) {
   const auto stage_start = std::chrono::steady_clock::now();
   const uint64_t stage_start_ticks = __rdtsc();
@@ -434,7 +462,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   }
   out.lights.resize(settings.lights_layer ? n : 0);
 
-  ShadingPass pass{scene, gb, grid, shadows, settings, out};
+  ShadingPass pass{scene, gb, grid, occluders, settings, out};
   pass.exact = settings.precision == ShadingPrecision::Double;
   for (const Light &l : lights) {
     pass.kernel_lights.push_back(kernel::make_kernel_light(to_punctual<float>(l)));
@@ -448,13 +476,13 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   pass.emission = gb.layers.contains(Layer::Emission);
   pass.any_unlit =
       std::any_of(scene.materials.begin(), scene.materials.end(), [](const Material &m) { return m.unlit; });
-  pass.block = shadows ? 4 : grid.tile;
+  pass.block = occluders.rays ? 4 : grid.tile;
   for (Layer layer : {Layer::P, Layer::N, Layer::Albedo})
     for (int c = 0; c < 3; ++c)
       pass.prefetched.push_back(gb.plane(layer, c));
   pass.prefetched.push_back(gb.plane(Layer::Metallic, 0));
   pass.prefetched.push_back(gb.plane(Layer::Roughness, 0));
-  if (shadows)
+  if (occluders.any())
     for (int c = 0; c < 3; ++c)
       pass.prefetched.push_back(gb.plane(Layer::Ng, c));
   const size_t tiles = pass.tiles = size_t(grid.tiles_x) * size_t(grid.tiles_y);
@@ -479,6 +507,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     counters.shadow_rays_cast += tc.shadow_rays;
     lit_pixels += tc.lit;
     counters.shadow_rays_occluded += tc.shadow_rays_occluded;
+    counters.shadow_map_lookups += tc.shadow_map_lookups;
     trace_ticks += tc.shadow_trace_ticks;
     if (tc.pixels == 0) continue;
     const uint64_t size = grid.offsets[t + 1] - grid.offsets[t];
@@ -493,7 +522,7 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - stage_start).count());
   const uint64_t stage_ticks = __rdtsc() - stage_start_ticks;
   if (stage_ticks > 0) counters.shadow_trace_ns += uint64_t(double(trace_ticks) * stage_ns / double(stage_ticks));
-  if (shadows) {
+  if (occluders.rays) {
     counters.shadow_rays_skipped_unreached = counters.pixel_light_evaluations - counters.shadow_rays_cast;
     counters.shadow_rays_skipped_culled = lit_pixels * lights.size() - counters.pixel_light_evaluations;
     counters.shadow_rays_skipped = counters.shadow_rays_skipped_unreached + counters.shadow_rays_skipped_culled;

@@ -11,6 +11,7 @@
 #include "dsr/geometry_pass.hpp"
 #include "dsr/sampling.hpp"
 #include "dsr/scene_info.hpp"
+#include "dsr/shadow_maps.hpp"
 #include "limits/memory_budget.hpp"
 #include "util/clock.hpp"
 
@@ -42,7 +43,8 @@ struct RenderContext {
   LayerSet forward_layers;       // the forward pass's fragment layers
   SampledGeometryPass &geometry; // set up once for all the samples
   ForwardPassWorkspace &forward;
-  RenderProgress *progress; // may be null
+  RenderProgress *progress;      // may be null
+  const ShadowMaps *shadow_maps; // with ShadowMethod::ShadowMap
 };
 
 // The whole pipeline at one sample position: G-buffer, culling, shading, the forward pass.
@@ -62,7 +64,7 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   }
   // The BVH only when a light can cast a shadow on something; kept for the next sample and, in
   // the caller's slot, for the next render of the same scene.
-  if (settings.lighting.shadows && !ctx.lights.empty() && ctx.scene.triangle_count() > 0) {
+  if (settings.lighting.shadows == ShadowMethod::RayTraced && !ctx.lights.empty() && ctx.scene.triangle_count() > 0) {
     const bool transmissive = ctx.transparency && settings.transparency.shadows == TransparentShadows::Transmittance;
     if (ctx.rays && ctx.rays->transmissive_blend() != transmissive) ctx.rays.reset(); // built for other settings
     if (ctx.rays) {
@@ -74,7 +76,9 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
       add_counters(stats, ray_stats);
     }
   }
-  const RayScene *shadows = settings.lighting.shadows ? ctx.rays.get() : nullptr;
+  const Occluders shadows = ctx.shadow_maps ? Occluders::shadow_maps(*ctx.shadow_maps)
+                            : settings.lighting.shadows == ShadowMethod::RayTraced ? Occluders(ctx.rays.get())
+                                                                                   : Occluders();
   {
     StageTimer timer(stats, "shading");
     LightingCounters lighting;
@@ -108,8 +112,8 @@ RenderLayers render_layers(const Scene &scene, const RenderSettings &settings) {
   return {gbuffer_layers_needed(scene, settings.aovs | shading), settings.aovs, gbuffer_layers_needed(scene, shading)};
 }
 
-void check_render_memory(const Scene &scene, const RenderSettings &settings, LayerSet layers,
-                         uint64_t extra_per_pixel) {
+void check_render_memory(const Scene &scene, const RenderSettings &settings, LayerSet layers, uint64_t extra_per_pixel,
+                         uint64_t shadow_map_views) {
   const bool transparency = has_transparency(scene);
   uint64_t per_pixel = 4 + 12; // depth, ids
   for (size_t l = 0; l < kLayerCount; ++l)
@@ -119,12 +123,16 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, Lay
   if (settings.spp > 1) per_pixel += 16 + (settings.lighting.split_layers ? 24 : 0);
   if (transparency) per_pixel *= 2;
   const uint64_t triangles = scene.triangle_count();
-  const uint64_t per_triangle = kBytesPerInstancedTriangle * (settings.lighting.shadows ? 2 : 1);
+  const uint64_t per_triangle =
+      kBytesPerInstancedTriangle * (settings.lighting.shadows == ShadowMethod::RayTraced ? 2 : 1);
+  const uint64_t map_texels = uint64_t(settings.lighting.shadow_map.size) * uint64_t(settings.lighting.shadow_map.size);
   const uint64_t pixels = uint64_t(std::max(settings.width, 0)) * uint64_t(std::max(settings.height, 0));
   MemoryBudget(settings.max_memory, "settings.max_memory " + format_bytes(settings.max_memory))
-      .charge(pixels * (per_pixel + extra_per_pixel) + triangles * per_triangle, scene.file,
+      .charge(pixels * (per_pixel + extra_per_pixel) + triangles * per_triangle + shadow_map_views * map_texels * 4,
+              scene.file,
               "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " image of " +
-                  std::to_string(triangles) + " triangles");
+                  std::to_string(triangles) + " triangles" +
+                  (shadow_map_views ? " with " + std::to_string(shadow_map_views) + " shadow maps" : ""));
 }
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
@@ -152,12 +160,21 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     for (const SamplePosition &p : samples)
       span = {std::min(span.x0, p.x), std::min(span.y0, p.y), std::max(span.x1, p.x), std::max(span.y1, p.y)};
     std::optional<SampledGeometryPass> geometry;
+    const bool mapped = settings.lighting.shadows == ShadowMethod::ShadowMap;
     {
       StageTimer timer(stats, "geometry");
       // Sky pixels are cleared only in the layers that are written out: shading reads none there.
-      check_render_memory(scene, settings, layers.gbuffer);
+      check_render_memory(scene, settings, layers.gbuffer, 0, mapped ? shadow_map_view_count(out.lights.lights) : 0);
       geometry.emplace(scene, out.camera, raster_params(settings), layers.gbuffer, layers.sky_cleared, span,
                        reused.geometry);
+    }
+    std::optional<ShadowMaps> shadow_maps;
+    if (mapped) { // once for every sample: the maps do not depend on the pixel's sample position
+      StageTimer timer(stats, "shadow_maps");
+      ShadowMapCounters map_counters;
+      shadow_maps =
+          render_shadow_maps(scene, out.camera, out.lights.lights, settings.lighting.shadow_map, map_counters);
+      add_counters(stats, map_counters);
     }
     const RenderContext ctx{scene,
                             settings,
@@ -169,7 +186,8 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
                             layers.forward,
                             *geometry,
                             reused.forward,
-                            progress};
+                            progress,
+                            shadow_maps ? &*shadow_maps : nullptr};
     std::vector<uint32_t> *counts = settings.transparency.layers_layer ? &out.transparent_layers : nullptr;
     if (samples.size() == 1) {
       render_sample(ctx, samples[0], out.gbuffer, out.beauty, counts);

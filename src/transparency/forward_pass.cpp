@@ -43,7 +43,7 @@ bool has_transparency(const Scene &scene) {
 
 void composite_transparency(const Scene &scene, const Camera &camera, const RenderSettings &settings, LayerSet layers,
                             SamplePosition sample, const GBuffer &opaque, const std::vector<Light> &lights,
-                            const RayScene *shadows, ShadedImage &image, std::vector<uint32_t> *counts_out,
+                            Occluders shadows, ShadedImage &image, std::vector<uint32_t> *counts_out,
                             TransparencyCounters &counters, ForwardPassWorkspace *workspace) {
   ForwardPassWorkspace local;
   ForwardPassWorkspace::Buffers &work = (workspace ? *workspace : local).buffers();

@@ -24,7 +24,7 @@ TEST(DepthPass, Float32IsTheGeometryPassDepthBuffer) {
     GBuffer gb;
     GeometryCounters gc, dc;
     render_gbuffer(scene, camera, params, {Layer::Z}, gb, gc);
-    std::vector<float> depth;
+    Plane<float> depth;
     render_depth(scene, camera, params, DepthFormat::Float32, depth, dc);
     ASSERT_EQ(depth.size(), gb.depth.size());
     EXPECT_EQ(0, std::memcmp(depth.data(), gb.depth.data(), depth.size() * sizeof(float))) << reversed;
@@ -59,7 +59,7 @@ TEST(DepthPass, UnormFormatsQuantizeBeforeTheDepthTest) {
   const Scene scene = two_layers(z_first, z_second);
   const RasterParams params = raster_params(settings(W, H, 4));
   const auto quantized = [](float z, double max) { return float(std::nearbyint(double(z) * max) / max); };
-  std::vector<float> d32, d16, d24;
+  Plane<float> d32, d16, d24;
   GeometryCounters c32, c16, c24;
   render_depth(scene, window_camera(W, H), params, DepthFormat::Float32, d32, c32);
   render_depth(scene, window_camera(W, H), params, DepthFormat::Unorm16, d16, c16);

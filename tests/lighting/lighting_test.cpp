@@ -106,7 +106,7 @@ RenderOutput render_with(const Scene &scene, const std::vector<Light> &lights, b
                          RenderStats *stats_out = nullptr, bool shadows = true) {
   test::LitSettings s = test::settings(256, 192);
   s.threads = threads;
-  s.lighting.shadows = shadows;
+  s.lighting.shadows = shadows ? ShadowMethod::RayTraced : ShadowMethod::None;
   s.lights = lights;
   s.lights_mode = LightsMode::Replace;
   s.lighting.tiled_culling = tiled;
@@ -163,7 +163,7 @@ RenderOutput lit_wall(const Light &light, bool tiled) {
   s.camera.target = glm::vec3(0, 0, 0);
   s.lights = std::vector<Light>{light};
   s.lights_mode = LightsMode::Replace;
-  s.lighting.shadows = false;
+  s.lighting.shadows = ShadowMethod::None;
   s.lighting.tiled_culling = tiled;
   RenderStats stats;
   return render(scene, s, stats);
@@ -211,8 +211,8 @@ TEST(Lighting, LightThresholdErrorStaysInsideItsBound) {
   test::LitSettings s = test::settings(160, 120);
   s.lights = lights;
   s.lights_mode = LightsMode::Replace;
-  s.lighting.light_threshold = 0.05f; // coarse, so that something is dropped
-  s.lighting.shadows = false;         // the bound is on unshadowed radiance
+  s.lighting.light_threshold = 0.05f;      // coarse, so that something is dropped
+  s.lighting.shadows = ShadowMethod::None; // the bound is on unshadowed radiance
   s.lighting.split_layers = true;
   RenderStats st;
   const RenderOutput tiled = render(scene, s, st);

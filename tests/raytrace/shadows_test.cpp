@@ -110,7 +110,7 @@ RenderOutput render_lit(const Scene &scene, std::vector<Light> lights, glm::vec3
   s.camera.up = std::abs(glm::normalize(target - eye).y) > 0.99f ? glm::vec3(0, 0, -1) : glm::vec3(0, 1, 0);
   s.lights = std::move(lights);
   s.lights_mode = LightsMode::Replace;
-  s.lighting.shadows = shadows;
+  s.lighting.shadows = shadows ? ShadowMethod::RayTraced : ShadowMethod::None;
   s.aovs = {Layer::P};
   RenderStats stats;
   RenderOutput out = render(scene, s, stats);

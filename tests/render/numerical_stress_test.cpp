@@ -146,7 +146,7 @@ TEST(Stress, RoughnessExtremesAndGrazingNormalMapsStayFiniteAndMatchDouble) {
   sun.type = LightType::Directional;
   sun.direction = glm::normalize(glm::vec3(0.3f, 0.2f, -1.0f));
   r.lights->push_back(sun);
-  r.lighting.shadows = false;
+  r.lighting.shadows = ShadowMethod::None;
   expect_matches_double(s, r);
   const Rendered out = render_scene(s, r);
   EXPECT_GT(out.stats.counters.at("pixels_covered"), 500u);
@@ -233,7 +233,7 @@ TEST(Stress, TenThousandLightsCullWithinTheThresholdBoundAndMatchDouble) {
   for (int i = 0; i < 10000; ++i)
     lights.push_back(point_light(glm::vec3(rnd() * 20.0f - 10.0f, rnd() * 20.0f - 10.0f, 0.1f + rnd() * 3.0f), 0.01f));
   test::LitSettings r = view(48, 48, glm::vec3(0.0f, 0.0f, 5.0f), glm::vec3(0.0f), lights);
-  r.lighting.shadows = false;
+  r.lighting.shadows = ShadowMethod::None;
   r.lighting.light_threshold = 1e-3f;
   r.aovs = {Layer::P};
   const Rendered tiled = render_scene(s, r);
@@ -279,7 +279,7 @@ TEST(Stress, GeometryFarFromTheOriginAndAMicrometreAcrossIsDrawn) {
     r.aovs = LayerSet::all();
     r.lights = std::vector<Light>{point_light(centre + glm::vec3(0.2f, 0.1f, 1.0f) * size, size * size)};
     r.lights_mode = LightsMode::Replace;
-    r.lighting.shadows = true;
+    r.lighting.shadows = ShadowMethod::RayTraced;
     const Rendered out = render_scene(s, r); // auto-framed: the square fills the middle of the image
     expect_all_finite(out.out);
     const uint64_t covered = out.stats.counters.at("pixels_covered");
@@ -288,7 +288,7 @@ TEST(Stress, GeometryFarFromTheOriginAndAMicrometreAcrossIsDrawn) {
     for (float v : out.out.beauty.rgba[0])
       lit += v > 0.0f;
     EXPECT_EQ(lit, covered) << "the shadow ray offset must not make the square shadow itself";
-    r.lighting.shadows = false;
+    r.lighting.shadows = ShadowMethod::None;
     expect_matches_double(s, r);
   }
 }

@@ -49,7 +49,7 @@ const Configuration kConfigurations[] = {
      }},
     {"unshadowed-simplified-double-anisotropic", false,
      [](RenderSettings &s) {
-       s.lighting.shadows = false;
+       s.lighting.shadows = ShadowMethod::None;
        s.lighting.mix = MaterialMix::Simplified;
        s.lighting.precision = ShadingPrecision::Double;
        s.lighting.min_roughness = kFilamentMinRoughness<float>;

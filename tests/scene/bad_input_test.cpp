@@ -237,7 +237,7 @@ TEST(BadInput, FuzzRegressionInputsAreAnsweredNotCrashedOn) {
       const Scene scene = load_gltf(file);
       RenderSettings settings;
       settings.width = settings.height = 16;
-      settings.lighting.shadows = false;
+      settings.lighting.shadows = ShadowMethod::None;
       RenderStats stats;
       render(scene, settings, stats);
     } catch (const Error &e) {

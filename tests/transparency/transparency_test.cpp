@@ -233,7 +233,7 @@ TEST(Transparency, AlphaBlendModeTestMatchesIndependentExpectations) {
   const Scene scene = load_gltf(test::scene_file("AlphaBlendModeTest"), {});
   test::LitSettings settings = test::settings(960, 540);
   settings.aovs = {Layer::Id, Layer::UV, Layer::Z};
-  settings.lighting.shadows = false; // the three renders differ in what casts shadows otherwise
+  settings.lighting.shadows = ShadowMethod::None; // the three renders differ in what casts shadows otherwise
   // The test boxes by material, and by position for the BLEND box (the BLEND decal shares its material).
   auto box = [&](const std::string &material, float x) {
     for (size_t i = 0; i < scene.instances.size(); ++i)

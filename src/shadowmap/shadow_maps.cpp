@@ -1,0 +1,265 @@
+// Shadow maps: the light cameras (a spot's cone, a point light's six faces, a directional light's
+// box around the view), their depth-only passes, and the filtered comparison of a lookup.
+#include "dsr/shadow_maps.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "dsr/error.hpp"
+#include "dsr/geometry_pass.hpp"
+
+namespace dsr {
+
+namespace {
+
+constexpr int kMinMapSize = 16, kMaxMapSize = 16384;
+constexpr int kMaxPcfSize = 15;
+// A perspective map's near plane, as a fraction of its far plane (the light's range, or the
+// farthest corner of the scene's bounds): a receiver nearer the light than that is never shadowed.
+constexpr float kNearOverFar = 1e-3f;
+// A spot map's field of view is the outer cone's (2 * outer angle), at most this: a wider cone
+// needs more than one map. Radians (170 degrees).
+constexpr float kMaxSpotFov = 170.0f * std::numbers::pi_v<float> / 180.0f;
+// A directional map's depth range reaches this fraction of the scene's extent beyond the bounds:
+// casters on the bounds are not clipped by its near or far plane.
+constexpr float kDirectionalDepthMargin = 0.01f;
+
+// The up vector of a light camera looking along `forward`: world +Y, or -Z when forward is
+// nearly vertical (the same rule as a command-line camera).
+glm::vec3 light_up(const glm::vec3 &forward) {
+  return std::abs(forward.y) > 0.99f ? glm::vec3(0.0f, 0.0f, -1.0f) : glm::vec3(0.0f, 1.0f, 0.0f);
+}
+
+Camera perspective_view(const glm::vec3 &eye, const glm::vec3 &forward, const glm::vec3 &up, float fov, float zfar) {
+  Camera c;
+  c.world_to_camera = glm::lookAt(eye, eye + forward, up);
+  c.znear = zfar * kNearOverFar;
+  c.zfar = zfar;
+  c.projection = perspective_d3d(fov, 1.0f, c.znear, c.zfar, false);
+  c.source = "shadow map";
+  return c;
+}
+
+// The distance from `p` to the farthest corner of `b`.
+float farthest_corner(const Bounds &b, const glm::vec3 &p) {
+  float d = 0.0f;
+  for (int i = 0; i < 8; ++i)
+    d = std::max(
+        d, glm::length(glm::vec3(i & 1 ? b.max.x : b.min.x, i & 2 ? b.max.y : b.min.y, i & 4 ? b.max.z : b.min.z) - p));
+  return d;
+}
+
+float light_far(const Light &light, const Bounds &scene) {
+  const float reach = farthest_corner(scene, light.position);
+  return light.range ? std::min(*light.range, reach) : reach;
+}
+
+// The eight world-space corners of the view's frustum, its far plane pulled in to the scene's
+// farthest point from the eye (an infinite or distant far plane would spread the map over nothing).
+std::array<glm::vec3, 8> view_frustum_corners(const Camera &view, const Bounds &scene) {
+  const glm::mat4 to_view = glm::inverse(view.projection);
+  const glm::mat4 to_world = glm::inverse(view.world_to_camera);
+  float far_depth = view.znear;
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 corner(i & 1 ? scene.max.x : scene.min.x, i & 2 ? scene.max.y : scene.min.y,
+                           i & 4 ? scene.max.z : scene.min.z);
+    far_depth = std::max(far_depth, -(view.world_to_camera * glm::vec4(corner, 1.0f)).z);
+  }
+  far_depth = std::min(far_depth, view.zfar);
+  const float near_ndc = view.reversed_z ? 1.0f : 0.0f;
+  std::array<glm::vec3, 8> out;
+  for (int i = 0; i < 4; ++i) {
+    const glm::vec4 h = to_view * glm::vec4(i & 1 ? 1.0f : -1.0f, i & 2 ? 1.0f : -1.0f, near_ndc, 1.0f);
+    const glm::vec3 near_point = glm::vec3(h) / h.w;
+    const glm::vec3 far_point = view.type == ProjectionType::Perspective
+                                    ? near_point * (far_depth / -near_point.z)
+                                    : glm::vec3(near_point.x, near_point.y, -far_depth);
+    out[size_t(i)] = glm::vec3(to_world * glm::vec4(near_point, 1.0f));
+    out[size_t(i) + 4] = glm::vec3(to_world * glm::vec4(far_point, 1.0f));
+  }
+  return out;
+}
+
+// A directional light's orthographic camera: its x-y box the view frustum's (within the scene's
+// bounds) in the light's frame, its depth range the scene's bounds along the light.
+Camera directional_view(const Light &light, const Camera &view, const Bounds &scene) {
+  const glm::vec3 forward = glm::normalize(light.direction);
+  const glm::mat4 frame = glm::lookAt(glm::vec3(0.0f), forward, light_up(forward));
+  Bounds frustum, world;
+  for (const glm::vec3 &p : view_frustum_corners(view, scene))
+    frustum.extend(glm::vec3(frame * glm::vec4(p, 1.0f)));
+  for (int i = 0; i < 8; ++i)
+    world.extend(glm::vec3(frame * glm::vec4(i & 1 ? scene.max.x : scene.min.x, i & 2 ? scene.max.y : scene.min.y,
+                                             i & 4 ? scene.max.z : scene.min.z, 1.0f)));
+  const glm::vec2 lo = glm::max(glm::vec2(frustum.min), glm::vec2(world.min));
+  const glm::vec2 hi = glm::max(glm::min(glm::vec2(frustum.max), glm::vec2(world.max)), lo);
+  const glm::vec2 centre = 0.5f * (lo + hi), half = glm::max(0.5f * (hi - lo), glm::vec2(1e-6f));
+  const float margin = kDirectionalDepthMargin * glm::length(world.max - world.min);
+  // The eye on the box's centre line, above the scene's nearest point to the light.
+  const glm::vec3 eye_in_frame(centre, world.max.z + margin);
+  Camera c;
+  c.type = ProjectionType::Orthographic;
+  c.world_to_camera = glm::translate(glm::mat4(1.0f), -eye_in_frame) * frame;
+  c.znear = 0.0f;
+  c.zfar = (world.max.z - world.min.z) + 2.0f * margin;
+  c.projection = orthographic_d3d(half.x, half.y, c.znear, c.zfar, false);
+  c.source = "shadow map";
+  return c;
+}
+
+// The six faces of a point light, as Direct3D's cube faces: forward and up of +X, -X, +Y, -Y, +Z, -Z.
+constexpr std::array<std::array<glm::vec3, 2>, 6> kCubeFaces = {{
+    {glm::vec3(1, 0, 0), glm::vec3(0, 1, 0)},
+    {glm::vec3(-1, 0, 0), glm::vec3(0, 1, 0)},
+    {glm::vec3(0, 1, 0), glm::vec3(0, 0, -1)},
+    {glm::vec3(0, -1, 0), glm::vec3(0, 0, 1)},
+    {glm::vec3(0, 0, 1), glm::vec3(0, 1, 0)},
+    {glm::vec3(0, 0, -1), glm::vec3(0, 1, 0)},
+}};
+
+std::vector<Camera> light_cameras(const Light &light, const Camera &view, const Bounds &scene,
+                                  ShadowMapCounters &counters) {
+  switch (light.type) {
+  case LightType::Directional: return {directional_view(light, view, scene)};
+  case LightType::Spot: {
+    float fov = 2.0f * light.outer_cone_angle;
+    if (fov > kMaxSpotFov) {
+      fov = kMaxSpotFov;
+      ++counters.cones_narrowed;
+    }
+    const glm::vec3 forward = glm::normalize(light.direction);
+    return {perspective_view(light.position, forward, light_up(forward), fov, light_far(light, scene))};
+  }
+  case LightType::Point: {
+    std::vector<Camera> faces;
+    for (const auto &[forward, up] : kCubeFaces)
+      faces.push_back(
+          perspective_view(light.position, forward, up, 0.5f * std::numbers::pi_v<float>, light_far(light, scene)));
+    return faces;
+  }
+  }
+  return {};
+}
+
+void check(const ShadowMapSettings &s) {
+  if (s.size < kMinMapSize || s.size > kMaxMapSize)
+    throw Error("shadow_map.size", "must be within 16..16384 texels, not " + std::to_string(s.size));
+  if (s.filter == ShadowFilter::Pcf && (s.pcf_size < 3 || s.pcf_size > kMaxPcfSize || s.pcf_size % 2 == 0))
+    throw Error("shadow_map.pcf_size", "must be odd, 3..15, not " + std::to_string(s.pcf_size));
+  if (!std::isfinite(s.normal_offset) || s.normal_offset < 0.0f)
+    throw Error("shadow_map.normal_offset", "must be a finite number >= 0 (texels)");
+  for (float b : {s.bias.constant, s.bias.slope_scaled, s.bias.clamp})
+    if (!std::isfinite(b)) throw Error("shadow_map.bias", "must be finite");
+}
+
+// The view of `maps` that holds `position`: a point light's face by the major axis of the direction
+// from the light (ties to X, then Y, as Direct3D's cube addressing), else the one view.
+const ShadowMapView &view_of(const LightShadowMaps &maps, const glm::vec3 &position) {
+  if (maps.views.size() != 6) return maps.views[0];
+  const glm::vec3 d = position - maps.position, a = glm::abs(d);
+  if (a.x >= a.y && a.x >= a.z) return maps.views[d.x >= 0.0f ? 0 : 1];
+  if (a.y >= a.z) return maps.views[d.y >= 0.0f ? 2 : 3];
+  return maps.views[d.z >= 0.0f ? 4 : 5];
+}
+
+// 1 when the receiver's depth passes COMPARISON_LESS_EQUAL against texel (x, y), clamped to the
+// map's edge (address mode CLAMP).
+float compare(const ShadowMapView &m, int x, int y, float depth) {
+  x = std::clamp(x, 0, m.size - 1);
+  y = std::clamp(y, 0, m.size - 1);
+  return depth <= m.depth[size_t(y) * size_t(m.size) + size_t(x)] ? 1.0f : 0.0f;
+}
+
+} // namespace
+
+size_t shadow_map_view_count(const std::vector<Light> &lights) {
+  size_t n = 0;
+  for (const Light &l : lights)
+    n += l.type == LightType::Point ? kCubeFaces.size() : 1;
+  return n;
+}
+
+ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std::vector<Light> &lights,
+                              const ShadowMapSettings &settings, ShadowMapCounters &counters) {
+  check(settings);
+  ShadowMaps maps{settings, {}};
+  maps.lights.resize(lights.size());
+  if (scene.triangle_count() == 0) return maps;
+  RasterParams params;
+  params.width = params.height = settings.size;
+  params.cull_back_faces = false;
+  params.depth_bias = settings.bias;
+  GeometryWorkspace workspace;
+  for (size_t l = 0; l < lights.size(); ++l) {
+    LightShadowMaps &light_maps = maps.lights[l];
+    light_maps.position = lights[l].position;
+    light_maps.direction = glm::normalize(lights[l].direction);
+    light_maps.directional = lights[l].type == LightType::Directional;
+    for (const Camera &camera : light_cameras(lights[l], view, scene.bounds, counters)) {
+      ShadowMapView &map = light_maps.views.emplace_back();
+      map.camera = camera;
+      map.world_to_clip = camera.world_to_clip();
+      map.size = settings.size;
+      GeometryCounters pass;
+      render_depth(scene, camera, params, settings.format, map.depth, pass, &workspace);
+      ++counters.maps_rendered;
+      counters.texels_covered += pass.pixels_covered;
+      counters.triangles_binned += pass.triangles_binned;
+      counters.samples_alpha_discarded += pass.samples_alpha_discarded;
+    }
+  }
+  return maps;
+}
+
+float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position, const glm::vec3 &normal) {
+  const LightShadowMaps &light_maps = maps.lights[light];
+  if (light_maps.views.empty()) return 1.0f;
+  const ShadowMapSettings &s = maps.settings;
+  glm::vec3 p = position;
+  if (s.normal_offset > 0.0f) {
+    // One texel's world size at the receiver: 2 w / (P[1][1] size), w its depth from a perspective
+    // light (1 for an orthographic one).
+    const ShadowMapView &at = view_of(light_maps, position);
+    const float w = light_maps.directional ? 1.0f : std::abs((at.world_to_clip * glm::vec4(position, 1.0f)).w);
+    const float texel = 2.0f * w / (at.camera.projection[1][1] * float(at.size));
+    const glm::vec3 to_light = light_maps.directional ? -light_maps.direction : light_maps.position - position;
+    const glm::vec3 n = glm::dot(normal, to_light) < 0.0f ? -normal : normal; // the side facing the light
+    p += n * (s.normal_offset * texel);
+  }
+  const ShadowMapView &m = view_of(light_maps, p);
+  const glm::vec4 clip = m.world_to_clip * glm::vec4(p, 1.0f);
+  if (!(clip.w > 0.0f)) return 1.0f;
+  const glm::vec3 ndc = glm::vec3(clip) / clip.w;
+  if (!(ndc.z >= 0.0f && ndc.z <= 1.0f)) return 1.0f; // nearer than the near plane or beyond the far
+  // Texel space: u along +x, v down the rows, texel centres at half-integers.
+  const float u = (ndc.x * 0.5f + 0.5f) * float(m.size), v = (0.5f - ndc.y * 0.5f) * float(m.size);
+  if (!(u >= 0.0f && u < float(m.size) && v >= 0.0f && v < float(m.size))) return 1.0f;
+  const float z = ndc.z;
+  switch (s.filter) {
+  case ShadowFilter::Hard: return compare(m, int(u), int(v), z);
+  case ShadowFilter::Bilinear: {
+    const float x = u - 0.5f, y = v - 0.5f;
+    const float x0 = std::floor(x), y0 = std::floor(y);
+    const float fx = x - x0, fy = y - y0;
+    const int ix = int(x0), iy = int(y0);
+    const float top = compare(m, ix, iy, z) * (1.0f - fx) + compare(m, ix + 1, iy, z) * fx;
+    const float bottom = compare(m, ix, iy + 1, z) * (1.0f - fx) + compare(m, ix + 1, iy + 1, z) * fx;
+    return top * (1.0f - fy) + bottom * fy;
+  }
+  case ShadowFilter::Pcf: {
+    const int h = s.pcf_size / 2, ix = int(u), iy = int(v);
+    float lit = 0.0f;
+    for (int dy = -h; dy <= h; ++dy)
+      for (int dx = -h; dx <= h; ++dx)
+        lit += compare(m, ix + dx, iy + dy, z);
+    return lit / float(s.pcf_size * s.pcf_size);
+  }
+  }
+  return 1.0f;
+}
+
+} // namespace dsr

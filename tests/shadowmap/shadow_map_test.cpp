@@ -1,0 +1,307 @@
+// Shadow maps (include/dsr/shadow_maps.hpp): Direct3D's depth bias in the depth-only pass, the
+// light cameras of spot, point and directional lights, the filters, and their shadows against the
+// closed form of a square's shadow on a floor and against ray-traced shadows.
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <sys/wait.h>
+
+#include "dsr/error.hpp"
+#include "dsr/load_gltf.hpp"
+#include "dsr/render.hpp"
+#include "dsr/shadow_maps.hpp"
+#include "test_util.hpp"
+
+namespace dsr {
+namespace {
+
+using test::make_scene;
+using test::window_camera;
+
+// A triangle over the whole 16 x 16 window whose window depth is z0 + 0.001 x + 0.0005 y (x, y in
+// pixels): max slope 0.001.
+Scene sloped_triangle(float z0) {
+  const auto z = [z0](float x, float y) { return z0 + 0.001f * x + 0.0005f * y; };
+  return make_scene({{-10, -10, z(-10, -10)}, {-10, 50, z(-10, 50)}, {50, -10, z(50, -10)}}, {0, 1, 2}, true);
+}
+
+Plane<float> depth_of(const Scene &scene, DepthFormat format, DepthBias bias, int size = 16) {
+  RasterParams params = raster_params(test::settings(size, size, 8));
+  params.depth_bias = bias;
+  Plane<float> depth;
+  GeometryCounters counters;
+  render_depth(scene, window_camera(size, size), params, format, depth, counters);
+  return depth;
+}
+
+TEST(ShadowMap, UnormDepthBiasAddsWholeStepsOfTheFormat) {
+  const Scene scene = sloped_triangle(0.25f);
+  for (auto [format, steps] : {std::pair{DepthFormat::Unorm16, 65535.0}, std::pair{DepthFormat::Unorm24, 16777215.0}}) {
+    const Plane<float> plain = depth_of(scene, format, {});
+    const Plane<float> biased = depth_of(scene, format, {3.0f, 0.0f, 0.0f});
+    for (size_t i = 0; i < plain.size(); ++i) {
+      const double q = std::nearbyint(double(plain[i]) * steps);
+      EXPECT_EQ(biased[i], float((q + 3.0) / steps)) << i; // r = 1 / (2^n - 1): three steps up
+    }
+  }
+}
+
+TEST(ShadowMap, FloatDepthBiasFollowsTheTrianglesExponentAndSlope) {
+  const Scene scene = sloped_triangle(0.25f);
+  // The greatest vertex depth is 0.25 + 0.05 - 0.005 = 0.295: exponent -2, r = 2^(-2 - 23).
+  const double r = std::ldexp(1.0, -25);
+  const Plane<float> plain = depth_of(scene, DepthFormat::Float32, {});
+  const Plane<float> constant = depth_of(scene, DepthFormat::Float32, {1024.0f, 0.0f, 0.0f});
+  const Plane<float> slope = depth_of(scene, DepthFormat::Float32, {0.0f, 2.0f, 0.0f});
+  const Plane<float> clamped = depth_of(scene, DepthFormat::Float32, {0.0f, 2.0f, 5e-4f});
+  for (size_t i = 0; i < plain.size(); ++i) {
+    const double ulp = std::ldexp(1.0, std::ilogb(plain[i]) - 23);
+    EXPECT_NEAR(double(constant[i]) - plain[i], 1024.0 * r, ulp) << i;
+    EXPECT_NEAR(double(slope[i]) - plain[i], 2.0 * 0.001, 2.0 * ulp) << i; // snapping moves the slope by < 1e-6
+    EXPECT_NEAR(double(clamped[i]) - plain[i], 5e-4, ulp) << i;
+  }
+}
+
+TEST(ShadowMap, BiasedDepthIsClampedToTheDepthRange) {
+  const Plane<float> depth = depth_of(sloped_triangle(0.9f), DepthFormat::Float32, {0.0f, 200.0f, 0.0f});
+  for (float d : depth)
+    EXPECT_EQ(d, 1.0f);
+}
+
+TEST(ShadowMap, TheMapsDrawBackFacesThatTheViewCulls) {
+  // Clockwise in NDC (the window camera flips y): a back face; single-sided.
+  const Scene scene = make_scene({{-10, -10, 0.5f}, {30, -10, 0.5f}, {-10, 30, 0.5f}}, {0, 1, 2}, false);
+  RasterParams params = raster_params(test::settings(8, 8, 8));
+  Plane<float> depth;
+  GeometryCounters culled, drawn;
+  render_depth(scene, window_camera(8, 8), params, DepthFormat::Float32, depth, culled);
+  params.cull_back_faces = false;
+  render_depth(scene, window_camera(8, 8), params, DepthFormat::Float32, depth, drawn);
+  EXPECT_EQ(culled.pixels_covered, 0u);
+  EXPECT_EQ(culled.triangles_backface, 1u);
+  EXPECT_EQ(drawn.pixels_covered, 64u);
+  EXPECT_EQ(depth[0], 0.5f);
+}
+
+// A 4 x 4 floor at y = 0 and a 1 x 1 square at y = 0.5 over its middle, both double-sided.
+Scene floor_and_square() {
+  Scene s = make_scene({{-2, 0, -2},
+                        {2, 0, -2},
+                        {2, 0, 2},
+                        {-2, 0, 2},
+                        {-0.5f, 0.5f, -0.5f},
+                        {0.5f, 0.5f, -0.5f},
+                        {0.5f, 0.5f, 0.5f},
+                        {-0.5f, 0.5f, 0.5f}},
+                       {0, 2, 1, 0, 3, 2, 4, 6, 5, 4, 7, 6}, true);
+  return s;
+}
+
+constexpr int kSize = 160;
+
+RenderOutput render_lit(const Scene &scene, const Light &light, ShadowMethod method, ShadowMapSettings maps = {},
+                        int threads = 2, RenderStats *stats_out = nullptr) {
+  test::LitSettings s = test::settings(kSize, kSize);
+  s.threads = threads;
+  s.camera.eye = glm::vec3(0.0f, 4.0f, 1.5f);
+  s.camera.target = glm::vec3(0.0f);
+  s.lights = std::vector<Light>{light};
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.shadows = method;
+  s.lighting.shadow_map = maps;
+  s.aovs = {Layer::P};
+  RenderStats stats;
+  RenderOutput out = test::render(scene, s, stats);
+  if (stats_out) *stats_out = stats;
+  return out;
+}
+
+// A light over the floor beside the square, so that the camera sees the shadow: a point or spot
+// light at (1, 2, 0) looking down, or a directional light along (-0.8, -1, 0).
+Light light_beside(LightType type) {
+  Light l;
+  l.type = type;
+  l.position = {1.0f, 2.0f, 0.0f};
+  l.direction = type == LightType::Directional ? glm::normalize(glm::vec3(-0.8f, -1.0f, 0.0f)) : glm::vec3(0, -1, 0);
+  l.outer_cone_angle = 1.1f; // 63 degrees: the cone holds the floor
+  l.intensity = 10.0f;
+  return l;
+}
+
+// The square's shadow on the floor, in closed form: a square of `half` side / 2 around `centre` (x, z).
+struct Footprint {
+  glm::vec2 centre;
+  float half;
+};
+Footprint shadow_of_square(const Light &light) {
+  if (light.type == LightType::Directional) { // each point moves along the light by 0.5 / -direction.y
+    const glm::vec3 d = light.direction;
+    return {glm::vec2(d.x, d.z) * (0.5f / -d.y), 0.5f};
+  }
+  const float k = light.position.y / (light.position.y - 0.5f); // from the light's height to the floor
+  return {glm::vec2(light.position.x, light.position.z) * (1.0f - k), 0.5f * k};
+}
+
+// Floor pixels by where the closed-form shadow puts them, `margin` (world units) from its edge.
+struct ShadowCount {
+  size_t inside = 0, inside_lit = 0, outside = 0, outside_dark = 0;
+};
+ShadowCount count_against_closed_form(const RenderOutput &out, const Footprint &shadow, float margin) {
+  ShadowCount c;
+  for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
+    if (!out.gbuffer.covered(i)) continue;
+    const glm::vec3 p(out.gbuffer.plane(Layer::P, 0)[i], out.gbuffer.plane(Layer::P, 1)[i],
+                      out.gbuffer.plane(Layer::P, 2)[i]);
+    if (std::abs(p.y) > 1e-4f) continue; // the square itself
+    const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
+    const bool lit = out.beauty.rgba[0][i] > 0.0f;
+    if (edge < -margin) {
+      ++c.inside;
+      c.inside_lit += lit;
+    } else if (edge > margin) {
+      ++c.outside;
+      c.outside_dark += !lit;
+    }
+  }
+  return c;
+}
+
+TEST(ShadowMap, EachLightTypeCastsTheSquaresClosedFormShadow) {
+  const Scene scene = floor_and_square();
+  ShadowMapSettings maps;
+  maps.size = 512;
+  for (LightType type : {LightType::Directional, LightType::Spot, LightType::Point})
+    for (ShadowFilter filter : {ShadowFilter::Hard, ShadowFilter::Bilinear, ShadowFilter::Pcf}) {
+      maps.filter = filter;
+      RenderStats stats;
+      const Light light = light_beside(type);
+      const RenderOutput out = render_lit(scene, light, ShadowMethod::ShadowMap, maps, 2, &stats);
+      // A pixel is 4 / 160 wide at most; a texel under 8 / 512 (a map spans at most twice the floor).
+      const ShadowCount c = count_against_closed_form(out, shadow_of_square(light), 0.06f);
+      EXPECT_GT(c.inside, 500u) << int(type);
+      EXPECT_GT(c.outside, 5000u) << int(type);
+      EXPECT_EQ(c.inside_lit, 0u) << int(type) << " filter " << int(filter);
+      EXPECT_EQ(c.outside_dark, 0u) << int(type) << " filter " << int(filter);
+      EXPECT_EQ(stats.counters.at("shadow_maps_rendered"), type == LightType::Point ? 6u : 1u);
+      EXPECT_EQ(stats.counters.at("shadow_rays_cast"), 0u);
+      EXPECT_GT(stats.counters.at("shadow_map_lookups"), 0u);
+    }
+}
+
+TEST(ShadowMap, WithoutBiasTheMapsShadowTheirOwnSurfaces) {
+  // The setting a GPU developer gets wrong: no depth bias on a 16-bit map with hard comparisons
+  // gives acne on the lit floor; the defaults give none (above).
+  ShadowMapSettings maps;
+  maps.size = 512;
+  maps.format = DepthFormat::Unorm16;
+  maps.filter = ShadowFilter::Hard;
+  maps.bias = {};
+  const Light light = light_beside(LightType::Directional);
+  const RenderOutput out = render_lit(floor_and_square(), light, ShadowMethod::ShadowMap, maps);
+  const ShadowCount c = count_against_closed_form(out, shadow_of_square(light), 0.5f); // far from the shadow
+  EXPECT_GT(c.outside, 5000u);
+  EXPECT_GT(c.outside_dark, c.outside / 20) << "no acne without bias: is the bias applied twice or the test lax?";
+}
+
+TEST(ShadowMap, MapsAgreeWithRaysAwayFromShadowEdgesOnARealScene) {
+  // The repository's room: a point light (six faces) over boxes, a sphere and a wall.
+  const Scene scene = load_gltf(std::filesystem::path(DSR_SOURCE_DIR) / "scenes/default/room.gltf");
+  RenderSettings s = test::settings(192, 108);
+  s.camera.gltf_camera = "0";
+  s.lighting.shadows = ShadowMethod::RayTraced;
+  RenderStats stats;
+  const RenderOutput rays = render(scene, s, stats);
+  s.lighting.shadows = ShadowMethod::ShadowMap;
+  const RenderOutput maps = render(scene, s, stats);
+  size_t differ = 0, covered = 0;
+  for (size_t i = 0; i < rays.gbuffer.pixel_count(); ++i) {
+    if (!rays.gbuffer.covered(i)) continue;
+    ++covered;
+    const float a = rays.beauty.rgba[1][i], b = maps.beauty.rgba[1][i];
+    differ += std::abs(a - b) > 0.01f * std::max(a, 1e-3f);
+  }
+  EXPECT_GT(covered, 10000u);
+  EXPECT_LT(differ, covered / 100) << differ << " of " << covered << " pixels differ by over 1 %";
+}
+
+TEST(ShadowMap, TheImageIsTheSameForAnyThreadCount) {
+  const Scene scene = floor_and_square();
+  ShadowMapSettings maps;
+  maps.size = 300;
+  maps.filter = ShadowFilter::Pcf;
+  maps.normal_offset = 1.5f;
+  auto guard = test::allow_threads(3);
+  const RenderOutput one = render_lit(scene, light_beside(LightType::Point), ShadowMethod::ShadowMap, maps, 1);
+  const RenderOutput three = render_lit(scene, light_beside(LightType::Point), ShadowMethod::ShadowMap, maps, 3);
+  for (size_t c = 0; c < 4; ++c)
+    EXPECT_EQ(0, std::memcmp(one.beauty.rgba[c].data(), three.beauty.rgba[c].data(), one.beauty.rgba[c].size() * 4));
+}
+
+TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
+  const Scene scene = floor_and_square();
+  const Camera camera = window_camera(8, 8);
+  const std::vector<Light> lights{light_beside(LightType::Spot)};
+  ShadowMapCounters counters;
+  const auto refused = [&](ShadowMapSettings s, const std::string &name) {
+    try {
+      render_shadow_maps(scene, camera, lights, s, counters);
+    } catch (const Error &e) {
+      return std::string(e.what()).find(name) != std::string::npos;
+    }
+    return false;
+  };
+  ShadowMapSettings s;
+  s.size = 8;
+  EXPECT_TRUE(refused(s, "shadow_map.size"));
+  s = {};
+  s.filter = ShadowFilter::Pcf;
+  s.pcf_size = 4;
+  EXPECT_TRUE(refused(s, "shadow_map.pcf_size"));
+  s = {};
+  s.normal_offset = -1.0f;
+  EXPECT_TRUE(refused(s, "shadow_map.normal_offset"));
+  s = {};
+  s.bias.slope_scaled = std::numeric_limits<float>::infinity();
+  EXPECT_TRUE(refused(s, "shadow_map.bias"));
+}
+
+int run(const std::string &args, const std::filesystem::path &err) {
+  const int status = std::system((std::string(DSR_CLI) + " " + args + " 2> " + err.string()).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string slurp(const std::filesystem::path &p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
+  const auto dir = test::temp_dir("shadow_map_cli");
+  const std::string render = "render " + std::string(DSR_SOURCE_DIR) +
+                             "/scenes/default/room.gltf --camera 0 --width 32 --height 18 --quiet -o " +
+                             (dir / "out.exr").string() + " ";
+  const std::filesystem::path err = dir / "err.txt";
+  const std::pair<const char *, const char *> refused[] = {
+      {"--shadow-map-size 512", "--shadow-map-size: sets up shadow maps: it needs --shadows shadowmap"},
+      {"--shadows shadowmap --shadow-filter pcf4", "--shadow-filter: 'pcf4' is not hard, bilinear or pcfN"},
+      {"--shadows shadowmap --shadow-bias 1", "--shadow-bias: '1' is not CONSTANT,SLOPE"},
+      {"--shadows shadowmap --shadow-bias 1,x", "--shadow-bias: '1,x' is not CONSTANT,SLOPE"},
+      {"--shadows shadowmap --shadow-depth-format d8", "--shadow-depth-format"},
+      {"--shadows shadowmap --shadow-map-size 8", "--shadow-map-size"},
+  };
+  for (const auto &[options, message] : refused) {
+    EXPECT_EQ(run(render + options, err), 2) << options;
+    EXPECT_NE(slurp(err).find(message), std::string::npos) << options << ": " << slurp(err);
+  }
+  EXPECT_EQ(run(render + "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
+                         "--shadow-normal-offset 1 --shadow-filter pcf5",
+                err),
+            0)
+      << slurp(err);
+}
+
+} // namespace
+} // namespace dsr
