@@ -65,13 +65,32 @@ LightGrid cull_lights(const GBuffer &gbuffer, const Camera &camera, const std::v
   X(shadow_rays_skipped, "shadow_rays_skipped", Sum) /* = unreached + culled */                                        \
   X(shadow_rays_skipped_unreached, "shadow_rays_skipped_unreached", Sum)                                               \
   X(shadow_rays_skipped_culled, "shadow_rays_skipped_culled", Sum)                                                     \
-  X(shadow_map_lookups, "shadow_map_lookups", Sum)
+  X(shadow_map_lookups, "shadow_map_lookups", Sum)                                                                     \
+  X(visibility_lights_omitted, "visibility_lights_omitted", Last) /* lights past kMaxVisibilityLights */
+
+// How far one light's shadow-map visibility is from its ray-traced visibility, over the covered
+// pixels it reaches (N.L > 0, inside range and cone): the sums shade() gathers when given both.
+struct ShadowMapError {
+  uint64_t pairs = 0;          // pixels the light reaches
+  double squared_error = 0.0;  // sum of (map - ray)^2
+  uint64_t ray_lit = 0;        // pixels the rays see the light from (visibility 1)
+  uint64_t acne = 0;           // of those, darkened by the map (map < 0.5)
+  uint64_t ray_shadowed = 0;   // pixels the rays see in shadow (visibility 0)
+  uint64_t peter_panning = 0;  // of those, lit by the map (map > 0.5)
+  uint64_t light_bleeding = 0; // of those, given more than 0.1 by the map
+};
+
+// The lights whose visibility the visibility layer keeps and whose shadow-map error is measured:
+// the first this many of a render.
+constexpr size_t kMaxVisibilityLights = 8;
 
 struct LightingCounters {
   DSR_COUNTERS(LightingCounters, DSR_LIGHTING_COUNTERS)
   double lights_per_tile_avg = 0.0; // over tiles with a visible pixel
   // Thread time inside Embree's occlusion calls, summed over threads: the "shadows" stage time.
   uint64_t shadow_trace_ns = 0;
+  // Per light of the first kMaxVisibilityLights, when the occluders hold maps checked by rays.
+  std::vector<ShadowMapError> shadow_map_error;
 };
 
 struct ShadedImage {
@@ -80,18 +99,23 @@ struct ShadedImage {
   std::array<Plane<float>, 3> diffuse;  // when split_layers
   std::array<Plane<float>, 3> specular; // when split_layers
   Plane<uint32_t> lights;               // when lights_layer
+  // When visibility_layer: per light of the first kMaxVisibilityLights, its visibility where it
+  // reaches the pixel (the factor shading multiplies it by), 0 where it does not, at sky and at
+  // unlit pixels.
+  std::vector<Plane<float>> visibility;
 };
 
 struct ShadowMaps;
 
 // What occludes the lights at shading: nothing, Embree rays (the exact answer), or shadow maps
-// (include/dsr/shadow_maps.hpp). A RayScene pointer converts: `nullptr` is unshadowed.
+// (include/dsr/shadow_maps.hpp); with both, the maps shade and the rays measure their error
+// (LightingCounters::shadow_map_error). A RayScene pointer converts: `nullptr` is unshadowed.
 struct Occluders {
   const RayScene *rays = nullptr;
   const ShadowMaps *maps = nullptr;
   Occluders(const RayScene *traced = nullptr) : rays(traced) {} // NOLINT(google-explicit-constructor)
-  static Occluders shadow_maps(const ShadowMaps &m) {
-    Occluders o;
+  static Occluders shadow_maps(const ShadowMaps &m, const RayScene *checked_by = nullptr) {
+    Occluders o(checked_by);
     o.maps = &m;
     return o;
   }

@@ -94,9 +94,14 @@ struct LightingSettings {
   float light_threshold = 1e-4f;
   ShadowMethod shadows = ShadowMethod::RayTraced;
   ShadowMapSettings shadow_map; // for ShadowMethod::ShadowMap
-  bool shadow_packets = true;   // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)
-  bool split_layers = false;    // also keep the diffuse and specular halves
-  bool lights_layer = false;    // also keep the number of lights evaluated per pixel
+  // With ShadowMethod::ShadowMap: also trace the shadow rays and measure the maps' visibility
+  // against them (LightingCounters::shadow_map_error: the first kMaxVisibilityLights lights, at
+  // the opaque surfaces); the image is the maps'.
+  bool shadow_map_error = false;
+  bool shadow_packets = true;    // rtcOccluded16 packets; false: rtcOccluded1 per ray (same image)
+  bool split_layers = false;     // also keep the diffuse and specular halves
+  bool lights_layer = false;     // also keep the number of lights evaluated per pixel
+  bool visibility_layer = false; // also keep each light's visibility (ShadedImage::visibility)
 };
 
 // How lights given beside the scene (a lights or setup file) combine with the scene's own.

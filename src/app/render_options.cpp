@@ -44,6 +44,8 @@ OutputLayers parse_aovs(const std::string &text) {
       out.split = true;
     } else if (name == "lights") {
       out.lights = true;
+    } else if (name == "visibility") {
+      out.visibility = true;
     } else if (name == "layers") {
       out.fragments = true;
     } else if (auto layer = layer_from_name(name)) {
@@ -51,7 +53,7 @@ OutputLayers parse_aovs(const std::string &text) {
     } else {
       throw Error("--aov", "'" + name +
                                "' is not a layer (Z, P, N, Ng, albedo, roughness, metallic, occlusion, "
-                               "emission, uv, id, diffuse, specular, lights, layers, coverage, or all)");
+                               "emission, uv, id, diffuse, specular, lights, visibility, layers, coverage, or all)");
     }
   }
   return out;
@@ -158,6 +160,9 @@ ParsedRender to_settings(const RenderArgs &a) {
                                      "; a reference's layers are compared exactly)");
   s.lighting.split_layers = a.aov.split;
   s.lighting.lights_layer = a.aov.lights;
+  s.lighting.visibility_layer = a.aov.visibility;
+  if (a.aov.visibility && a.shadows == ShadowMethod::None)
+    throw Error("--aov", "visibility needs shadowed lights: not with --shadows none");
   s.transparency.layers_layer = a.aov.fragments;
   s.half = a.half;
   s.raster_tile = a.raster_tile;
@@ -167,6 +172,9 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.lighting.tiled_culling = a.tiled_culling;
   s.lighting.shadows = a.shadows;
   s.lighting.shadow_map = a.shadow_map;
+  s.lighting.shadow_map_error = a.shadow_error;
+  if (a.shadow_error && a.shadows != ShadowMethod::ShadowMap)
+    throw Error("--shadow-error", "measures shadow maps: it needs --shadows shadowmap");
   if (!a.shadow_map_option.empty() && a.shadows != ShadowMethod::ShadowMap)
     throw Error(a.shadow_map_option, "sets up shadow maps: it needs --shadows shadowmap");
   s.lighting.light_threshold = a.light_threshold;
@@ -278,7 +286,8 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                        {"depth_format", name_of(kDepthFormats, a.shadow_map.format)},
                        {"bias", {a.shadow_map.bias.constant, a.shadow_map.bias.slope_scaled, a.shadow_map.bias.clamp}},
                        {"normal_offset", a.shadow_map.normal_offset},
-                       {"filter", shadow_filter_name(a.shadow_map)}};
+                       {"filter", shadow_filter_name(a.shadow_map)},
+                       {"error", a.shadow_error}};
   j["light_threshold"] = s.lighting.light_threshold;
   j["min_roughness"] = s.lighting.min_roughness;
   j["anisotropy"] = s.anisotropy;
@@ -451,6 +460,9 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       },
       "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2) or pcfN (NxN texels, N odd "
       "3..15) (default bilinear)");
+  cmd->add_flag("--shadow-error", args->shadow_error,
+                "also trace the shadow rays and write each light's shadow-map error against them to the stats "
+                "(the first 8 lights; the image stays the maps')");
   cmd->add_option("--light-threshold", args->light_threshold,
                   "illuminance (lux) below which a light without range is culled; 0: never (default 1e-4)")
       ->check(CLI::NonNegativeNumber);

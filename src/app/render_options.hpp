@@ -26,9 +26,10 @@ namespace dsr::app {
 // The layers --aov asks for beside the beauty.
 struct OutputLayers {
   LayerSet gbuffer;
-  bool split = false;     // diffuse and specular
-  bool lights = false;    // lights: how many lights shaded each pixel
-  bool fragments = false; // layers: how many transparent fragments each pixel composited
+  bool split = false;      // diffuse and specular
+  bool lights = false;     // lights: how many lights shaded each pixel
+  bool visibility = false; // visibility.<l>: each light's visibility (not in `all`: it traces rays)
+  bool fragments = false;  // layers: how many transparent fragments each pixel composited
 };
 
 struct RenderArgs {
@@ -55,6 +56,7 @@ struct RenderArgs {
   bool tiled_culling = true;
   ShadowMethod shadows = ShadowMethod::RayTraced;
   ShadowMapSettings shadow_map;
+  bool shadow_error = false;     // measure the maps against ray-traced shadows
   std::string shadow_map_option; // a --shadow-* option given (they need --shadows shadowmap)
   float light_threshold = 1e-4f;
   float min_roughness = 0.0f;

@@ -38,7 +38,8 @@ glm::vec3 read3(const GBuffer &gb, Layer layer, size_t i) {
 struct TileCounters {
   uint64_t pixels = 0, evaluations = 0, nonfinite = 0;
   uint64_t shadow_rays = 0, shadow_rays_occluded = 0, shadow_trace_ticks = 0, shadow_map_lookups = 0;
-  uint64_t lit = 0; // pixels given to the kernel (covered, not unlit)
+  uint64_t lit = 0;                    // pixels given to the kernel (covered, not unlit)
+  ShadowMapError *map_error = nullptr; // the tile's, per visibility light, when maps are checked by rays
 };
 
 // One tile's lit samples as the kernel reads them, reused from tile to tile by each thread.
@@ -69,6 +70,18 @@ struct TileScratch {
   std::vector<OcclusionPacket> packets; // the tile's shadow packets, 16 samples each
   std::vector<OcclusionPacket *> cast;  // those a light casts rays in
   std::vector<uint32_t> lanes;          // per packet, the lanes a light casts in
+
+  // The visibility layers' lights at the tile's samples: reached, then seen through the occluders
+  // (and again through the rays, when they check the maps), `capacity` floats per light.
+  hwy::AlignedFreeUniquePtr<float[]> layer_visibility;
+  size_t layer_visibility_planes = 0;
+  float *layer_visibility_for(size_t planes) {
+    if (planes > layer_visibility_planes) {
+      layer_visibility_planes = planes;
+      layer_visibility = hwy::AllocateAligned<float>(planes * capacity);
+    }
+    return layer_visibility.get();
+  }
 
   float *visibility_for(size_t lights) {
     if (lights > visibility_lights) {
@@ -103,6 +116,7 @@ struct TileScratch {
     const size_t padded = (pixels + kernel::kMaxLanes - 1) / kernel::kMaxLanes * kernel::kMaxLanes;
     if (padded <= capacity) return;
     capacity = padded;
+    visibility_lights = layer_visibility_planes = 0; // sized for the old capacity
     const size_t floats = size_t(kPlanes) * capacity;
     storage = hwy::AllocateAligned<float>(floats);
     std::fill_n(storage.get(), floats, 0.0f); // padding lanes hold finite values
@@ -286,6 +300,59 @@ struct ShadingPass {
   int block = 0;                           // the side of the pixel blocks samples are gathered in
   std::vector<const float *> prefetched{}; // the planes the tile loop reads
   size_t tiles = 0;
+  std::vector<uint32_t> layer_lights{}; // 0, 1, ...: the lights of the visibility layers
+
+  // The visibility layers over the tile: each layer light's visibility at the lit samples
+  // (`seen`, capacity floats per light), 0 at the other pixels; seen == nullptr: 0 everywhere.
+  void write_visibility_layers(const TileScratch &scratch, const float *seen, size_t lit) const {
+    const int tw = scratch.x1 - scratch.x0;
+    for (size_t l = 0; l < out.visibility.size(); ++l)
+      for (int y = scratch.y0; y < scratch.y1; ++y)
+        for (int x = scratch.x0; x < scratch.x1; ++x) {
+          const uint32_t k = scratch.sample_of[size_t(y - scratch.y0) * size_t(tw) + size_t(x - scratch.x0)];
+          out.visibility[l][size_t(y) * size_t(gb.width) + size_t(x)] =
+              seen && k < lit ? seen[l * scratch.capacity + k] : 0.0f;
+        }
+  }
+
+  // The layer lights' visibility at the lit samples where they reach (N.L > 0, range, cone), by the
+  // occluders (the maps, when there are maps), into the layers; with maps checked by rays, traced
+  // by the rays too and the difference summed into the tile's error. The layers' rays and lookups
+  // are not the shading's: they are not counted.
+  void visibility_layers(const kernel::SampleBlock &block, TileScratch &scratch, size_t lit, TileCounters &tc) const {
+    const size_t n = layer_lights.size(), cap = scratch.capacity;
+    float *reached = scratch.layer_visibility_for(3 * n), *seen = reached + n * cap, *traced = seen + n * cap;
+    kernel::mark_reached(block, kernel_lights.data(), layer_lights.data(), n, reached, cap);
+    std::copy_n(reached, n * cap, seen);
+    TileCounters aside;
+    if (occluders.maps)
+      look_up_shadow_maps(*occluders.maps, gb, scratch, lit, layer_lights.data(), n, seen, aside);
+    else if (occluders.rays)
+      cast_shadow_rays(*occluders.rays, settings.shadow_packets, gb, scratch, lit, kernel_lights, layer_lights.data(),
+                       n, seen, aside);
+    write_visibility_layers(scratch, seen, lit);
+    if (!(occluders.maps && occluders.rays && tc.map_error)) return;
+    std::copy_n(reached, n * cap, traced);
+    cast_shadow_rays(*occluders.rays, settings.shadow_packets, gb, scratch, lit, kernel_lights, layer_lights.data(), n,
+                     traced, aside);
+    for (size_t l = 0; l < n; ++l) {
+      ShadowMapError &e = tc.map_error[l];
+      for (size_t i = 0; i < lit; ++i) {
+        if (!(reached[l * cap + i] > 0.0f)) continue;
+        const float map = seen[l * cap + i], ray = traced[l * cap + i];
+        ++e.pairs;
+        e.squared_error += double(map - ray) * double(map - ray);
+        if (ray == 1.0f) {
+          ++e.ray_lit;
+          e.acne += map < 0.5f;
+        } else if (ray == 0.0f) {
+          ++e.ray_shadowed;
+          e.peter_panning += map > 0.5f;
+          e.light_bleeding += map > 0.1f;
+        }
+      }
+    }
+  }
 
   void write(size_t i, const glm::vec3 &diffuse, const glm::vec3 &specular, float coverage, uint32_t count) const {
     for (int c = 0; c < 3; ++c) {
@@ -310,6 +377,8 @@ struct ShadingPass {
         zero_row(out.specular[size_t(c)].data() + row, n);
       }
       if (settings.lights_layer) std::fill_n(out.lights.data() + row, n, 0u);
+      for (auto &plane : out.visibility)
+        zero_row(plane.data() + row, n);
     }
   }
 
@@ -383,11 +452,11 @@ struct ShadingPass {
       shade_block_double(block, double_lights, list, list_size, settings.mix, nullptr, scratch.capacity, v);
     else
       kernel::mark_reached(block, kernel_lights.data(), list, list_size, v, scratch.capacity);
-    if (occluders.rays)
+    if (occluders.maps) // with rays too, the rays only measure the maps (visibility_layers)
+      look_up_shadow_maps(*occluders.maps, gb, scratch, lit, list, list_size, v, tc);
+    else
       cast_shadow_rays(*occluders.rays, settings.shadow_packets, gb, scratch, lit, kernel_lights, list, list_size, v,
                        tc);
-    else
-      look_up_shadow_maps(*occluders.maps, gb, scratch, lit, list, list_size, v, tc);
     // Again: Embree's traversal has evicted part of the next tile's lines by now (atrium, one
     // light: the shadow part of the stage 1.24 -> 1.19 times Embree's time).
     if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
@@ -426,10 +495,14 @@ struct ShadingPass {
     }
     if (t + 1 < tiles) prefetch_tile(gb, prefetched, out, grid, t + 1);
     const size_t lit = gather_samples(x0, y0, x1, y1, scratch, tc);
-    if (lit == 0) return;
+    if (lit == 0) {
+      write_visibility_layers(scratch, nullptr, 0);
+      return;
+    }
     view_vectors(scratch, lit);
     kernel::SampleBlock block = scratch.block(lit);
     block.min_roughness = settings.min_roughness;
+    if (!layer_lights.empty()) visibility_layers(block, scratch, lit, tc);
     const float *v =
         occluders.any() && list_size > 0 ? visibility(t, block, scratch, lit, list, list_size, tc) : nullptr;
     tc.nonfinite +=
@@ -461,6 +534,12 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     out.specular[size_t(c)].resize(settings.split_layers ? n : 0);
   }
   out.lights.resize(settings.lights_layer ? n : 0);
+  const bool measured_error = settings.shadow_map_error && occluders.maps && occluders.rays;
+  const size_t layer_lights =
+      settings.visibility_layer || measured_error ? std::min(lights.size(), kMaxVisibilityLights) : 0;
+  out.visibility.resize(settings.visibility_layer ? layer_lights : 0);
+  for (auto &plane : out.visibility)
+    size_plane(plane, n);
 
   ShadingPass pass{scene, gb, grid, occluders, settings, out};
   pass.exact = settings.precision == ShadingPrecision::Double;
@@ -476,7 +555,8 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   pass.emission = gb.layers.contains(Layer::Emission);
   pass.any_unlit =
       std::any_of(scene.materials.begin(), scene.materials.end(), [](const Material &m) { return m.unlit; });
-  pass.block = occluders.rays ? 4 : grid.tile;
+  const bool ray_traced = occluders.rays && !occluders.maps;
+  pass.block = ray_traced ? 4 : grid.tile;
   for (Layer layer : {Layer::P, Layer::N, Layer::Albedo})
     for (int c = 0; c < 3; ++c)
       pass.prefetched.push_back(gb.plane(layer, c));
@@ -485,9 +565,16 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
   if (occluders.any())
     for (int c = 0; c < 3; ++c)
       pass.prefetched.push_back(gb.plane(Layer::Ng, c));
+  for (uint32_t l = 0; l < layer_lights; ++l)
+    pass.layer_lights.push_back(l);
   const size_t tiles = pass.tiles = size_t(grid.tiles_x) * size_t(grid.tiles_y);
 
   std::vector<TileCounters> tile_counters(tiles);
+  const bool measured = measured_error && layer_lights > 0;
+  std::vector<ShadowMapError> tile_errors(measured ? tiles * layer_lights : 0);
+  if (measured)
+    for (size_t t = 0; t < tiles; ++t)
+      tile_counters[t].map_error = tile_errors.data() + t * layer_lights;
   tbb::enumerable_thread_specific<TileScratch> scratches;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 1), [&](const tbb::blocked_range<size_t> &r) {
     TileScratch &scratch = scratches.local();
@@ -516,13 +603,26 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     counters.lights_per_tile_max = std::max(counters.lights_per_tile_max, size);
   }
   counters.lights_per_tile_avg = lit_tiles ? double(listed) / double(lit_tiles) : 0.0;
+  if (settings.visibility_layer) counters.visibility_lights_omitted = lights.size() - layer_lights;
+  counters.shadow_map_error.assign(measured ? layer_lights : 0, {});
+  for (size_t t = 0; t < tile_errors.size(); ++t) { // in tile order: the same sums for any thread count
+    ShadowMapError &e = counters.shadow_map_error[t % layer_lights];
+    const ShadowMapError &f = tile_errors[t];
+    e.pairs += f.pairs;
+    e.squared_error += f.squared_error;
+    e.ray_lit += f.ray_lit;
+    e.acne += f.acne;
+    e.ray_shadowed += f.ray_shadowed;
+    e.peter_panning += f.peter_panning;
+    e.light_bleeding += f.light_bleeding;
+  }
   // Ticks to nanoseconds at the rate the counter ran during this stage (x86-64 time-stamp counters
   // tick at a constant rate).
   const double stage_ns = double(
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - stage_start).count());
   const uint64_t stage_ticks = __rdtsc() - stage_start_ticks;
   if (stage_ticks > 0) counters.shadow_trace_ns += uint64_t(double(trace_ticks) * stage_ns / double(stage_ticks));
-  if (occluders.rays) {
+  if (ray_traced) {
     counters.shadow_rays_skipped_unreached = counters.pixel_light_evaluations - counters.shadow_rays_cast;
     counters.shadow_rays_skipped_culled = lit_pixels * lights.size() - counters.pixel_light_evaluations;
     counters.shadow_rays_skipped = counters.shadow_rays_skipped_unreached + counters.shadow_rays_skipped_culled;

@@ -175,6 +175,14 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
     fb.insert(name, Imf::Slice(Imf::UINT, const_cast<char *>(reinterpret_cast<const char *>(counts.data())), 4,
                                4 * size_t(w)));
   };
+  // Each light's visibility, `visibility.<light index>`.
+  for (size_t l = 0; l < beauty.visibility.size(); ++l) {
+    const std::string name = "visibility." + std::to_string(l);
+    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+    fb.insert(name,
+              Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.visibility[l].data())), 4,
+                         4 * size_t(w)));
+  }
   insert_counts("lights", beauty.lights);
   insert_counts("layers", render.transparent_layers);
   write_header_and_pixels(file, header, fb, h, options.threads);

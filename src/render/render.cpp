@@ -1,6 +1,7 @@
 #include "dsr/render.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -23,6 +24,19 @@ namespace {
 // shadow-ray time is the "shadows" stage, which overlaps "shading".
 void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
   add_counters(stats, c);
+  // The maps' error against the rays, per light (docs/formats.md); the opaque surfaces' only.
+  for (size_t l = 0; l < c.shadow_map_error.size(); ++l) {
+    const ShadowMapError &e = c.shadow_map_error[l];
+    const std::string key = "shadow_map_error." + std::to_string(l) + ".";
+    const auto percent = [](uint64_t part, uint64_t whole) {
+      return whole ? 100.0 * double(part) / double(whole) : 0.0;
+    };
+    stats.measures[key + "pairs"] = double(e.pairs);
+    stats.measures[key + "visibility_rmse"] = e.pairs ? std::sqrt(e.squared_error / double(e.pairs)) : 0.0;
+    stats.measures[key + "acne_percent"] = percent(e.acne, e.ray_lit);
+    stats.measures[key + "peter_panning_percent"] = percent(e.peter_panning, e.ray_shadowed);
+    stats.measures[key + "light_bleeding_percent"] = percent(e.light_bleeding, e.ray_shadowed);
+  }
   if (c.shadow_rays_cast > 0) {
     const double trace_ms = double(c.shadow_trace_ns) * 1e-6;
     stats.stages["shadows"].wall_ms += trace_ms;
@@ -64,7 +78,8 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   }
   // The BVH only when a light can cast a shadow on something; kept for the next sample and, in
   // the caller's slot, for the next render of the same scene.
-  if (settings.lighting.shadows == ShadowMethod::RayTraced && !ctx.lights.empty() && ctx.scene.triangle_count() > 0) {
+  const bool traced = settings.lighting.shadows == ShadowMethod::RayTraced || settings.lighting.shadow_map_error;
+  if (traced && !ctx.lights.empty() && ctx.scene.triangle_count() > 0) {
     const bool transmissive = ctx.transparency && settings.transparency.shadows == TransparentShadows::Transmittance;
     if (ctx.rays && ctx.rays->transmissive_blend() != transmissive) ctx.rays.reset(); // built for other settings
     if (ctx.rays) {
@@ -76,7 +91,8 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
       add_counters(stats, ray_stats);
     }
   }
-  const Occluders shadows = ctx.shadow_maps ? Occluders::shadow_maps(*ctx.shadow_maps)
+  const Occluders shadows = ctx.shadow_maps
+                                ? Occluders::shadow_maps(*ctx.shadow_maps, traced ? ctx.rays.get() : nullptr)
                             : settings.lighting.shadows == ShadowMethod::RayTraced ? Occluders(ctx.rays.get())
                                                                                    : Occluders();
   {
@@ -119,7 +135,8 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, Lay
   for (size_t l = 0; l < kLayerCount; ++l)
     if (layers.contains(Layer(l)) && Layer(l) != Layer::Z && Layer(l) != Layer::Id)
       per_pixel += 4 * uint64_t(layer_info(Layer(l)).channel_count);
-  per_pixel += 16 + (settings.lighting.split_layers ? 24 : 0) + (settings.lighting.lights_layer ? 4 : 0);
+  per_pixel += 16 + (settings.lighting.split_layers ? 24 : 0) + (settings.lighting.lights_layer ? 4 : 0) +
+               (settings.lighting.visibility_layer ? 4 * kMaxVisibilityLights : 0);
   if (settings.spp > 1) per_pixel += 16 + (settings.lighting.split_layers ? 24 : 0);
   if (transparency) per_pixel *= 2;
   const uint64_t triangles = scene.triangle_count();

@@ -64,13 +64,16 @@ void composite_transparency(const Scene &scene, const Camera &camera, const Rend
   GBuffer &layer = work.layer;
   std::vector<float> &alpha = work.alpha;
   ShadedImage &shaded = work.shaded;
+  // The visibility layers (and the maps' error) are the opaque surfaces': not made for fragments.
+  LightingSettings layer_lighting = settings.lighting;
+  layer_lighting.visibility_layer = layer_lighting.shadow_map_error = false;
   for (uint32_t k = 0; k < fragments.max_count(); ++k) {
     GeometryCounters resolved; // the pass's setup counters again, and this layer's resolve
     fragments.resolve_layer(k, layer, alpha, resolved);
     counters.geometry.nonfinite_replaced += resolved.nonfinite_replaced;
     const LightGrid grid = cull_lights(layer, camera, lights, settings.lighting);
     LightingCounters lighting;
-    shade(scene, layer, camera, lights, grid, shadows, settings.lighting, shaded, lighting);
+    shade(scene, layer, camera, lights, grid, shadows, layer_lighting, shaded, lighting);
     combine_counters(counters.lighting, lighting);
     counters.lighting.shadow_trace_ns += lighting.shadow_trace_ns;
     // A too, A = alpha + A_behind * (1 - alpha): the shaded layer's A is 1 at its fragments.

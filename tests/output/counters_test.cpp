@@ -10,6 +10,7 @@
 #include "dsr/lighting_pass.hpp"
 #include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
+#include "dsr/shadow_maps.hpp"
 #include "dsr/stats.hpp"
 
 namespace dsr {
@@ -62,12 +63,15 @@ TEST(Counters, EveryCounterOfAStageIsInItsList) {
   EXPECT_EQ(listed<GeometryCounters>() * sizeof(uint64_t), sizeof(GeometryCounters));
   EXPECT_EQ(listed<LoadCounters>() * sizeof(uint64_t), sizeof(LoadCounters));
   // With measures beside them: the listed counters and those measures.
-  EXPECT_EQ(listed<LightingCounters>() * sizeof(uint64_t) + sizeof(double) + sizeof(uint64_t),
+  EXPECT_EQ(listed<LightingCounters>() * sizeof(uint64_t) + sizeof(double) + sizeof(uint64_t) +
+                sizeof(std::vector<ShadowMapError>),
             sizeof(LightingCounters));
+  EXPECT_EQ(listed<ShadowMapCounters>() * sizeof(uint64_t), sizeof(ShadowMapCounters));
   EXPECT_EQ(listed<RaySceneStats>() * sizeof(uint64_t) + 2 * sizeof(double), sizeof(RaySceneStats));
   std::set<std::string> names;
   listed<GeometryCounters>(&names);
   listed<LoadCounters>(&names);
+  listed<ShadowMapCounters>(&names);
 }
 
 } // namespace

@@ -86,6 +86,54 @@ TEST(ShadowMap, TheMapsDrawBackFacesThatTheViewCulls) {
   EXPECT_EQ(depth[0], 0.5f);
 }
 
+// A 16 x 16 map seen by an orthographic camera at the origin looking down -Z (x, y in [-1, 1],
+// window depth -z): texel columns below 8 hold depth 0 (an occluder at the near plane), the others 1.
+ShadowMaps step_map(ShadowFilter filter, int pcf_size = 3) {
+  ShadowMaps maps;
+  maps.settings.filter = filter;
+  maps.settings.pcf_size = pcf_size;
+  ShadowMapView view;
+  view.camera.type = ProjectionType::Orthographic;
+  view.camera.projection = orthographic_d3d(1.0f, 1.0f, 0.0f, 1.0f, false);
+  view.world_to_clip = view.camera.world_to_clip();
+  view.size = 16;
+  view.depth.resize(256);
+  for (size_t i = 0; i < 256; ++i)
+    view.depth[i] = i % 16 < 8 ? 0.0f : 1.0f;
+  LightShadowMaps light;
+  light.directional = true;
+  light.direction = {0.0f, 0.0f, -1.0f};
+  light.views.push_back(std::move(view));
+  maps.lights.push_back(std::move(light));
+  return maps;
+}
+
+// The receiver at texel coordinate u (texel centres at half-integers), row 4.5, depth `z`.
+float visibility_at(const ShadowMaps &maps, float u, float z = 0.5f) {
+  return shadow_map_visibility(maps, 0, {u / 8.0f - 1.0f, 1.0f - 4.5f / 8.0f, -z}, {0.0f, 0.0f, 1.0f});
+}
+
+TEST(ShadowMap, FiltersWeighTheirComparisonsAsTheShaderDoes) {
+  const ShadowMaps hard = step_map(ShadowFilter::Hard);
+  EXPECT_EQ(visibility_at(hard, 7.9f), 0.0f);
+  EXPECT_EQ(visibility_at(hard, 8.1f), 1.0f);
+  EXPECT_EQ(visibility_at(hard, 12.0f, 1.0f), 1.0f); // LESS_EQUAL: at the stored depth, lit
+  const ShadowMaps bilinear = step_map(ShadowFilter::Bilinear);
+  EXPECT_EQ(visibility_at(bilinear, 7.5f), 0.0f);   // texel 7's centre
+  EXPECT_EQ(visibility_at(bilinear, 7.75f), 0.25f); // a quarter of the way to texel 8's
+  EXPECT_EQ(visibility_at(bilinear, 8.0f), 0.5f);
+  EXPECT_EQ(visibility_at(bilinear, 8.5f), 1.0f);
+  EXPECT_EQ(visibility_at(bilinear, 0.2f), 0.0f); // the edge clamps
+  const ShadowMaps pcf3 = step_map(ShadowFilter::Pcf, 3), pcf5 = step_map(ShadowFilter::Pcf, 5);
+  EXPECT_FLOAT_EQ(visibility_at(pcf3, 7.5f), 1.0f / 3.0f); // columns 6, 7, 8
+  EXPECT_FLOAT_EQ(visibility_at(pcf3, 8.5f), 2.0f / 3.0f); // columns 7, 8, 9
+  EXPECT_FLOAT_EQ(visibility_at(pcf5, 8.5f), 3.0f / 5.0f); // columns 6..10
+  EXPECT_EQ(visibility_at(pcf3, 2.5f), 0.0f);
+  // Outside the map, or beyond its depth range: lit.
+  EXPECT_EQ(visibility_at(hard, -1.0f), 1.0f);
+  EXPECT_EQ(visibility_at(hard, 4.0f, 1.5f), 1.0f);
+}
+
 // A 4 x 4 floor at y = 0 and a 1 x 1 square at y = 0.5 over its middle, both double-sided.
 Scene floor_and_square() {
   Scene s = make_scene({{-2, 0, -2},
@@ -191,6 +239,38 @@ TEST(ShadowMap, EachLightTypeCastsTheSquaresClosedFormShadow) {
     }
 }
 
+TEST(ShadowMap, TheDirectionalMapHoldsEveryCasterAndTheViewsPartOfTheScene) {
+  const Scene scene = floor_and_square();
+  Light light = light_beside(LightType::Directional);
+  CameraRequest request;
+  request.eye = glm::vec3(0.0f, 4.0f, 1.5f);
+  request.target = glm::vec3(0.0f);
+  const Camera view = make_camera(scene, request, 160, 160);
+  ShadowMapCounters counters;
+  const ShadowMaps maps = render_shadow_maps(scene, view, {light}, {}, counters);
+  const ShadowMapView &map = maps.lights[0].views.at(0);
+  const Bounds &b = scene.bounds;
+  for (int i = 0; i < 8; ++i) { // the scene's corners lie strictly inside the depth range
+    const glm::vec4 c = map.world_to_clip * glm::vec4(i & 1 ? b.max.x : b.min.x, i & 2 ? b.max.y : b.min.y,
+                                                      i & 4 ? b.max.z : b.min.z, 1.0f);
+    EXPECT_GT(c.z / c.w, 0.0f) << i;
+    EXPECT_LT(c.z / c.w, 1.0f) << i;
+  }
+  // What the camera sees is inside the map, and spreads over it (the map is not wider than needed).
+  const RenderOutput seen = render_lit(scene, light, ShadowMethod::None);
+  float reach = 0.0f;
+  for (size_t i = 0; i < seen.gbuffer.pixel_count(); ++i) {
+    if (!seen.gbuffer.covered(i)) continue;
+    const glm::vec3 p(seen.gbuffer.plane(Layer::P, 0)[i], seen.gbuffer.plane(Layer::P, 1)[i],
+                      seen.gbuffer.plane(Layer::P, 2)[i]);
+    const glm::vec4 c = map.world_to_clip * glm::vec4(p, 1.0f);
+    ASSERT_LE(std::abs(c.x / c.w), 1.0f) << i;
+    ASSERT_LE(std::abs(c.y / c.w), 1.0f) << i;
+    reach = std::max({reach, std::abs(c.x / c.w), std::abs(c.y / c.w)});
+  }
+  EXPECT_GT(reach, 0.9f);
+}
+
 TEST(ShadowMap, WithoutBiasTheMapsShadowTheirOwnSurfaces) {
   // The setting a GPU developer gets wrong: no depth bias on a 16-bit map with hard comparisons
   // gives acne on the lit floor; the defaults give none (above).
@@ -225,6 +305,100 @@ TEST(ShadowMap, MapsAgreeWithRaysAwayFromShadowEdgesOnARealScene) {
   }
   EXPECT_GT(covered, 10000u);
   EXPECT_LT(differ, covered / 100) << differ << " of " << covered << " pixels differ by over 1 %";
+}
+
+RenderOutput render_layers(const Scene &scene, const std::vector<Light> &lights, ShadowMethod method,
+                           ShadowMapSettings maps, bool error, RenderStats &stats) {
+  test::LitSettings s = test::settings(kSize, kSize);
+  s.camera.eye = glm::vec3(0.0f, 4.0f, 1.5f);
+  s.camera.target = glm::vec3(0.0f);
+  s.lights = lights;
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.shadows = method;
+  s.lighting.shadow_map = maps;
+  s.lighting.shadow_map_error = error;
+  s.lighting.visibility_layer = true;
+  s.aovs = {Layer::P};
+  return test::render(scene, s, stats);
+}
+
+TEST(ShadowMap, TheVisibilityLayerIsWhatShadingMultipliesTheLightBy) {
+  const Scene scene = floor_and_square();
+  const Light light = light_beside(LightType::Spot);
+  ShadowMapSettings maps;
+  maps.size = 256;
+  maps.filter = ShadowFilter::Pcf; // fractional visibility at the edges
+  RenderStats stats;
+  const RenderOutput unshadowed = render_lit(scene, light, ShadowMethod::None);
+  for (ShadowMethod method : {ShadowMethod::RayTraced, ShadowMethod::ShadowMap}) {
+    const RenderOutput out = render_layers(scene, {light}, method, maps, false, stats);
+    ASSERT_EQ(out.beauty.visibility.size(), 1u);
+    size_t fractional = 0;
+    for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
+      const float v = out.beauty.visibility[0][i];
+      if (!out.gbuffer.covered(i)) {
+        EXPECT_EQ(v, 0.0f);
+        continue;
+      }
+      ASSERT_TRUE(v >= 0.0f && v <= 1.0f) << v;
+      fractional += v > 0.0f && v < 1.0f;
+      // One light, no ambient or emission: the shaded radiance is the unshadowed one times v.
+      EXPECT_NEAR(out.beauty.rgba[1][i], unshadowed.beauty.rgba[1][i] * v, 1e-6f * unshadowed.beauty.rgba[1][i]) << i;
+    }
+    if (method == ShadowMethod::ShadowMap)
+      EXPECT_GT(fractional, 50u);
+    else
+      EXPECT_EQ(fractional, 0u);
+  }
+}
+
+TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
+  const Scene scene = floor_and_square();
+  const std::vector<Light> lights{light_beside(LightType::Point), light_beside(LightType::Directional)};
+  for (bool biased : {true, false}) {
+    ShadowMapSettings maps;
+    maps.size = 256;
+    maps.filter = ShadowFilter::Hard;
+    maps.format = DepthFormat::Unorm16;
+    if (!biased) maps.bias = {};
+    RenderStats map_stats, ray_stats;
+    const RenderOutput mapped = render_layers(scene, lights, ShadowMethod::ShadowMap, maps, true, map_stats);
+    const RenderOutput traced = render_layers(scene, lights, ShadowMethod::RayTraced, maps, false, ray_stats);
+    for (size_t l = 0; l < lights.size(); ++l) {
+      // Recounted from the two renders' layers: visibility 0 marks unreached pairs in both, and
+      // every floor and square pixel is reached by these lights, so the pairs are the covered
+      // pixels where either layer is non-zero or the rays see shadow.
+      double squared = 0.0;
+      uint64_t ray_lit = 0, acne = 0;
+      for (size_t i = 0; i < traced.gbuffer.pixel_count(); ++i) {
+        if (!traced.gbuffer.covered(i)) continue;
+        const float map = mapped.beauty.visibility[l][i], ray = traced.beauty.visibility[l][i];
+        squared += double(map - ray) * double(map - ray);
+        ray_lit += ray == 1.0f;
+        acne += ray == 1.0f && map < 0.5f;
+      }
+      const std::string key = "shadow_map_error." + std::to_string(l) + ".";
+      const double pairs = map_stats.measures.at(key + "pairs");
+      EXPECT_GT(pairs, 10000.0);
+      EXPECT_NEAR(map_stats.measures.at(key + "visibility_rmse"), std::sqrt(squared / pairs), 1e-9);
+      EXPECT_NEAR(map_stats.measures.at(key + "acne_percent"), 100.0 * double(acne) / double(ray_lit), 1e-9);
+      // Biased, the only lit pixels the map darkens are along the shadow's edge (a texel is wider
+      // than a pixel): well under 1 %.
+      if (biased)
+        EXPECT_LT(map_stats.measures.at(key + "acne_percent"), 0.5) << l;
+      else
+        EXPECT_GT(map_stats.measures.at(key + "acne_percent"), 5.0) << l;
+    }
+    EXPECT_EQ(map_stats.counters.at("shadow_rays_cast"), 0u); // the measuring rays are not the shading's
+  }
+}
+
+TEST(ShadowMap, VisibilityLayersStopAtEightLightsAndSaySo) {
+  std::vector<Light> lights(10, light_beside(LightType::Spot));
+  RenderStats stats;
+  const RenderOutput out = render_layers(floor_and_square(), lights, ShadowMethod::RayTraced, {}, false, stats);
+  EXPECT_EQ(out.beauty.visibility.size(), kMaxVisibilityLights);
+  EXPECT_EQ(stats.counters.at("visibility_lights_omitted"), 2u);
 }
 
 TEST(ShadowMap, TheImageIsTheSameForAnyThreadCount) {
@@ -291,13 +465,15 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       {"--shadows shadowmap --shadow-bias 1,x", "--shadow-bias: '1,x' is not CONSTANT,SLOPE"},
       {"--shadows shadowmap --shadow-depth-format d8", "--shadow-depth-format"},
       {"--shadows shadowmap --shadow-map-size 8", "--shadow-map-size"},
+      {"--shadow-error", "--shadow-error: measures shadow maps: it needs --shadows shadowmap"},
+      {"--shadows none --aov visibility", "--aov: visibility needs shadowed lights"},
   };
   for (const auto &[options, message] : refused) {
     EXPECT_EQ(run(render + options, err), 2) << options;
     EXPECT_NE(slurp(err).find(message), std::string::npos) << options << ": " << slurp(err);
   }
   EXPECT_EQ(run(render + "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
-                         "--shadow-normal-offset 1 --shadow-filter pcf5",
+                         "--shadow-normal-offset 1 --shadow-filter pcf5 --shadow-error --aov visibility",
                 err),
             0)
       << slurp(err);
