@@ -34,6 +34,14 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
 void write_exr_channels(const std::filesystem::path &file, int width, int height,
                         const std::vector<std::pair<std::string, const float *>> &channels);
 
+// Each shadow map of `maps` as an EXR in `dir` (created if needed): `light<l>.exr`, or
+// `light<l>_<face>.exr` with face +x, -x, +y, -y, +z, -z for a point light; channel Z the stored
+// depth (as a float), the light camera in worldToCamera, worldToNDC (Direct3D clip space, as
+// write_exr) and dsr:projection, and the light, face and map settings in dsr:shadowMap (JSON).
+// Returns the files written, each atomically.
+std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path &dir, const ShadowMaps &maps,
+                                                     const std::vector<Light> &lights);
+
 // sRGB-encoded 8-bit preview of the beauty, clamped to [0, 1]; written atomically.
 void write_png_preview(const std::filesystem::path &file, const ShadedImage &beauty);
 

@@ -17,6 +17,7 @@
 #include "dsr/ray_scene.hpp"
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
+#include "dsr/shadow_maps.hpp"
 #include "dsr/stats.hpp"
 
 namespace dsr {
@@ -29,7 +30,8 @@ struct RenderOutput {
   std::vector<uint32_t> transparent_layers; // fragments composited per pixel, when settings.transparency.layers_layer
   std::string sampling;                     // how pixels were sampled and filtered (sampling_description)
   int sample_count = 1;
-  std::string first_sample; // the first sample's position in the pixel, "(x, y)" in pixels
+  std::string first_sample;              // the first sample's position in the pixel, "(x, y)" in pixels
+  std::optional<ShadowMaps> shadow_maps; // with ShadowMethod::ShadowMap: the maps that shaded it
 };
 
 // How far a render has come, updated as it runs, for a display on another thread to read.

@@ -214,6 +214,9 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
                                  : std::string());
     write_exr(args.output, out, exr);
     if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
+    if (!args.shadow_maps_dir.empty() && out.shadow_maps)
+      stats.add("shadow_map_files",
+                write_shadow_maps(args.shadow_maps_dir, *out.shadow_maps, out.lights.lights).size());
     c.workspace.gbuffer = std::move(out.gbuffer); // for the next job of a batch
     c.workspace.beauty = std::move(out.beauty);
   }

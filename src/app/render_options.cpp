@@ -460,6 +460,13 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       },
       "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2) or pcfN (NxN texels, N odd "
       "3..15) (default bilinear)");
+  cmd->add_option_function<std::string>(
+      "--shadow-maps",
+      [args, shadow_map_option](const std::string &dir) {
+        args->shadow_maps_dir = dir;
+        shadow_map_option("--shadow-maps");
+      },
+      "also write each shadow map (depth per face) as an EXR in this folder, its light camera in the header");
   cmd->add_flag("--shadow-error", args->shadow_error,
                 "also trace the shadow rays and write each light's shadow-map error against them to the stats "
                 "(the first 8 lights; the image stays the maps')");

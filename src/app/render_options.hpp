@@ -57,6 +57,7 @@ struct RenderArgs {
   ShadowMethod shadows = ShadowMethod::RayTraced;
   ShadowMapSettings shadow_map;
   bool shadow_error = false;     // measure the maps against ray-traced shadows
+  std::string shadow_maps_dir;   // write each map as an EXR there
   std::string shadow_map_option; // a --shadow-* option given (they need --shadows shadowmap)
   float light_threshold = 1e-4f;
   float min_roughness = 0.0f;

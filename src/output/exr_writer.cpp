@@ -14,6 +14,7 @@
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
+#include <nlohmann/json.hpp>
 
 #include "dsr/error.hpp"
 #include "dsr/output.hpp"
@@ -200,6 +201,48 @@ void write_exr_channels(const std::filesystem::path &file, int width, int height
               Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(width)));
   }
   write_header_and_pixels(file, header, fb, height, 0);
+}
+
+std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path &dir, const ShadowMaps &maps,
+                                                     const std::vector<Light> &lights) {
+  static constexpr const char *kFaces[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
+  static constexpr const char *kFormats[3] = {"d32f", "d16", "d24"}; // DepthFormat's order
+  static constexpr const char *kTypes[3] = {"directional", "point", "spot"};
+  std::error_code made;
+  std::filesystem::create_directories(dir, made);
+  if (made) throw Error(dir.string(), "cannot create the shadow-map folder: " + made.message());
+  std::vector<std::filesystem::path> files;
+  const ShadowMapSettings &s = maps.settings;
+  for (size_t l = 0; l < maps.lights.size(); ++l) {
+    const std::vector<ShadowMapView> &views = maps.lights[l].views;
+    for (size_t f = 0; f < views.size(); ++f) {
+      const ShadowMapView &map = views[f];
+      const bool faces = views.size() == 6;
+      const std::filesystem::path file =
+          dir / ("light" + std::to_string(l) + (faces ? std::string("_") + kFaces[f] : std::string()) + ".exr");
+      nlohmann::ordered_json j;
+      j["light"] = l;
+      j["type"] = kTypes[size_t(lights[l].type)];
+      if (faces) j["face"] = kFaces[f];
+      j["size"] = map.size;
+      j["depth_format"] = kFormats[size_t(s.format)];
+      j["bias"] = {s.bias.constant, s.bias.slope_scaled, s.bias.clamp};
+      Imf::Header header(map.size, map.size);
+      header.compression() = Imf::ZIP_COMPRESSION;
+      header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
+      Imf::addWorldToCamera(header, to_imath(map.camera.world_to_camera));
+      Imf::addWorldToNDC(header, to_imath(map.world_to_clip));
+      header.insert("dsr:projection", Imf::M44fAttribute(to_imath(map.camera.projection)));
+      header.insert("dsr:shadowMap", Imf::StringAttribute(j.dump()));
+      header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+      Imf::FrameBuffer fb;
+      fb.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(map.depth.data())), 4,
+                                4 * size_t(map.size)));
+      write_header_and_pixels(file, header, fb, map.size, 0);
+      files.push_back(file);
+    }
+  }
+  return files;
 }
 
 } // namespace dsr

@@ -185,7 +185,7 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
       geometry.emplace(scene, out.camera, raster_params(settings), layers.gbuffer, layers.sky_cleared, span,
                        reused.geometry);
     }
-    std::optional<ShadowMaps> shadow_maps;
+    std::optional<ShadowMaps> &shadow_maps = out.shadow_maps;
     if (mapped) { // once for every sample: the maps do not depend on the pixel's sample position
       StageTimer timer(stats, "shadow_maps");
       ShadowMapCounters map_counters;

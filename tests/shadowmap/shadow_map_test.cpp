@@ -9,8 +9,15 @@
 
 #include <sys/wait.h>
 
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfMatrixAttribute.h>
+#include <OpenEXR/ImfStringAttribute.h>
+
 #include "dsr/error.hpp"
 #include "dsr/load_gltf.hpp"
+#include "dsr/output.hpp"
 #include "dsr/render.hpp"
 #include "dsr/shadow_maps.hpp"
 #include "test_util.hpp"
@@ -401,6 +408,36 @@ TEST(ShadowMap, VisibilityLayersStopAtEightLightsAndSaySo) {
   EXPECT_EQ(stats.counters.at("visibility_lights_omitted"), 2u);
 }
 
+TEST(ShadowMap, EachMapIsWrittenWithItsLightCamera) {
+  RenderStats stats;
+  const RenderOutput out =
+      render_layers(floor_and_square(), {light_beside(LightType::Point)}, ShadowMethod::ShadowMap, {}, false, stats);
+  ASSERT_TRUE(out.shadow_maps.has_value());
+  const auto dir = test::temp_dir("shadow_map_files") / "maps";
+  const std::vector<std::filesystem::path> files = write_shadow_maps(dir, *out.shadow_maps, out.lights.lights);
+  const std::vector<ShadowMapView> &views = out.shadow_maps->lights[0].views;
+  ASSERT_EQ(files.size(), 6u);
+  const char *faces[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
+  for (size_t f = 0; f < 6; ++f) {
+    EXPECT_EQ(files[f].filename().string(), std::string("light0_") + faces[f] + ".exr");
+    Imf::InputFile in(files[f].c_str());
+    const int size = views[f].size;
+    Plane<float> depth(size_t(size) * size_t(size));
+    Imf::FrameBuffer fb;
+    fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char *>(depth.data()), 4, 4 * size_t(size)));
+    in.setFrameBuffer(fb);
+    in.readPixels(0, size - 1);
+    EXPECT_EQ(0, std::memcmp(depth.data(), views[f].depth.data(), depth.size() * 4)) << faces[f];
+    const auto &ndc = in.header().typedAttribute<Imf::M44fAttribute>("worldToNDC").value();
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r)
+        EXPECT_EQ(ndc[c][r], views[f].world_to_clip[c][r]) << faces[f];
+    const std::string note = in.header().typedAttribute<Imf::StringAttribute>("dsr:shadowMap").value();
+    EXPECT_NE(note.find(std::string("\"face\":\"") + faces[f] + "\""), std::string::npos) << note;
+    EXPECT_NE(note.find("\"type\":\"point\""), std::string::npos) << note;
+  }
+}
+
 TEST(ShadowMap, TheImageIsTheSameForAnyThreadCount) {
   const Scene scene = floor_and_square();
   ShadowMapSettings maps;
@@ -466,17 +503,21 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       {"--shadows shadowmap --shadow-depth-format d8", "--shadow-depth-format"},
       {"--shadows shadowmap --shadow-map-size 8", "--shadow-map-size"},
       {"--shadow-error", "--shadow-error: measures shadow maps: it needs --shadows shadowmap"},
+      {"--shadow-maps maps", "--shadow-maps: sets up shadow maps: it needs --shadows shadowmap"},
       {"--shadows none --aov visibility", "--aov: visibility needs shadowed lights"},
   };
   for (const auto &[options, message] : refused) {
     EXPECT_EQ(run(render + options, err), 2) << options;
     EXPECT_NE(slurp(err).find(message), std::string::npos) << options << ": " << slurp(err);
   }
-  EXPECT_EQ(run(render + "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
-                         "--shadow-normal-offset 1 --shadow-filter pcf5 --shadow-error --aov visibility",
+  EXPECT_EQ(run(render +
+                    "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
+                    "--shadow-normal-offset 1 --shadow-filter pcf5 --shadow-error --aov visibility --shadow-maps " +
+                    (dir / "maps").string(),
                 err),
             0)
       << slurp(err);
+  EXPECT_TRUE(std::filesystem::exists(dir / "maps" / "light0_-y.exr"));
 }
 
 } // namespace
