@@ -40,6 +40,9 @@ struct Setting {
   int tile = 16;
   bool oct16 = false;
   bool position_from_depth = false;
+  int shadow_map_size = 0; // > 0: shadow maps of this size instead of rays
+  dsr::ShadowFilter shadow_filter = dsr::ShadowFilter::Bilinear;
+  dsr::DepthFormat shadow_format = dsr::DepthFormat::Float32;
 };
 
 struct Point {
@@ -84,6 +87,17 @@ std::vector<Setting> settings_grid(bool quick) {
   variant("tile 32", [](Setting &s) { s.tile = 32; });
   variant("oct16 normals", [](Setting &s) { s.oct16 = true; });
   variant("position from depth", [](Setting &s) { s.position_from_depth = true; });
+  // The GPU technique instead of rays: 6 maps per point light (64 lights: 384 maps).
+  variant("shadow maps 512, bilinear", [](Setting &s) { s.shadow_map_size = 512; });
+  variant("shadow maps 1024, pcf3", [](Setting &s) {
+    s.shadow_map_size = 1024;
+    s.shadow_filter = dsr::ShadowFilter::Pcf;
+  });
+  variant("shadow maps 512 d16, hard", [](Setting &s) {
+    s.shadow_map_size = 512;
+    s.shadow_filter = dsr::ShadowFilter::Hard;
+    s.shadow_format = dsr::DepthFormat::Unorm16;
+  });
   return out;
 }
 
@@ -140,7 +154,10 @@ void write_csv(const std::filesystem::path &file, const std::vector<Point> &poin
          "median,rmse,mean_abs,max_rel,share_over_1e-3,pareto\n";
   for (const Point &p : points) {
     const Setting &s = p.setting;
-    out << p.scene << ",\"" << s.name << "\"," << s.spp << ',' << s.threshold << ',' << (s.shadows ? "on" : "off")
+    out << p.scene << ",\"" << s.name << "\"," << s.spp << ',' << s.threshold << ','
+        << (!s.shadows          ? "off"
+            : s.shadow_map_size ? "map " + std::to_string(s.shadow_map_size)
+                                : std::string("rays"))
         << ',' << (s.double_precision ? "double" : "float") << ',' << s.tile << ',' << (s.oct16 ? "oct16" : "float32")
         << ',' << (s.position_from_depth ? "depth" : "stored") << ',' << runs << ',' << p.wall_ms << ',' << p.cpu_ms
         << ',' << p.rmse << ',' << p.mean_abs << ',' << p.max_rel << ',' << p.share_over << ',' << (p.pareto ? 1 : 0)
@@ -282,7 +299,12 @@ int main(int argc, char **argv) {
         dsr::RenderSettings r = render_settings(name, width, height);
         r.spp = s.spp;
         r.lighting.light_threshold = s.threshold;
-        r.lighting.shadows = s.shadows ? dsr::ShadowMethod::RayTraced : dsr::ShadowMethod::None;
+        r.lighting.shadows = !s.shadows          ? dsr::ShadowMethod::None
+                             : s.shadow_map_size ? dsr::ShadowMethod::ShadowMap
+                                                 : dsr::ShadowMethod::RayTraced;
+        r.lighting.shadow_map.size = std::max(s.shadow_map_size, 16);
+        r.lighting.shadow_map.filter = s.shadow_filter;
+        r.lighting.shadow_map.format = s.shadow_format;
         r.lighting.precision = s.double_precision ? dsr::ShadingPrecision::Double : dsr::ShadingPrecision::Float;
         r.lighting.tile = s.tile;
         r.gbuffer_format.normals = s.oct16 ? dsr::NormalEncoding::Octahedral16 : dsr::NormalEncoding::Float32;

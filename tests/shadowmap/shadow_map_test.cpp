@@ -329,9 +329,21 @@ RenderOutput render_layers(const Scene &scene, const std::vector<Light> &lights,
   return test::render(scene, s, stats);
 }
 
+// Whether a spot light reaches a floor or square pixel (both face it): inside its outer cone, by
+// `margin` radians.
+int inside_cone(const Light &spot, const glm::vec3 &p, float margin) {
+  const float angle = std::acos(std::clamp(glm::dot(glm::normalize(p - spot.position), spot.direction), -1.0f, 1.0f));
+  return angle < spot.outer_cone_angle - margin ? 1 : angle > spot.outer_cone_angle + margin ? -1 : 0;
+}
+
+glm::vec3 position_at(const RenderOutput &out, size_t i) {
+  return {out.gbuffer.plane(Layer::P, 0)[i], out.gbuffer.plane(Layer::P, 1)[i], out.gbuffer.plane(Layer::P, 2)[i]};
+}
+
 TEST(ShadowMap, TheVisibilityLayerIsWhatShadingMultipliesTheLightBy) {
   const Scene scene = floor_and_square();
-  const Light light = light_beside(LightType::Spot);
+  Light light = light_beside(LightType::Spot);
+  light.outer_cone_angle = 0.7f; // 40 degrees: part of the floor is outside the cone
   ShadowMapSettings maps;
   maps.size = 256;
   maps.filter = ShadowFilter::Pcf; // fractional visibility at the edges
@@ -349,6 +361,7 @@ TEST(ShadowMap, TheVisibilityLayerIsWhatShadingMultipliesTheLightBy) {
       }
       ASSERT_TRUE(v >= 0.0f && v <= 1.0f) << v;
       fractional += v > 0.0f && v < 1.0f;
+      if (inside_cone(light, position_at(out, i), 0.01f) < 0) EXPECT_EQ(v, 0.0f) << "unreached, yet visible";
       // One light, no ambient or emission: the shaded radiance is the unshadowed one times v.
       EXPECT_NEAR(out.beauty.rgba[1][i], unshadowed.beauty.rgba[1][i] * v, 1e-6f * unshadowed.beauty.rgba[1][i]) << i;
     }
@@ -361,11 +374,13 @@ TEST(ShadowMap, TheVisibilityLayerIsWhatShadingMultipliesTheLightBy) {
 
 TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
   const Scene scene = floor_and_square();
-  const std::vector<Light> lights{light_beside(LightType::Point), light_beside(LightType::Directional)};
+  Light spot = light_beside(LightType::Spot);
+  spot.outer_cone_angle = 0.7f; // reaches part of the floor only
+  const std::vector<Light> lights{light_beside(LightType::Point), light_beside(LightType::Directional), spot};
   for (bool biased : {true, false}) {
     ShadowMapSettings maps;
     maps.size = 256;
-    maps.filter = ShadowFilter::Hard;
+    maps.filter = ShadowFilter::Pcf; // fractional visibility: the thresholds matter
     maps.format = DepthFormat::Unorm16;
     if (!biased) maps.bias = {};
     RenderStats map_stats, ray_stats;
@@ -376,9 +391,12 @@ TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
       // every floor and square pixel is reached by these lights, so the pairs are the covered
       // pixels where either layer is non-zero or the rays see shadow.
       double squared = 0.0;
-      uint64_t ray_lit = 0, acne = 0;
+      uint64_t ray_lit = 0, acne = 0, reached = 0, undecided = 0;
       for (size_t i = 0; i < traced.gbuffer.pixel_count(); ++i) {
         if (!traced.gbuffer.covered(i)) continue;
+        const int cone = l == 2 ? inside_cone(spot, position_at(traced, i), 1e-3f) : 1;
+        reached += cone > 0;
+        undecided += cone == 0;
         const float map = mapped.beauty.visibility[l][i], ray = traced.beauty.visibility[l][i];
         squared += double(map - ray) * double(map - ray);
         ray_lit += ray == 1.0f;
@@ -386,7 +404,9 @@ TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
       }
       const std::string key = "shadow_map_error." + std::to_string(l) + ".";
       const double pairs = map_stats.measures.at(key + "pairs");
-      EXPECT_GT(pairs, 10000.0);
+      EXPECT_GT(pairs, 5000.0);
+      EXPECT_GE(pairs, double(reached)) << l; // the pixels the light reaches, and no others
+      EXPECT_LE(pairs, double(reached + undecided)) << l;
       EXPECT_NEAR(map_stats.measures.at(key + "visibility_rmse"), std::sqrt(squared / pairs), 1e-9);
       EXPECT_NEAR(map_stats.measures.at(key + "acne_percent"), 100.0 * double(acne) / double(ray_lit), 1e-9);
       // Biased, the only lit pixels the map darkens are along the shadow's edge (a texel is wider
@@ -398,6 +418,25 @@ TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
     }
     EXPECT_EQ(map_stats.counters.at("shadow_rays_cast"), 0u); // the measuring rays are not the shading's
   }
+}
+
+TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
+  // No depth bias: acne, until the receivers move toward the light by two texels.
+  ShadowMapSettings maps;
+  maps.size = 256;
+  maps.format = DepthFormat::Unorm16;
+  maps.filter = ShadowFilter::Hard;
+  maps.bias = {};
+  double acne[2] = {};
+  for (int k = 0; k < 2; ++k) {
+    maps.normal_offset = k == 0 ? 0.0f : 2.0f;
+    RenderStats stats;
+    render_layers(floor_and_square(), {light_beside(LightType::Directional)}, ShadowMethod::ShadowMap, maps, true,
+                  stats);
+    acne[k] = stats.measures.at("shadow_map_error.0.acne_percent");
+  }
+  EXPECT_GT(acne[0], 5.0);
+  EXPECT_LT(acne[1], 0.5);
 }
 
 TEST(ShadowMap, VisibilityLayersStopAtEightLightsAndSaySo) {
