@@ -136,6 +136,20 @@ std::string shadow_filter_name(const ShadowMapSettings &s) {
   return "?";
 }
 
+// Adds a shadow-map option to `cmd`: `set` applies its value to *args, and the option is noted as
+// given (they need --shadows shadowmap: to_settings says so).
+template <typename T, typename Set>
+CLI::Option *add_shadow_map_option(CLI::App *cmd, RenderArgs *args, const char *option, Set set,
+                                   const std::string &help) {
+  return cmd->add_option_function<T>(
+      option,
+      [args, option, set](const T &value) {
+        set(*args, value);
+        args->shadow_map_option = option;
+      },
+      help);
+}
+
 // Adds `option`, an X,Y,Z vector parsed into *value, to `cmd`.
 template <typename Vec3>
 CLI::Option *add_vec3_option(CLI::App *cmd, const char *option, Vec3 *value, const std::string &help) {
@@ -418,54 +432,33 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   add_named_option(cmd, "--shadows", &args->shadows, kShadowModes,
                    "raytraced (Embree occlusion rays, the exact answer), shadowmap (depth maps rendered and "
                    "filtered as a GPU does) or none (default raytraced)");
-  const auto shadow_map_option = [args](const char *name) { args->shadow_map_option = name; };
-  cmd->add_option_function<int>(
-         "--shadow-map-size",
-         [args, shadow_map_option](int n) {
-           args->shadow_map.size = n;
-           shadow_map_option("--shadow-map-size");
-         },
-         "texels per side of each shadow map (default 2048)")
+  add_shadow_map_option<int>(
+      cmd, args, "--shadow-map-size", [](RenderArgs &a, int n) { a.shadow_map.size = n; },
+      "texels per side of each shadow map (default 2048)")
       ->check(CLI::Range(16, 16384));
-  cmd->add_option_function<std::string>(
-         "--shadow-depth-format",
-         [args, shadow_map_option](const std::string &text) {
-           args->shadow_map.format = parse_named(kDepthFormats, text, "--shadow-depth-format");
-           shadow_map_option("--shadow-depth-format");
-         },
-         "the maps' depth format: d16 (D16_UNORM), d24 (D24_UNORM), d32f (D32_FLOAT) (default d32f)")
+  add_shadow_map_option<std::string>(
+      cmd, args, "--shadow-depth-format",
+      [](RenderArgs &a, const std::string &text) {
+        a.shadow_map.format = parse_named(kDepthFormats, text, "--shadow-depth-format");
+      },
+      "the maps' depth format: d16 (D16_UNORM), d24 (D24_UNORM), d32f (D32_FLOAT) (default d32f)")
       ->check(CLI::IsMember({"d16", "d24", "d32f"}));
-  cmd->add_option_function<std::string>(
-         "--shadow-bias",
-         [args, shadow_map_option](const std::string &text) {
-           args->shadow_map.bias = parse_depth_bias(text);
-           shadow_map_option("--shadow-bias");
-         },
-         "Direct3D rasterizer depth bias of the maps: DepthBias,SlopeScaledDepthBias[,DepthBiasClamp] "
-         "(default 1,1.5)")
+  add_shadow_map_option<std::string>(
+      cmd, args, "--shadow-bias",
+      [](RenderArgs &a, const std::string &text) { a.shadow_map.bias = parse_depth_bias(text); },
+      "Direct3D rasterizer depth bias of the maps: DepthBias,SlopeScaledDepthBias[,DepthBiasClamp] (default 1,1.5)")
       ->type_name("C,S[,CLAMP]");
-  cmd->add_option_function<float>(
-         "--shadow-normal-offset",
-         [args, shadow_map_option](float texels) {
-           args->shadow_map.normal_offset = texels;
-           shadow_map_option("--shadow-normal-offset");
-         },
-         "move each receiver along its geometric normal by this many map texels before the lookup (default 0)")
+  add_shadow_map_option<float>(
+      cmd, args, "--shadow-normal-offset", [](RenderArgs &a, float texels) { a.shadow_map.normal_offset = texels; },
+      "move each receiver along its geometric normal by this many map texels before the lookup (default 0)")
       ->check(CLI::Range(0.0f, 64.0f));
-  cmd->add_option_function<std::string>(
-      "--shadow-filter",
-      [args, shadow_map_option](const std::string &text) {
-        parse_shadow_filter(text, args->shadow_map);
-        shadow_map_option("--shadow-filter");
-      },
-      "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2) or pcfN (NxN texels, N odd "
-      "3..15) (default bilinear)");
-  cmd->add_option_function<std::string>(
-      "--shadow-maps",
-      [args, shadow_map_option](const std::string &dir) {
-        args->shadow_maps_dir = dir;
-        shadow_map_option("--shadow-maps");
-      },
+  add_shadow_map_option<std::string>(
+      cmd, args, "--shadow-filter",
+      [](RenderArgs &a, const std::string &text) { parse_shadow_filter(text, a.shadow_map); },
+      "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2) or pcfN (NxN texels, N odd 3..15) "
+      "(default bilinear)");
+  add_shadow_map_option<std::string>(
+      cmd, args, "--shadow-maps", [](RenderArgs &a, const std::string &dir) { a.shadow_maps_dir = dir; },
       "also write each shadow map (depth per face) as an EXR in this folder, its light camera in the header");
   cmd->add_flag("--shadow-error", args->shadow_error,
                 "also trace the shadow rays and write each light's shadow-map error against them to the stats "

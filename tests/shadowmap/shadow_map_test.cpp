@@ -278,14 +278,20 @@ TEST(ShadowMap, TheDirectionalMapHoldsEveryCasterAndTheViewsPartOfTheScene) {
   EXPECT_GT(reach, 0.9f);
 }
 
-TEST(ShadowMap, WithoutBiasTheMapsShadowTheirOwnSurfaces) {
-  // The setting a GPU developer gets wrong: no depth bias on a 16-bit map with hard comparisons
-  // gives acne on the lit floor; the defaults give none (above).
+// The setting a GPU developer gets wrong: 16-bit maps, hard comparisons, no depth bias.
+ShadowMapSettings unbiased_16_bit_hard(int size) {
   ShadowMapSettings maps;
-  maps.size = 512;
+  maps.size = size;
   maps.format = DepthFormat::Unorm16;
   maps.filter = ShadowFilter::Hard;
   maps.bias = {};
+  return maps;
+}
+
+TEST(ShadowMap, WithoutBiasTheMapsShadowTheirOwnSurfaces) {
+  // No depth bias on a 16-bit map with hard comparisons gives acne on the lit floor; the
+  // defaults give none (above).
+  const ShadowMapSettings maps = unbiased_16_bit_hard(512);
   const Light light = light_beside(LightType::Directional);
   const RenderOutput out = render_lit(floor_and_square(), light, ShadowMethod::ShadowMap, maps);
   const ShadowCount c = count_against_closed_form(out, shadow_of_square(light), 0.5f); // far from the shadow
@@ -422,11 +428,7 @@ TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
 
 TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
   // No depth bias: acne, until the receivers move toward the light by two texels.
-  ShadowMapSettings maps;
-  maps.size = 256;
-  maps.format = DepthFormat::Unorm16;
-  maps.filter = ShadowFilter::Hard;
-  maps.bias = {};
+  ShadowMapSettings maps = unbiased_16_bit_hard(256);
   double acne[2] = {};
   for (int k = 0; k < 2; ++k) {
     maps.normal_offset = k == 0 ? 0.0f : 2.0f;
