@@ -53,7 +53,10 @@ enum class ShadowMethod : uint8_t { None, RayTraced, ShadowMap };
 enum class ShadowFilter : uint8_t {
   Hard,     // one comparison at the nearest texel
   Bilinear, // SampleCmp's 2x2: four comparisons, then bilinear weights
-  Pcf       // the mean of pcf_size x pcf_size comparisons at whole-texel offsets around the nearest texel
+  Pcf,      // the mean of pcf_size x pcf_size comparisons at whole-texel offsets around the nearest texel
+  // The Witness's optimized PCF (Castano, "Shadow Mapping Summary", 2013): pcf_size 3, 5 or 7
+  // texels wide from 4, 9 or 16 bilinear comparisons with weights / 16, / 144, / 2704
+  Optimized
 };
 
 // Shadow maps: one perspective map over a spot light's outer cone, six 90-degree maps for a point
@@ -66,7 +69,7 @@ struct ShadowMapSettings {
   // distance from the light) before the lookup; 0: not moved.
   float normal_offset = 0.0f;
   ShadowFilter filter = ShadowFilter::Bilinear;
-  int pcf_size = 3; // odd, 3..15; for ShadowFilter::Pcf
+  int pcf_size = 3; // odd: 3..15 for ShadowFilter::Pcf, 3, 5 or 7 for ShadowFilter::Optimized
 };
 
 // Which BRDF mixes the metal and dielectric lobes (include/dsr/shading.hpp): the glTF

@@ -114,15 +114,20 @@ void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
   } else if (text == "bilinear") {
     s.filter = ShadowFilter::Bilinear;
   } else {
+    const bool optimized = text.rfind("optimized", 0) == 0;
+    const size_t digits = optimized ? 9 : 3;
     int n = 0;
     size_t used = 0;
-    if (text.rfind("pcf", 0) == 0 && text.size() > 3 && std::isdigit(static_cast<unsigned char>(text[3]))) {
-      n = std::stoi(text.substr(3), &used);
-      used += 3;
+    if ((optimized || text.rfind("pcf", 0) == 0) && text.size() > digits &&
+        std::isdigit(static_cast<unsigned char>(text[digits]))) {
+      n = std::stoi(text.substr(digits), &used);
+      used += digits;
     }
-    if (used != text.size() || n < 3 || n > 15 || n % 2 == 0)
-      throw Error("--shadow-filter", "'" + text + "' is not hard, bilinear or pcfN (N odd, 3..15)");
-    s.filter = ShadowFilter::Pcf;
+    const bool size_ok = optimized ? n == 3 || n == 5 || n == 7 : n >= 3 && n <= 15 && n % 2 == 1;
+    if (used != text.size() || !size_ok)
+      throw Error("--shadow-filter",
+                  "'" + text + "' is not hard, bilinear, pcfN (N odd, 3..15) or optimizedN (N 3, 5 or 7)");
+    s.filter = optimized ? ShadowFilter::Optimized : ShadowFilter::Pcf;
     s.pcf_size = n;
   }
 }
@@ -132,6 +137,7 @@ std::string shadow_filter_name(const ShadowMapSettings &s) {
   case ShadowFilter::Hard: return "hard";
   case ShadowFilter::Bilinear: return "bilinear";
   case ShadowFilter::Pcf: return "pcf" + std::to_string(s.pcf_size);
+  case ShadowFilter::Optimized: return "optimized" + std::to_string(s.pcf_size);
   }
   return "?";
 }
@@ -455,8 +461,8 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-filter",
       [](RenderArgs &a, const std::string &text) { parse_shadow_filter(text, a.shadow_map); },
-      "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2) or pcfN (NxN texels, N odd 3..15) "
-      "(default bilinear)");
+      "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2), pcfN (NxN texels, N odd 3..15) "
+      "or optimizedN (The Witness's NxN from bilinear taps, N 3, 5, 7) (default bilinear)");
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-maps", [](RenderArgs &a, const std::string &dir) { a.shadow_maps_dir = dir; },
       "also write each shadow map (depth per face) as an EXR in this folder, its light camera in the header");

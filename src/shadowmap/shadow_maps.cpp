@@ -150,6 +150,8 @@ void check(const ShadowMapSettings &s) {
     throw Error("shadow_map.size", "must be within 16..16384 texels, not " + std::to_string(s.size));
   if (s.filter == ShadowFilter::Pcf && (s.pcf_size < 3 || s.pcf_size > kMaxPcfSize || s.pcf_size % 2 == 0))
     throw Error("shadow_map.pcf_size", "must be odd, 3..15, not " + std::to_string(s.pcf_size));
+  if (s.filter == ShadowFilter::Optimized && s.pcf_size != 3 && s.pcf_size != 5 && s.pcf_size != 7)
+    throw Error("shadow_map.pcf_size", "must be 3, 5 or 7 for the optimized filter, not " + std::to_string(s.pcf_size));
   if (!std::isfinite(s.normal_offset) || s.normal_offset < 0.0f)
     throw Error("shadow_map.normal_offset", "must be a finite number >= 0 (texels)");
   for (float b : {s.bias.constant, s.bias.slope_scaled, s.bias.clamp})
@@ -172,6 +174,51 @@ float compare(const ShadowMapView &m, int x, int y, float depth) {
   x = std::clamp(x, 0, m.size - 1);
   y = std::clamp(y, 0, m.size - 1);
   return depth <= m.depth[size_t(y) * size_t(m.size) + size_t(x)] ? 1.0f : 0.0f;
+}
+
+// SampleCmp's bilinear comparison at texel coordinates (u, v): the 2 x 2 texels around the point
+// compared, then weighted bilinearly.
+float bilinear_compare(const ShadowMapView &m, float u, float v, float depth) {
+  const float x = u - 0.5f, y = v - 0.5f;
+  const float x0 = std::floor(x), y0 = std::floor(y);
+  const float fx = x - x0, fy = y - y0;
+  const int ix = int(x0), iy = int(y0);
+  const float top = compare(m, ix, iy, depth) * (1.0f - fx) + compare(m, ix + 1, iy, depth) * fx;
+  const float bottom = compare(m, ix, iy + 1, depth) * (1.0f - fx) + compare(m, ix + 1, iy + 1, depth) * fx;
+  return top * (1.0f - fy) + bottom * fy;
+}
+
+// One axis of The Witness's optimized PCF: the taps' offsets from the base texel corner and their
+// weights, for the fraction s of the point past it (Castano 2013, as in MJP's Shadows sample).
+struct OptimizedTaps {
+  std::array<float, 4> offset{}, weight{};
+  int count = 0;
+  float total = 0.0f; // the weights' sum over one axis: 4, 12, -52
+};
+OptimizedTaps optimized_taps(int size, float s) {
+  switch (size) {
+  case 3: return {{(2 - s) / (3 - 2 * s) - 1, s / (1 + 2 * s) + 1}, {3 - 2 * s, 1 + 2 * s}, 2, 4.0f};
+  case 5:
+    return {{(3 - 2 * s) / (4 - 3 * s) - 2, (3 + s) / 7, s / (1 + 3 * s) + 2}, {4 - 3 * s, 7, 1 + 3 * s}, 3, 12.0f};
+  default:
+    return {{(4 * s - 5) / (5 * s - 6) - 3, (4 * s - 16) / (11 * s - 28) - 1, -(7 * s + 5) / -(11 * s + 17) + 1,
+             -s / -(5 * s + 1) + 3},
+            {5 * s - 6, 11 * s - 28, -(11 * s + 17), -(5 * s + 1)},
+            4,
+            -52.0f};
+  }
+}
+
+float optimized_pcf(const ShadowMapView &m, int size, float u, float v, float depth) {
+  const float base_u = std::floor(u + 0.5f), base_v = std::floor(v + 0.5f);
+  const OptimizedTaps across = optimized_taps(size, u + 0.5f - base_u), down = optimized_taps(size, v + 0.5f - base_v);
+  float sum = 0.0f;
+  for (int j = 0; j < down.count; ++j)
+    for (int i = 0; i < across.count; ++i)
+      sum +=
+          across.weight[size_t(i)] * down.weight[size_t(j)] *
+          bilinear_compare(m, base_u - 0.5f + across.offset[size_t(i)], base_v - 0.5f + down.offset[size_t(j)], depth);
+  return sum / (across.total * down.total);
 }
 
 } // namespace
@@ -241,15 +288,8 @@ float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec
   const float z = ndc.z;
   switch (s.filter) {
   case ShadowFilter::Hard: return compare(m, int(u), int(v), z);
-  case ShadowFilter::Bilinear: {
-    const float x = u - 0.5f, y = v - 0.5f;
-    const float x0 = std::floor(x), y0 = std::floor(y);
-    const float fx = x - x0, fy = y - y0;
-    const int ix = int(x0), iy = int(y0);
-    const float top = compare(m, ix, iy, z) * (1.0f - fx) + compare(m, ix + 1, iy, z) * fx;
-    const float bottom = compare(m, ix, iy + 1, z) * (1.0f - fx) + compare(m, ix + 1, iy + 1, z) * fx;
-    return top * (1.0f - fy) + bottom * fy;
-  }
+  case ShadowFilter::Bilinear: return bilinear_compare(m, u, v, z);
+  case ShadowFilter::Optimized: return optimized_pcf(m, s.pcf_size, u, v, z);
   case ShadowFilter::Pcf: {
     const int h = s.pcf_size / 2, ix = int(u), iy = int(v);
     float lit = 0.0f;

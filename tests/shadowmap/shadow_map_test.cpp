@@ -136,6 +136,24 @@ TEST(ShadowMap, FiltersWeighTheirComparisonsAsTheShaderDoes) {
   EXPECT_FLOAT_EQ(visibility_at(pcf3, 8.5f), 2.0f / 3.0f); // columns 7, 8, 9
   EXPECT_FLOAT_EQ(visibility_at(pcf5, 8.5f), 3.0f / 5.0f); // columns 6..10
   EXPECT_EQ(visibility_at(pcf3, 2.5f), 0.0f);
+  // The Witness's optimized PCF, worked by hand from its published weights at u = 7 (s = 0.5):
+  // 3: taps at 6.25 and 7.75, weights 2 and 2 -> (2 * 0 + 2 * 0.25) / 4; 5: taps at 5.3, 7.0 and
+  // 8.7 -> 2.5 / 12; 7: taps 3.86, 5.62, 7.88, 9.64, weights -3.5, -22.5, -22.5, -3.5 -> 12 / 52.
+  const float expected[3] = {0.125f, 2.5f / 12.0f, 12.0f / 52.0f};
+  for (int k = 0; k < 3; ++k) {
+    const int n = 3 + 2 * k;
+    const ShadowMaps optimized = step_map(ShadowFilter::Optimized, n);
+    EXPECT_NEAR(visibility_at(optimized, 7.0f), expected[k], 1e-6f) << n;
+    EXPECT_NEAR(visibility_at(optimized, 8.0f), 0.5f, 1e-6f) << n;  // the step's middle
+    EXPECT_NEAR(visibility_at(optimized, 12.5f), 1.0f, 1e-6f) << n; // the weights sum to 16, 144, 2704
+    EXPECT_NEAR(visibility_at(optimized, 3.5f), 0.0f, 1e-6f) << n;
+    float last = -1.0f; // rising across the step
+    for (float u = 4.0f; u <= 12.0f; u += 0.125f) {
+      const float v = visibility_at(optimized, u);
+      EXPECT_GE(v, last - 1e-6f) << n << " at " << u;
+      last = v;
+    }
+  }
   // Outside the map, or beyond its depth range: lit.
   EXPECT_EQ(visibility_at(hard, -1.0f), 1.0f);
   EXPECT_EQ(visibility_at(hard, 4.0f, 1.5f), 1.0f);
@@ -229,8 +247,10 @@ TEST(ShadowMap, EachLightTypeCastsTheSquaresClosedFormShadow) {
   ShadowMapSettings maps;
   maps.size = 512;
   for (LightType type : {LightType::Directional, LightType::Spot, LightType::Point})
-    for (ShadowFilter filter : {ShadowFilter::Hard, ShadowFilter::Bilinear, ShadowFilter::Pcf}) {
+    for (ShadowFilter filter :
+         {ShadowFilter::Hard, ShadowFilter::Bilinear, ShadowFilter::Pcf, ShadowFilter::Optimized}) {
       maps.filter = filter;
+      maps.pcf_size = filter == ShadowFilter::Optimized ? 5 : 3;
       RenderStats stats;
       const Light light = light_beside(type);
       const RenderOutput out = render_lit(scene, light, ShadowMethod::ShadowMap, maps, 2, &stats);
@@ -512,6 +532,9 @@ TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
   s.filter = ShadowFilter::Pcf;
   s.pcf_size = 4;
   EXPECT_TRUE(refused(s, "shadow_map.pcf_size"));
+  s.filter = ShadowFilter::Optimized;
+  s.pcf_size = 9;
+  EXPECT_TRUE(refused(s, "shadow_map.pcf_size"));
   s = {};
   s.normal_offset = -1.0f;
   EXPECT_TRUE(refused(s, "shadow_map.normal_offset"));
@@ -538,7 +561,8 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
   const std::filesystem::path err = dir / "err.txt";
   const std::pair<const char *, const char *> refused[] = {
       {"--shadow-map-size 512", "--shadow-map-size: sets up shadow maps: it needs --shadows shadowmap"},
-      {"--shadows shadowmap --shadow-filter pcf4", "--shadow-filter: 'pcf4' is not hard, bilinear or pcfN"},
+      {"--shadows shadowmap --shadow-filter pcf4", "--shadow-filter: 'pcf4' is not hard, bilinear, pcfN"},
+      {"--shadows shadowmap --shadow-filter optimized9", "--shadow-filter: 'optimized9' is not hard, bilinear, pcfN"},
       {"--shadows shadowmap --shadow-bias 1", "--shadow-bias: '1' is not CONSTANT,SLOPE"},
       {"--shadows shadowmap --shadow-bias 1,x", "--shadow-bias: '1,x' is not CONSTANT,SLOPE"},
       {"--shadows shadowmap --shadow-depth-format d8", "--shadow-depth-format"},
@@ -551,12 +575,13 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
     EXPECT_EQ(run(render + options, err), 2) << options;
     EXPECT_NE(slurp(err).find(message), std::string::npos) << options << ": " << slurp(err);
   }
-  EXPECT_EQ(run(render +
-                    "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
-                    "--shadow-normal-offset 1 --shadow-filter pcf5 --shadow-error --aov visibility --shadow-maps " +
-                    (dir / "maps").string(),
-                err),
-            0)
+  EXPECT_EQ(
+      run(render +
+              "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
+              "--shadow-normal-offset 1 --shadow-filter optimized5 --shadow-error --aov visibility --shadow-maps " +
+              (dir / "maps").string(),
+          err),
+      0)
       << slurp(err);
   EXPECT_TRUE(std::filesystem::exists(dir / "maps" / "light0_-y.exr"));
 }
