@@ -340,8 +340,8 @@ TEST(ShadowMap, MapsAgreeWithRaysAwayFromShadowEdgesOnARealScene) {
   EXPECT_LT(differ, covered / 100) << differ << " of " << covered << " pixels differ by over 1 %";
 }
 
-RenderOutput render_layers(const Scene &scene, const std::vector<Light> &lights, ShadowMethod method,
-                           ShadowMapSettings maps, bool error, RenderStats &stats) {
+RenderOutput render_with_visibility(const Scene &scene, const std::vector<Light> &lights, ShadowMethod method,
+                                    ShadowMapSettings maps, bool error, RenderStats &stats) {
   test::LitSettings s = test::settings(kSize, kSize);
   s.camera.eye = glm::vec3(0.0f, 4.0f, 1.5f);
   s.camera.target = glm::vec3(0.0f);
@@ -376,7 +376,7 @@ TEST(ShadowMap, TheVisibilityLayerIsWhatShadingMultipliesTheLightBy) {
   RenderStats stats;
   const RenderOutput unshadowed = render_lit(scene, light, ShadowMethod::None);
   for (ShadowMethod method : {ShadowMethod::RayTraced, ShadowMethod::ShadowMap}) {
-    const RenderOutput out = render_layers(scene, {light}, method, maps, false, stats);
+    const RenderOutput out = render_with_visibility(scene, {light}, method, maps, false, stats);
     ASSERT_EQ(out.beauty.visibility.size(), 1u);
     size_t fractional = 0;
     for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
@@ -410,8 +410,8 @@ TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
     maps.format = DepthFormat::Unorm16;
     if (!biased) maps.bias = {};
     RenderStats map_stats, ray_stats;
-    const RenderOutput mapped = render_layers(scene, lights, ShadowMethod::ShadowMap, maps, true, map_stats);
-    const RenderOutput traced = render_layers(scene, lights, ShadowMethod::RayTraced, maps, false, ray_stats);
+    const RenderOutput mapped = render_with_visibility(scene, lights, ShadowMethod::ShadowMap, maps, true, map_stats);
+    const RenderOutput traced = render_with_visibility(scene, lights, ShadowMethod::RayTraced, maps, false, ray_stats);
     for (size_t l = 0; l < lights.size(); ++l) {
       // Recounted from the two renders' layers: visibility 0 marks unreached pairs in both, and
       // every floor and square pixel is reached by these lights, so the pairs are the covered
@@ -453,8 +453,8 @@ TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
   for (int k = 0; k < 2; ++k) {
     maps.normal_offset = k == 0 ? 0.0f : 2.0f;
     RenderStats stats;
-    render_layers(floor_and_square(), {light_beside(LightType::Directional)}, ShadowMethod::ShadowMap, maps, true,
-                  stats);
+    render_with_visibility(floor_and_square(), {light_beside(LightType::Directional)}, ShadowMethod::ShadowMap, maps,
+                           true, stats);
     acne[k] = stats.measures.at("shadow_map_error.0.acne_percent");
   }
   EXPECT_GT(acne[0], 5.0);
@@ -464,15 +464,16 @@ TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
 TEST(ShadowMap, VisibilityLayersStopAtEightLightsAndSaySo) {
   std::vector<Light> lights(10, light_beside(LightType::Spot));
   RenderStats stats;
-  const RenderOutput out = render_layers(floor_and_square(), lights, ShadowMethod::RayTraced, {}, false, stats);
+  const RenderOutput out =
+      render_with_visibility(floor_and_square(), lights, ShadowMethod::RayTraced, {}, false, stats);
   EXPECT_EQ(out.beauty.visibility.size(), kMaxVisibilityLights);
   EXPECT_EQ(stats.counters.at("visibility_lights_omitted"), 2u);
 }
 
 TEST(ShadowMap, EachMapIsWrittenWithItsLightCamera) {
   RenderStats stats;
-  const RenderOutput out =
-      render_layers(floor_and_square(), {light_beside(LightType::Point)}, ShadowMethod::ShadowMap, {}, false, stats);
+  const RenderOutput out = render_with_visibility(floor_and_square(), {light_beside(LightType::Point)},
+                                                  ShadowMethod::ShadowMap, {}, false, stats);
   ASSERT_TRUE(out.shadow_maps.has_value());
   const auto dir = test::temp_dir("shadow_map_files") / "maps";
   const std::vector<std::filesystem::path> files = write_shadow_maps(dir, *out.shadow_maps, out.lights.lights);
