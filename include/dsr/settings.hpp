@@ -56,7 +56,10 @@ enum class ShadowFilter : uint8_t {
   Pcf,      // the mean of pcf_size x pcf_size comparisons at whole-texel offsets around the nearest texel
   // The Witness's optimized PCF (Castano, "Shadow Mapping Summary", 2013): pcf_size 3, 5 or 7
   // texels wide from 4, 9 or 16 bilinear comparisons with weights / 16, / 144, / 2704
-  Optimized
+  Optimized,
+  // The mean of 16 bilinear comparisons at the points of kPoissonDisk16 (shadow_maps.hpp) times
+  // filter_radius texels, the disc turned per pixel when rotate_per_pixel
+  Poisson
 };
 
 // Shadow maps: one perspective map over a spot light's outer cone, six 90-degree maps for a point
@@ -69,7 +72,9 @@ struct ShadowMapSettings {
   // distance from the light) before the lookup; 0: not moved.
   float normal_offset = 0.0f;
   ShadowFilter filter = ShadowFilter::Bilinear;
-  int pcf_size = 3; // odd: 3..15 for ShadowFilter::Pcf, 3, 5 or 7 for ShadowFilter::Optimized
+  int pcf_size = 3;              // odd: 3..15 for ShadowFilter::Pcf, 3, 5 or 7 for ShadowFilter::Optimized
+  float filter_radius = 1.5f;    // texels, > 0: the Poisson disc's radius
+  bool rotate_per_pixel = false; // Poisson: the disc turned by 2 pi interleaved gradient noise (x, y)
 };
 
 // Which BRDF mixes the metal and dielectric lobes (include/dsr/shading.hpp): the glTF

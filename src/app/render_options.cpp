@@ -113,6 +113,9 @@ void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
     s.filter = ShadowFilter::Hard;
   } else if (text == "bilinear") {
     s.filter = ShadowFilter::Bilinear;
+  } else if (text == "poisson16" || text == "poisson16-rotated") {
+    s.filter = ShadowFilter::Poisson;
+    s.rotate_per_pixel = text == "poisson16-rotated";
   } else {
     const bool optimized = text.rfind("optimized", 0) == 0;
     const size_t digits = optimized ? 9 : 3;
@@ -125,8 +128,9 @@ void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
     }
     const bool size_ok = optimized ? n == 3 || n == 5 || n == 7 : n >= 3 && n <= 15 && n % 2 == 1;
     if (used != text.size() || !size_ok)
-      throw Error("--shadow-filter",
-                  "'" + text + "' is not hard, bilinear, pcfN (N odd, 3..15) or optimizedN (N 3, 5 or 7)");
+      throw Error("--shadow-filter", "'" + text +
+                                         "' is not hard, bilinear, pcfN (N odd, 3..15), optimizedN (N 3, 5 or 7), "
+                                         "poisson16 or poisson16-rotated");
     s.filter = optimized ? ShadowFilter::Optimized : ShadowFilter::Pcf;
     s.pcf_size = n;
   }
@@ -138,6 +142,7 @@ std::string shadow_filter_name(const ShadowMapSettings &s) {
   case ShadowFilter::Bilinear: return "bilinear";
   case ShadowFilter::Pcf: return "pcf" + std::to_string(s.pcf_size);
   case ShadowFilter::Optimized: return "optimized" + std::to_string(s.pcf_size);
+  case ShadowFilter::Poisson: return s.rotate_per_pixel ? "poisson16-rotated" : "poisson16";
   }
   return "?";
 }
@@ -307,6 +312,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                        {"bias", {a.shadow_map.bias.constant, a.shadow_map.bias.slope_scaled, a.shadow_map.bias.clamp}},
                        {"normal_offset", a.shadow_map.normal_offset},
                        {"filter", shadow_filter_name(a.shadow_map)},
+                       {"filter_radius", a.shadow_map.filter_radius},
                        {"error", a.shadow_error}};
   j["light_threshold"] = s.lighting.light_threshold;
   j["min_roughness"] = s.lighting.min_roughness;
@@ -461,8 +467,13 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-filter",
       [](RenderArgs &a, const std::string &text) { parse_shadow_filter(text, a.shadow_map); },
-      "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2), pcfN (NxN texels, N odd 3..15) "
-      "or optimizedN (The Witness's NxN from bilinear taps, N 3, 5, 7) (default bilinear)");
+      "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2), pcfN (NxN texels, N odd 3..15), "
+      "optimizedN (The Witness's NxN from bilinear taps, N 3, 5, 7), poisson16 or poisson16-rotated (16 "
+      "bilinear taps on a Poisson disc, turned per pixel) (default bilinear)");
+  add_shadow_map_option<float>(
+      cmd, args, "--shadow-filter-radius", [](RenderArgs &a, float texels) { a.shadow_map.filter_radius = texels; },
+      "the Poisson disc's radius in map texels (default 1.5)")
+      ->check(CLI::Range(0.01f, 64.0f));
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-maps", [](RenderArgs &a, const std::string &dir) { a.shadow_maps_dir = dir; },
       "also write each shadow map (depth per face) as an EXR in this folder, its light camera in the header");

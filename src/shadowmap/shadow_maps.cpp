@@ -152,6 +152,8 @@ void check(const ShadowMapSettings &s) {
     throw Error("shadow_map.pcf_size", "must be odd, 3..15, not " + std::to_string(s.pcf_size));
   if (s.filter == ShadowFilter::Optimized && s.pcf_size != 3 && s.pcf_size != 5 && s.pcf_size != 7)
     throw Error("shadow_map.pcf_size", "must be 3, 5 or 7 for the optimized filter, not " + std::to_string(s.pcf_size));
+  if (s.filter == ShadowFilter::Poisson && !(s.filter_radius > 0.0f && s.filter_radius <= 64.0f))
+    throw Error("shadow_map.filter_radius", "must be within (0, 64] texels");
   if (!std::isfinite(s.normal_offset) || s.normal_offset < 0.0f)
     throw Error("shadow_map.normal_offset", "must be a finite number >= 0 (texels)");
   for (float b : {s.bias.constant, s.bias.slope_scaled, s.bias.clamp})
@@ -221,7 +223,22 @@ float optimized_pcf(const ShadowMapView &m, int size, float u, float v, float de
   return sum / (across.total * down.total);
 }
 
+// The mean of the bilinear comparisons at the Poisson disc's points, `radius` texels, turned by `angle`.
+float poisson_pcf(const ShadowMapView &m, float radius, float angle, float u, float v, float depth) {
+  const float c = std::cos(angle), s = std::sin(angle);
+  float lit = 0.0f;
+  for (const glm::vec2 &d : kPoissonDisk16)
+    lit += bilinear_compare(m, u + radius * (c * d.x - s * d.y), v + radius * (s * d.x + c * d.y), depth);
+  return lit / float(kPoissonDisk16.size());
+}
+
 } // namespace
+
+float interleaved_gradient_noise(int x, int y) {
+  const float inner = 0.06711056f * float(x) + 0.00583715f * float(y);
+  const float scaled = 52.9829189f * (inner - std::floor(inner));
+  return scaled - std::floor(scaled);
+}
 
 size_t shadow_map_view_count(const std::vector<Light> &lights) {
   size_t n = 0;
@@ -262,7 +279,8 @@ ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std:
   return maps;
 }
 
-float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position, const glm::vec3 &normal) {
+float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position, const glm::vec3 &normal,
+                            glm::ivec2 pixel) {
   const LightShadowMaps &light_maps = maps.lights[light];
   if (light_maps.views.empty()) return 1.0f;
   const ShadowMapSettings &s = maps.settings;
@@ -290,6 +308,11 @@ float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec
   case ShadowFilter::Hard: return compare(m, int(u), int(v), z);
   case ShadowFilter::Bilinear: return bilinear_compare(m, u, v, z);
   case ShadowFilter::Optimized: return optimized_pcf(m, s.pcf_size, u, v, z);
+  case ShadowFilter::Poisson: {
+    constexpr float kTwoPi = 2.0f * std::numbers::pi_v<float>;
+    const float angle = s.rotate_per_pixel ? kTwoPi * interleaved_gradient_noise(pixel.x, pixel.y) : 0.0f;
+    return poisson_pcf(m, s.filter_radius, angle, u, v, z);
+  }
   case ShadowFilter::Pcf: {
     const int h = s.pcf_size / 2, ix = int(u), iy = int(v);
     float lit = 0.0f;

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 #include <sys/wait.h>
 
@@ -95,10 +96,11 @@ TEST(ShadowMap, TheMapsDrawBackFacesThatTheViewCulls) {
 
 // A 16 x 16 map seen by an orthographic camera at the origin looking down -Z (x, y in [-1, 1],
 // window depth -z): texel columns below 8 hold depth 0 (an occluder at the near plane), the others 1.
-ShadowMaps step_map(ShadowFilter filter, int pcf_size = 3) {
+ShadowMaps step_map(ShadowFilter filter, int pcf_size = 3, bool rotated = false) {
   ShadowMaps maps;
   maps.settings.filter = filter;
   maps.settings.pcf_size = pcf_size;
+  maps.settings.rotate_per_pixel = rotated;
   ShadowMapView view;
   view.camera.type = ProjectionType::Orthographic;
   view.camera.projection = orthographic_d3d(1.0f, 1.0f, 0.0f, 1.0f, false);
@@ -116,8 +118,8 @@ ShadowMaps step_map(ShadowFilter filter, int pcf_size = 3) {
 }
 
 // The receiver at texel coordinate u (texel centres at half-integers), row 4.5, depth `z`.
-float visibility_at(const ShadowMaps &maps, float u, float z = 0.5f) {
-  return shadow_map_visibility(maps, 0, {u / 8.0f - 1.0f, 1.0f - 4.5f / 8.0f, -z}, {0.0f, 0.0f, 1.0f});
+float visibility_at(const ShadowMaps &maps, float u, float z = 0.5f, glm::ivec2 pixel = {0, 0}) {
+  return shadow_map_visibility(maps, 0, {u / 8.0f - 1.0f, 1.0f - 4.5f / 8.0f, -z}, {0.0f, 0.0f, 1.0f}, pixel);
 }
 
 TEST(ShadowMap, FiltersWeighTheirComparisonsAsTheShaderDoes) {
@@ -247,10 +249,11 @@ TEST(ShadowMap, EachLightTypeCastsTheSquaresClosedFormShadow) {
   ShadowMapSettings maps;
   maps.size = 512;
   for (LightType type : {LightType::Directional, LightType::Spot, LightType::Point})
-    for (ShadowFilter filter :
-         {ShadowFilter::Hard, ShadowFilter::Bilinear, ShadowFilter::Pcf, ShadowFilter::Optimized}) {
+    for (ShadowFilter filter : {ShadowFilter::Hard, ShadowFilter::Bilinear, ShadowFilter::Pcf, ShadowFilter::Optimized,
+                                ShadowFilter::Poisson}) {
       maps.filter = filter;
       maps.pcf_size = filter == ShadowFilter::Optimized ? 5 : 3;
+      maps.rotate_per_pixel = filter == ShadowFilter::Poisson;
       RenderStats stats;
       const Light light = light_beside(type);
       const RenderOutput out = render_lit(scene, light, ShadowMethod::ShadowMap, maps, 2, &stats);
@@ -264,6 +267,39 @@ TEST(ShadowMap, EachLightTypeCastsTheSquaresClosedFormShadow) {
       EXPECT_EQ(stats.counters.at("shadow_rays_cast"), 0u);
       EXPECT_GT(stats.counters.at("shadow_map_lookups"), 0u);
     }
+}
+
+TEST(ShadowMap, ThePoissonFilterAveragesBilinearComparisonsOnTheDisc) {
+  // On the step map a bilinear comparison at texel coordinate u is clamp(u - 7.5, 0, 1) (the ramp
+  // between texel centres 7.5 and 8.5; rows are all alike): the filter is its mean over the disc.
+  const ShadowMaps poisson = step_map(ShadowFilter::Poisson);
+  for (float u : {6.0f, 7.3f, 8.0f, 8.9f, 10.0f}) {
+    float expected = 0.0f;
+    for (const glm::vec2 &d : kPoissonDisk16)
+      expected += std::clamp(u + 1.5f * d.x - 7.5f, 0.0f, 1.0f);
+    EXPECT_NEAR(visibility_at(poisson, u), expected / 16.0f, 1e-6f) << u;
+  }
+  EXPECT_EQ(visibility_at(poisson, 3.0f), 0.0f);
+  EXPECT_EQ(visibility_at(poisson, 13.0f), 1.0f);
+  // Turned per pixel by interleaved gradient noise: no turn where the noise is 0 (pixel 0, 0),
+  // a different value at the step elsewhere, the flat regions unchanged.
+  const ShadowMaps rotated = step_map(ShadowFilter::Poisson, 3, true);
+  EXPECT_EQ(interleaved_gradient_noise(0, 0), 0.0f);
+  EXPECT_NEAR(interleaved_gradient_noise(1, 0), 0.5557f, 1e-3f); // fract(52.9829189 * 0.06711056)
+  EXPECT_EQ(visibility_at(rotated, 7.3f), visibility_at(poisson, 7.3f));
+  size_t turned = 0;
+  for (int x = 1; x < 17; ++x) {
+    const float v = visibility_at(rotated, 7.3f, 0.5f, {x, 3});
+    turned += std::abs(v - visibility_at(poisson, 7.3f)) > 1e-3f;
+    EXPECT_EQ(visibility_at(rotated, 3.0f, 0.5f, {x, 3}), 0.0f);
+  }
+  EXPECT_GT(turned, 8u);
+  // At pixel (5, 3) the disc is turned by 2 pi noise(5, 3): the mean over the turned points.
+  const float angle = 2.0f * std::numbers::pi_v<float> * interleaved_gradient_noise(5, 3);
+  float expected = 0.0f;
+  for (const glm::vec2 &d : kPoissonDisk16)
+    expected += std::clamp(7.3f + 1.5f * (std::cos(angle) * d.x - std::sin(angle) * d.y) - 7.5f, 0.0f, 1.0f);
+  EXPECT_NEAR(visibility_at(rotated, 7.3f, 0.5f, {5, 3}), expected / 16.0f, 1e-5f);
 }
 
 TEST(ShadowMap, TheDirectionalMapHoldsEveryCasterAndTheViewsPartOfTheScene) {
@@ -537,6 +573,10 @@ TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
   s.pcf_size = 9;
   EXPECT_TRUE(refused(s, "shadow_map.pcf_size"));
   s = {};
+  s.filter = ShadowFilter::Poisson;
+  s.filter_radius = 0.0f;
+  EXPECT_TRUE(refused(s, "shadow_map.filter_radius"));
+  s = {};
   s.normal_offset = -1.0f;
   EXPECT_TRUE(refused(s, "shadow_map.normal_offset"));
   s = {};
@@ -564,6 +604,8 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       {"--shadow-map-size 512", "--shadow-map-size: sets up shadow maps: it needs --shadows shadowmap"},
       {"--shadows shadowmap --shadow-filter pcf4", "--shadow-filter: 'pcf4' is not hard, bilinear, pcfN"},
       {"--shadows shadowmap --shadow-filter optimized9", "--shadow-filter: 'optimized9' is not hard, bilinear, pcfN"},
+      {"--shadows shadowmap --shadow-filter poisson64", "--shadow-filter: 'poisson64' is not hard"},
+      {"--shadow-filter-radius 2", "--shadow-filter-radius: sets up shadow maps"},
       {"--shadows shadowmap --shadow-bias 1", "--shadow-bias: '1' is not CONSTANT,SLOPE"},
       {"--shadows shadowmap --shadow-bias 1,x", "--shadow-bias: '1,x' is not CONSTANT,SLOPE"},
       {"--shadows shadowmap --shadow-depth-format d8", "--shadow-depth-format"},
