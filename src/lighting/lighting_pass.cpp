@@ -185,7 +185,10 @@ void look_up_shadow_maps(const ShadowMaps &maps, const GBuffer &gb, TileScratch 
     float *v = visibility + k * scratch.capacity;
     for (size_t i = 0; i < count; ++i) {
       if (!(v[i] > 0.0f)) continue;
-      const glm::ivec2 pixel(int(scratch.pixel[i] % uint32_t(gb.width)), int(scratch.pixel[i] / uint32_t(gb.width)));
+      // The pixel only turns a rotated Poisson disc: not worked out per pair otherwise.
+      const glm::ivec2 pixel = maps.settings.rotate_per_pixel ? glm::ivec2(int(scratch.pixel[i] % uint32_t(gb.width)),
+                                                                           int(scratch.pixel[i] / uint32_t(gb.width)))
+                                                              : glm::ivec2(0);
       v[i] *= shadow_map_visibility(maps, list[k], {position[0][i], position[1][i], position[2][i]},
                                     {ng[0][i], ng[1][i], ng[2][i]}, pixel);
       ++tc.shadow_map_lookups;
