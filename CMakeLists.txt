@@ -76,6 +76,7 @@ add_library(dsr
   src/texture/texture.cpp
   src/gbuffer/gbuffer.cpp
   src/gbuffer/plane.cpp
+  src/shadowmap/moment_maps.cpp
   src/shadowmap/shadow_maps.cpp
   src/geometry/setup.cpp
   src/geometry/clip.cpp

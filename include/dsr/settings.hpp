@@ -59,7 +59,38 @@ enum class ShadowFilter : uint8_t {
   Optimized,
   // The mean of 16 bilinear comparisons at the points of kPoissonDisk16 (shadow_maps.hpp) times
   // filter_radius texels, the disc turned per pixel when rotate_per_pixel
-  Poisson
+  Poisson,
+  // The moment filters: the map holds moments of depth (MomentSettings), prefiltered, sampled
+  // bilinearly and turned into a visibility by a bound on the lit fraction.
+  Vsm,   // (z, z^2), Chebyshev's bound (Donnelly & Lauritzen 2006)
+  Evsm2, // (e^(c+ z'), its square), z' = 2z - 1, Chebyshev's bound (Lauritzen & McCool 2008)
+  Evsm4, // EVSM2's and (-e^(-c- z'), its square): the smaller of the two bounds
+  Msm    // (z, z^2, z^3, z^4), the Hamburger 4-moment bound (Peters & Klein 2015)
+};
+
+constexpr bool is_moment_filter(ShadowFilter f) { return f >= ShadowFilter::Vsm; }
+
+// How a moment map stores its values: float32 (R32G32[B32A32]_FLOAT) or float16
+// (R16G16[B16A16]_FLOAT, every write rounded to the nearest half, ties to even, as the GPU stores it).
+enum class MomentFormat : uint8_t { Float32, Float16 };
+
+// The moment filters' maps and lookups (ShadowFilter::Vsm, Evsm2, Evsm4, Msm); defaults follow MJP's
+// Shadows sample and the papers behind it (docs/design.md §6).
+struct MomentSettings {
+  MomentFormat format = MomentFormat::Float32;
+  // The separable Gaussian the moment map is prefiltered with: its standard deviation in texels,
+  // taps out to ceil(3 sigma); 0: not prefiltered.
+  float prefilter_sigma = 1.0f;
+  // The variance floor, as a depth deviation (window-depth units): VSM's minimum variance is its
+  // square, EVSM's (deviation * c * e^(c z'))^2, the warp's slope carried through (MJP's VSMBias 0.01 x 0.01).
+  float min_depth_deviation = 1e-4f;
+  // Chebyshev bounds below this are taken as 0 and the rest rescaled: linstep(amount, 1, p), 0..1.
+  float light_bleeding_reduction = 0.0f;
+  // EVSM's positive and negative exponents; unset: 40 and 5 for float32, 5.54 and 5.54 for float16
+  // (the largest whose squared warp the format holds: 42 and 5.54).
+  std::optional<glm::vec2> evsm_exponents;
+  float msm_moment_bias = 3e-5f; // moments pulled toward (0.5, 0.5, 0.5, 0.5) by this fraction (Peters & Klein)
+  float msm_depth_bias = 0.0f;   // subtracted from the receiver's depth before the MSM bound
 };
 
 // Shadow maps: one perspective map over a spot light's outer cone, six 90-degree maps for a point
@@ -75,6 +106,7 @@ struct ShadowMapSettings {
   int pcf_size = 3;              // odd: 3..15 for ShadowFilter::Pcf, 3, 5 or 7 for ShadowFilter::Optimized
   float filter_radius = 1.5f;    // texels, > 0: the Poisson disc's radius
   bool rotate_per_pixel = false; // Poisson: the disc turned by 2 pi interleaved gradient noise (x, y)
+  MomentSettings moments;        // the moment filters'
 };
 
 // Which BRDF mixes the metal and dielectric lobes (include/dsr/shading.hpp): the glTF

@@ -37,6 +37,10 @@ struct ShadowMapView {
   glm::mat4 world_to_clip{1.0f}; // camera.world_to_clip(), for the lookups
   int size = 0;
   Plane<float> depth;
+  // The moment filters' map: the channels R, G[, B, A] of the GPU's moment texture
+  // (moment_count() planes, depth_moments() of each texel), prefiltered and rounded to the
+  // moment format after every pass; empty for the depth filters.
+  std::vector<Plane<float>> moments;
 };
 
 // A light's maps: none (an unshadowed light), one (a spot's perspective map over its outer cone,
@@ -83,6 +87,40 @@ constexpr std::array<glm::vec2, 16> kPoissonDisk16 = {{
 // Warfare", SIGGRAPH 2014) at pixel (x, y), row 0 at the top: fract(52.9829189 fract(0.06711056 x
 // + 0.00583715 y)), in [0, 1); in float, as a shader computes it.
 float interleaved_gradient_noise(int x, int y);
+
+// The moment filters' math, as their shaders evaluate it in float (docs/design.md §6).
+
+// How many values a moment-map texel holds for `filter`: 2 (VSM, EVSM2), 4 (EVSM4, MSM), else 0.
+int moment_count(ShadowFilter filter);
+
+// The largest EVSM exponent whose squared warp `format` holds: 42 (float32), 5.54 (float16)
+// (Lauritzen & McCool 2008; MJP's Shadows sample).
+float evsm_exponent_limit(MomentFormat format);
+
+// The positive and negative EVSM exponents `settings` give: theirs, or the format's defaults.
+glm::vec2 evsm_exponents(const MomentSettings &settings);
+
+// EVSM's warp of window depth z: z' = 2z - 1, (e^(c.x z'), -e^(-c.y z')) (Lauritzen & McCool 2008).
+glm::vec2 evsm_warp(float z, glm::vec2 exponents);
+
+// What a moment-map texel of window depth z holds for `filter`, channels R, G, B, A: VSM (z, z^2);
+// EVSM2 (w, w^2) for w = evsm_warp(z).x; EVSM4 (w.x, w.y, w.x^2, w.y^2); MSM (z, z^2, z^3, z^4),
+// through Peters & Klein's optimized quantization (their §4.3) when `format` is float16.
+glm::vec4 depth_moments(ShadowFilter filter, float z, glm::vec2 exponents, MomentFormat format);
+
+// Chebyshev's one-tailed bound on the lit fraction at depth t of a texel whose values have mean
+// m.x and mean square m.y (Donnelly & Lauritzen 2006): 1 when t <= m.x, else
+// linstep(light_bleeding_reduction, 1, v / (v + (t - m.x)^2)), v = max(m.y - m.x^2, min_variance).
+float chebyshev_upper_bound(glm::vec2 m, float t, float min_variance, float light_bleeding_reduction);
+
+// The Hamburger 4-moment bound (Peters & Klein, "Moment Shadow Mapping", 2015, algorithm 3) on the
+// lit fraction at depth z of a texel with moments b = (z, z^2, z^3, z^4) averaged: b pulled
+// toward 0.5 by moment_bias, z lowered by depth_bias; saturate() as Direct3D's (NaN to 0).
+float msm_hamburger_visibility(glm::vec4 b, float z, float depth_bias, float moment_bias);
+
+// The prefilter's taps: a Gaussian of standard deviation sigma texels sampled at whole texels out
+// to ceil(3 sigma), normalized to sum 1; {1} for sigma 0.
+std::vector<float> gaussian_weights(float sigma);
 
 // Every light's maps for a render seen by `view` (the directional maps are fitted to its frustum
 // within the scene's bounds). Throws dsr::Error naming the setting when `settings` is out of range.

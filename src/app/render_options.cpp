@@ -3,6 +3,7 @@
 #include "app/option_names.hpp"
 #include "app/printable.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include "dsr/lights.hpp"
 #include "dsr/output.hpp"
 #include "dsr/sampling.hpp"
+#include "dsr/shadow_maps.hpp"
 
 namespace dsr::app {
 namespace {
@@ -91,8 +93,9 @@ void parse_transparency(const std::string &text, RenderArgs &a) {
   }
 }
 
-// CONSTANT,SLOPE or CONSTANT,SLOPE,CLAMP: Direct3D's DepthBias, SlopeScaledDepthBias, DepthBiasClamp.
-DepthBias parse_depth_bias(const std::string &text) {
+// Comma-separated finite numbers, `min` to `max` of them; `option` and `form` name them in the error.
+std::vector<float> parse_numbers(const std::string &text, size_t min, size_t max, const char *option,
+                                 const char *form) {
   std::vector<float> values;
   bool numbers = true;
   std::istringstream in(text);
@@ -102,14 +105,30 @@ DepthBias parse_depth_bias(const std::string &text) {
     numbers = numbers && (number >> v) && (number >> std::ws).eof() && std::isfinite(v);
     values.push_back(v);
   }
-  if (!numbers || (values.size() != 2 && values.size() != 3))
-    throw Error("--shadow-bias", "'" + text + "' is not CONSTANT,SLOPE or CONSTANT,SLOPE,CLAMP (finite numbers)");
-  return {values[0], values[1], values.size() == 3 ? values[2] : 0.0f};
+  if (!numbers || values.size() < min || values.size() > max)
+    throw Error(option, "'" + text + "' is not " + form + " (finite numbers)");
+  return values;
 }
 
-// hard, bilinear, or pcfN (N odd, 3..15).
+// CONSTANT,SLOPE or CONSTANT,SLOPE,CLAMP: Direct3D's DepthBias, SlopeScaledDepthBias, DepthBiasClamp.
+DepthBias parse_depth_bias(const std::string &text) {
+  const std::vector<float> v = parse_numbers(text, 2, 3, "--shadow-bias", "CONSTANT,SLOPE or CONSTANT,SLOPE,CLAMP");
+  return {v[0], v[1], v.size() == 3 ? v[2] : 0.0f};
+}
+
+// The moment filters as --shadow-filter names them.
+constexpr Named<ShadowFilter> kMomentFilters[] = {{"vsm", ShadowFilter::Vsm},
+                                                  {"evsm2", ShadowFilter::Evsm2},
+                                                  {"evsm4", ShadowFilter::Evsm4},
+                                                  {"msm", ShadowFilter::Msm}};
+
+// hard, bilinear, pcfN (N odd, 3..15), optimizedN, poisson16[-rotated], or a moment filter.
 void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
-  if (text == "hard") {
+  const auto moment = std::find_if(std::begin(kMomentFilters), std::end(kMomentFilters),
+                                   [&](const Named<ShadowFilter> &n) { return text == n.name; });
+  if (moment != std::end(kMomentFilters)) {
+    s.filter = moment->value;
+  } else if (text == "hard") {
     s.filter = ShadowFilter::Hard;
   } else if (text == "bilinear") {
     s.filter = ShadowFilter::Bilinear;
@@ -130,7 +149,7 @@ void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
     if (used != text.size() || !size_ok)
       throw Error("--shadow-filter", "'" + text +
                                          "' is not hard, bilinear, pcfN (N odd, 3..15), optimizedN (N 3, 5 or 7), "
-                                         "poisson16 or poisson16-rotated");
+                                         "poisson16, poisson16-rotated, vsm, evsm2, evsm4 or msm");
     s.filter = optimized ? ShadowFilter::Optimized : ShadowFilter::Pcf;
     s.pcf_size = n;
   }
@@ -143,6 +162,10 @@ std::string shadow_filter_name(const ShadowMapSettings &s) {
   case ShadowFilter::Pcf: return "pcf" + std::to_string(s.pcf_size);
   case ShadowFilter::Optimized: return "optimized" + std::to_string(s.pcf_size);
   case ShadowFilter::Poisson: return s.rotate_per_pixel ? "poisson16-rotated" : "poisson16";
+  case ShadowFilter::Vsm:
+  case ShadowFilter::Evsm2:
+  case ShadowFilter::Evsm4:
+  case ShadowFilter::Msm: return name_of(kMomentFilters, s.filter);
   }
   return "?";
 }
@@ -168,6 +191,27 @@ CLI::Option *add_vec3_option(CLI::App *cmd, const char *option, Vec3 *value, con
       ->add_option_function<std::string>(
           option, [value, option](const std::string &text) { *value = parse_vec3(text, option); }, help)
       ->type_name("X,Y,Z");
+}
+
+// The moment-map options need a filter that reads them, and EVSM's exponents must fit the format.
+void check_moment_options(const RenderArgs &a) {
+  const ShadowFilter f = a.shadow_map.filter;
+  const std::string filter = "not with --shadow-filter " + shadow_filter_name(a.shadow_map);
+  if (!a.moment_option.empty() && !is_moment_filter(f))
+    throw Error(a.moment_option, "sets up a moment map: it needs --shadow-filter vsm, evsm2, evsm4 or msm, " + filter);
+  const bool evsm = f == ShadowFilter::Evsm2 || f == ShadowFilter::Evsm4;
+  if (a.shadow_map.moments.evsm_exponents && !evsm)
+    throw Error("--shadow-evsm-exponents", "needs --shadow-filter evsm2 or evsm4, " + filter);
+  if (a.msm_bias_given && f != ShadowFilter::Msm)
+    throw Error("--shadow-msm-bias", "needs --shadow-filter msm, " + filter);
+  const glm::vec2 c = evsm_exponents(a.shadow_map.moments);
+  const float limit = evsm_exponent_limit(a.shadow_map.moments.format);
+  if (evsm && (c.x > limit || c.y > limit))
+    throw Error("--shadow-evsm-exponents",
+                std::string("must be at most ") +
+                    (a.shadow_map.moments.format == MomentFormat::Float16 ? "5.54 with --shadow-moment-format fp16"
+                                                                          : "42 with --shadow-moment-format fp32") +
+                    " (the squared warp must fit the format)");
 }
 
 } // namespace
@@ -202,6 +246,7 @@ ParsedRender to_settings(const RenderArgs &a) {
     throw Error("--shadow-error", "measures shadow maps: it needs --shadows shadowmap");
   if (!a.shadow_map_option.empty() && a.shadows != ShadowMethod::ShadowMap)
     throw Error(a.shadow_map_option, "sets up shadow maps: it needs --shadows shadowmap");
+  check_moment_options(a);
   s.lighting.light_threshold = a.light_threshold;
   s.lighting.min_roughness = a.min_roughness;
   s.anisotropy = a.anisotropy;
@@ -314,6 +359,16 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                        {"filter", shadow_filter_name(a.shadow_map)},
                        {"filter_radius", a.shadow_map.filter_radius},
                        {"error", a.shadow_error}};
+  if (a.shadows == ShadowMethod::ShadowMap && is_moment_filter(a.shadow_map.filter)) {
+    const MomentSettings &m = a.shadow_map.moments;
+    const glm::vec2 c = evsm_exponents(m);
+    j["shadow_map"]["moments"] = {{"format", name_of(kMomentFormats, m.format)},
+                                  {"prefilter_sigma", m.prefilter_sigma},
+                                  {"min_depth_deviation", m.min_depth_deviation},
+                                  {"light_bleeding_reduction", m.light_bleeding_reduction},
+                                  {"evsm_exponents", {c.x, c.y}},
+                                  {"msm_bias", {m.msm_moment_bias, m.msm_depth_bias}}};
+  }
   j["light_threshold"] = s.lighting.light_threshold;
   j["min_roughness"] = s.lighting.min_roughness;
   j["anisotropy"] = s.anisotropy;
@@ -469,11 +524,79 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       [](RenderArgs &a, const std::string &text) { parse_shadow_filter(text, a.shadow_map); },
       "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2), pcfN (NxN texels, N odd 3..15), "
       "optimizedN (The Witness's NxN from bilinear taps, N 3, 5, 7), poisson16 or poisson16-rotated (16 "
-      "bilinear taps on a Poisson disc, turned per pixel) (default bilinear)");
+      "bilinear taps on a Poisson disc, turned per pixel), or a moment map: vsm, evsm2, evsm4, msm (default "
+      "bilinear)");
   add_shadow_map_option<float>(
       cmd, args, "--shadow-filter-radius", [](RenderArgs &a, float texels) { a.shadow_map.filter_radius = texels; },
       "the Poisson disc's radius in map texels (default 1.5)")
       ->check(CLI::Range(0.01f, 64.0f));
+  // The moment filters' options: noted as moment options (they need a moment filter) too.
+  const auto add_moment_option = [&](auto parse, const char *option, const std::string &help) {
+    return cmd->add_option_function<std::string>(
+        option,
+        [args, option, parse](const std::string &text) {
+          parse(*args, text);
+          args->shadow_map_option = option;
+          args->moment_option = option;
+        },
+        help);
+  };
+  add_moment_option(
+      [](RenderArgs &a, const std::string &text) {
+        a.shadow_map.moments.format = parse_named(kMomentFormats, text, "--shadow-moment-format");
+      },
+      "--shadow-moment-format",
+      "how the moment map stores its values: fp32 or fp16, rounded as the GPU does (default fp32)")
+      ->check(CLI::IsMember({"fp32", "fp16"}));
+  add_moment_option(
+      [](RenderArgs &a, const std::string &text) {
+        const float sigma = parse_numbers(text, 1, 1, "--shadow-prefilter", "SIGMA")[0];
+        if (!(sigma >= 0.0f && sigma <= 16.0f)) throw Error("--shadow-prefilter", "must be within [0, 16] texels");
+        a.shadow_map.moments.prefilter_sigma = sigma;
+      },
+      "--shadow-prefilter",
+      "the separable Gaussian the moment map is prefiltered with: its standard deviation in texels, 0 for none "
+      "(default 1)")
+      ->type_name("SIGMA");
+  add_moment_option(
+      [](RenderArgs &a, const std::string &text) {
+        const float d = parse_numbers(text, 1, 1, "--shadow-min-deviation", "DEPTH")[0];
+        if (!(d >= 0.0f)) throw Error("--shadow-min-deviation", "must be >= 0");
+        a.shadow_map.moments.min_depth_deviation = d;
+      },
+      "--shadow-min-deviation",
+      "the moment filters' variance floor as a window-depth deviation: VSM's minimum variance is its square "
+      "(default 1e-4)")
+      ->type_name("DEPTH");
+  add_moment_option(
+      [](RenderArgs &a, const std::string &text) {
+        const float amount = parse_numbers(text, 1, 1, "--shadow-light-bleeding", "AMOUNT")[0];
+        if (!(amount >= 0.0f && amount < 1.0f)) throw Error("--shadow-light-bleeding", "must be within [0, 1)");
+        a.shadow_map.moments.light_bleeding_reduction = amount;
+      },
+      "--shadow-light-bleeding",
+      "VSM/EVSM light-bleeding reduction: bounds below AMOUNT become 0, the rest rescaled (default 0)")
+      ->type_name("AMOUNT");
+  add_moment_option(
+      [](RenderArgs &a, const std::string &text) {
+        const std::vector<float> c = parse_numbers(text, 2, 2, "--shadow-evsm-exponents", "POSITIVE,NEGATIVE");
+        if (!(c[0] > 0.0f && c[1] > 0.0f)) throw Error("--shadow-evsm-exponents", "must be > 0");
+        a.shadow_map.moments.evsm_exponents = glm::vec2(c[0], c[1]);
+      },
+      "--shadow-evsm-exponents",
+      "EVSM's positive and negative exponents, at most 42 for fp32 and 5.54 for fp16 (default 40,5 for fp32, "
+      "5.54,5.54 for fp16)")
+      ->type_name("POS,NEG");
+  add_moment_option(
+      [](RenderArgs &a, const std::string &text) {
+        const std::vector<float> b = parse_numbers(text, 1, 2, "--shadow-msm-bias", "MOMENT[,DEPTH]");
+        if (!(b[0] >= 0.0f && b[0] <= 1.0f)) throw Error("--shadow-msm-bias", "the moment bias must be within [0, 1]");
+        a.shadow_map.moments.msm_moment_bias = b[0];
+        a.shadow_map.moments.msm_depth_bias = b.size() == 2 ? b[1] : 0.0f;
+        a.msm_bias_given = true;
+      },
+      "--shadow-msm-bias", "MSM's moment bias and depth bias (default 3e-5,0)")
+      ->type_name("MOMENT[,DEPTH]");
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-maps", [](RenderArgs &a, const std::string &dir) { a.shadow_maps_dir = dir; },
       "also write each shadow map (depth per face) as an EXR in this folder, its light camera in the header");

@@ -59,6 +59,8 @@ struct RenderArgs {
   bool shadow_error = false;     // measure the maps against ray-traced shadows
   std::string shadow_maps_dir;   // write each map as an EXR there
   std::string shadow_map_option; // a --shadow-* option given (they need --shadows shadowmap)
+  std::string moment_option;     // a moment-map option given (it needs a moment --shadow-filter)
+  bool msm_bias_given = false;   // --shadow-msm-bias (it needs --shadow-filter msm)
   float light_threshold = 1e-4f;
   float min_roughness = 0.0f;
   int anisotropy = 1;

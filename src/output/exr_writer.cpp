@@ -227,6 +227,12 @@ std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path
       j["size"] = map.size;
       j["depth_format"] = kFormats[size_t(s.format)];
       j["bias"] = {s.bias.constant, s.bias.slope_scaled, s.bias.clamp};
+      if (!map.moments.empty()) { // the moment texture's channels beside the depth
+        const glm::vec2 c = evsm_exponents(s.moments);
+        j["moments"] = {{"format", s.moments.format == MomentFormat::Float16 ? "fp16" : "fp32"},
+                        {"prefilter_sigma", s.moments.prefilter_sigma},
+                        {"evsm_exponents", {c.x, c.y}}};
+      }
       Imf::Header header(map.size, map.size);
       header.compression() = Imf::ZIP_COMPRESSION;
       header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
@@ -234,10 +240,16 @@ std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path
       Imf::addWorldToNDC(header, to_imath(map.world_to_clip));
       header.insert("dsr:projection", Imf::M44fAttribute(to_imath(map.camera.projection)));
       header.insert("dsr:shadowMap", Imf::StringAttribute(j.dump()));
-      header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
       Imf::FrameBuffer fb;
-      fb.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(map.depth.data())), 4,
-                                4 * size_t(map.size)));
+      const auto add = [&](const char *name, const Plane<float> &plane) {
+        header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+        fb.insert(name, Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(plane.data())), 4,
+                                   4 * size_t(map.size)));
+      };
+      add("Z", map.depth);
+      static constexpr const char *kMomentChannels[4] = {"R", "G", "B", "A"};
+      for (size_t c = 0; c < map.moments.size(); ++c)
+        add(kMomentChannels[c], map.moments[c]);
       write_header_and_pixels(file, header, fb, map.size, 0);
       files.push_back(file);
     }

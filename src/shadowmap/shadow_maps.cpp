@@ -11,6 +11,7 @@
 
 #include "dsr/error.hpp"
 #include "dsr/geometry_pass.hpp"
+#include "moment_maps.hpp"
 
 namespace dsr {
 
@@ -18,6 +19,7 @@ namespace {
 
 constexpr int kMinMapSize = 16, kMaxMapSize = 16384;
 constexpr int kMaxPcfSize = 15;
+constexpr float kMaxPrefilterSigma = 16.0f; // texels: at most 97 taps a pass
 // A perspective map's near plane, as a fraction of its far plane (the light's range, or the
 // farthest corner of the scene's bounds): a receiver nearer the light than that is never shadowed.
 constexpr float kNearOverFar = 1e-3f;
@@ -158,6 +160,23 @@ void check(const ShadowMapSettings &s) {
     throw Error("shadow_map.normal_offset", "must be a finite number >= 0 (texels)");
   for (float b : {s.bias.constant, s.bias.slope_scaled, s.bias.clamp})
     if (!std::isfinite(b)) throw Error("shadow_map.bias", "must be finite");
+  if (!is_moment_filter(s.filter)) return;
+  const MomentSettings &m = s.moments;
+  if (!(m.prefilter_sigma >= 0.0f && m.prefilter_sigma <= kMaxPrefilterSigma))
+    throw Error("shadow_map.moments.prefilter_sigma", "must be within [0, 16] texels");
+  if (!(std::isfinite(m.min_depth_deviation) && m.min_depth_deviation >= 0.0f))
+    throw Error("shadow_map.moments.min_depth_deviation", "must be a finite number >= 0");
+  if (!(m.light_bleeding_reduction >= 0.0f && m.light_bleeding_reduction < 1.0f))
+    throw Error("shadow_map.moments.light_bleeding_reduction", "must be within [0, 1)");
+  const glm::vec2 c = evsm_exponents(m);
+  const float limit = evsm_exponent_limit(m.format);
+  if (!(c.x > 0.0f && c.y > 0.0f && c.x <= limit && c.y <= limit))
+    throw Error("shadow_map.moments.evsm_exponents",
+                "must be within (0, " + std::string(m.format == MomentFormat::Float16 ? "5.54" : "42") +
+                    "] for this moment format (its squared warp must fit)");
+  if (!(m.msm_moment_bias >= 0.0f && m.msm_moment_bias <= 1.0f))
+    throw Error("shadow_map.moments.msm_moment_bias", "must be within [0, 1]");
+  if (!std::isfinite(m.msm_depth_bias)) throw Error("shadow_map.moments.msm_depth_bias", "must be finite");
 }
 
 // The view of `maps` that holds `position`: a point light's face by the major axis of the direction
@@ -270,6 +289,7 @@ ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std:
       map.size = settings.size;
       GeometryCounters pass;
       render_depth(scene, camera, params, settings.format, map.depth, pass, &workspace);
+      if (is_moment_filter(settings.filter)) build_moment_map(map, settings);
       ++counters.maps_rendered;
       counters.texels_covered += pass.pixels_covered;
       counters.triangles_binned += pass.triangles_binned;
@@ -307,6 +327,10 @@ float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec
   switch (s.filter) {
   case ShadowFilter::Hard: return compare(m, int(u), int(v), z);
   case ShadowFilter::Bilinear: return bilinear_compare(m, u, v, z);
+  case ShadowFilter::Vsm:
+  case ShadowFilter::Evsm2:
+  case ShadowFilter::Evsm4:
+  case ShadowFilter::Msm: return moment_map_visibility(m, s, u, v, moment_depth(m.camera, z));
   case ShadowFilter::Optimized: return optimized_pcf(m, s.pcf_size, u, v, z);
   case ShadowFilter::Poisson: {
     constexpr float kTwoPi = 2.0f * std::numbers::pi_v<float>;

@@ -10,6 +10,7 @@
 
 #include <sys/wait.h>
 
+#include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
@@ -423,7 +424,9 @@ TEST(ShadowMap, TheVisibilityLayerIsWhatShadingMultipliesTheLightBy) {
       }
       ASSERT_TRUE(v >= 0.0f && v <= 1.0f) << v;
       fractional += v > 0.0f && v < 1.0f;
-      if (inside_cone(light, position_at(out, i), 0.01f) < 0) EXPECT_EQ(v, 0.0f) << "unreached, yet visible";
+      if (inside_cone(light, position_at(out, i), 0.01f) < 0) {
+        EXPECT_EQ(v, 0.0f) << "unreached, yet visible";
+      }
       // One light, no ambient or emission: the shaded radiance is the unshadowed one times v.
       EXPECT_NEAR(out.beauty.rgba[1][i], unshadowed.beauty.rgba[1][i] * v, 1e-6f * unshadowed.beauty.rgba[1][i]) << i;
     }
@@ -480,6 +483,95 @@ TEST(ShadowMap, TheErrorAgainstRaysIsTheDifferenceOfTheVisibilityLayers) {
     }
     EXPECT_EQ(map_stats.counters.at("shadow_rays_cast"), 0u); // the measuring rays are not the shading's
   }
+}
+
+TEST(ShadowMap, MomentFiltersCastTheSquaresClosedFormShadow) {
+  const Scene scene = floor_and_square();
+  ShadowMapSettings maps;
+  maps.size = 512;
+  for (LightType type : {LightType::Directional, LightType::Spot, LightType::Point})
+    for (ShadowFilter filter : {ShadowFilter::Vsm, ShadowFilter::Evsm2, ShadowFilter::Evsm4, ShadowFilter::Msm}) {
+      maps.filter = filter;
+      RenderStats stats;
+      const Light light = light_beside(type);
+      const RenderOutput out = render_with_visibility(scene, {light}, ShadowMethod::ShadowMap, maps, false, stats);
+      // The prefilter spreads the edge over 3 sigma = 3 texels (under 0.05 world units).
+      const Footprint shadow = shadow_of_square(light);
+      size_t inside = 0, outside = 0;
+      for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
+        const glm::vec3 p = position_at(out, i);
+        if (!out.gbuffer.covered(i) || std::abs(p.y) > 1e-4f) continue;
+        const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
+        const float v = out.beauty.visibility[0][i];
+        if (edge < -0.08f) {
+          ++inside;
+          EXPECT_LT(v, 0.02f) << int(type) << " filter " << int(filter) << " pixel " << i;
+        } else if (edge > 0.08f) {
+          ++outside;
+          EXPECT_GT(v, 0.98f) << int(type) << " filter " << int(filter) << " pixel " << i;
+        }
+      }
+      EXPECT_GT(inside, 300u);
+      EXPECT_GT(outside, 5000u);
+    }
+}
+
+// Light bleeding's scene (Lauritzen, GPU Gems 3 ch. 8): a floor; B, a square [0.4, 1.2] x
+// [-0.4, 0.4] at height 0.3; A, a square [3.2, 3.8] x [-0.3, 0.3] at height 1.5. Under a sun along
+// (-2, -1, 0) (x moves by -2 per unit of height) B's shadow covers [-0.2, 0.6] x [-0.4, 0.4] of the
+// floor and A's [0.2, 0.8] x [-0.3, 0.3]: A's shadow edge lies inside B's.
+Scene bleeding_scene() {
+  return make_scene({{-2, 0, -2},
+                     {2, 0, -2},
+                     {2, 0, 2},
+                     {-2, 0, 2},
+                     {0.4f, 0.3f, -0.4f},
+                     {1.2f, 0.3f, -0.4f},
+                     {1.2f, 0.3f, 0.4f},
+                     {0.4f, 0.3f, 0.4f},
+                     {3.2f, 1.5f, -0.3f},
+                     {3.8f, 1.5f, -0.3f},
+                     {3.8f, 1.5f, 0.3f},
+                     {3.2f, 1.5f, 0.3f}},
+                    {0, 2, 1, 0, 3, 2, 4, 6, 5, 4, 7, 6, 8, 10, 9, 8, 11, 10}, true);
+}
+
+TEST(ShadowMap, VsmBleedsLightWhereOccludersOverlap) {
+  // On the floor in B's shadow near A's shadow edge, the prefilter mixes A's and B's depths and
+  // Chebyshev's bound lights the floor B shadows (light bleeding). EVSM4's warps and the
+  // light-bleeding reduction each cut it.
+  Light sun;
+  sun.type = LightType::Directional;
+  sun.direction = glm::normalize(glm::vec3(-2.0f, -1.0f, 0.0f));
+  sun.intensity = 3.0f;
+  ShadowMapSettings maps;
+  maps.size = 512;
+  maps.moments.prefilter_sigma = 1.0f;
+  const auto bleeding = [&](ShadowFilter filter, float reduction) {
+    maps.filter = filter;
+    maps.moments.light_bleeding_reduction = reduction;
+    RenderStats stats;
+    const RenderOutput out =
+        render_with_visibility(bleeding_scene(), {sun}, ShadowMethod::ShadowMap, maps, true, stats);
+    size_t floor = 0, lit = 0;
+    for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
+      const glm::vec3 p = position_at(out, i);
+      if (!out.gbuffer.covered(i) || std::abs(p.y) > 1e-4f) continue;
+      if (std::abs(p.x - 0.2f) > 0.25f || std::abs(p.z) > 0.25f) continue; // 0.15 inside B's shadow
+      ++floor;
+      lit += out.beauty.visibility[0][i] > 0.1f;
+    }
+    EXPECT_GT(floor, 400u);
+    return std::pair{lit, stats.measures.at("shadow_map_error.0.light_bleeding_percent")};
+  };
+  const auto [vsm, vsm_percent] = bleeding(ShadowFilter::Vsm, 0.0f);
+  const auto [evsm, evsm_percent] = bleeding(ShadowFilter::Evsm4, 0.0f);
+  const auto [reduced, reduced_percent] = bleeding(ShadowFilter::Vsm, 0.6f);
+  EXPECT_GT(vsm, 30u) << vsm << " " << evsm << " " << reduced;
+  EXPECT_LT(evsm, vsm / 4);
+  EXPECT_LT(reduced, vsm / 2);
+  EXPECT_GT(vsm_percent, evsm_percent); // the stats' measure sees it too
+  EXPECT_GT(vsm_percent, reduced_percent);
 }
 
 TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
@@ -540,13 +632,18 @@ TEST(ShadowMap, TheImageIsTheSameForAnyThreadCount) {
   const Scene scene = floor_and_square();
   ShadowMapSettings maps;
   maps.size = 300;
-  maps.filter = ShadowFilter::Pcf;
   maps.normal_offset = 1.5f;
+  maps.moments.format = MomentFormat::Float16;
+  maps.moments.prefilter_sigma = 1.5f;
   auto guard = test::allow_threads(3);
-  const RenderOutput one = render_lit(scene, light_beside(LightType::Point), ShadowMethod::ShadowMap, maps, 1);
-  const RenderOutput three = render_lit(scene, light_beside(LightType::Point), ShadowMethod::ShadowMap, maps, 3);
-  for (size_t c = 0; c < 4; ++c)
-    EXPECT_EQ(0, std::memcmp(one.beauty.rgba[c].data(), three.beauty.rgba[c].data(), one.beauty.rgba[c].size() * 4));
+  for (ShadowFilter filter : {ShadowFilter::Pcf, ShadowFilter::Msm}) { // the moment maps' passes run in parallel
+    maps.filter = filter;
+    const RenderOutput one = render_lit(scene, light_beside(LightType::Point), ShadowMethod::ShadowMap, maps, 1);
+    const RenderOutput three = render_lit(scene, light_beside(LightType::Point), ShadowMethod::ShadowMap, maps, 3);
+    for (size_t c = 0; c < 4; ++c)
+      EXPECT_EQ(0, std::memcmp(one.beauty.rgba[c].data(), three.beauty.rgba[c].data(), one.beauty.rgba[c].size() * 4))
+          << int(filter);
+  }
 }
 
 TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
@@ -582,6 +679,26 @@ TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
   s = {};
   s.bias.slope_scaled = std::numeric_limits<float>::infinity();
   EXPECT_TRUE(refused(s, "shadow_map.bias"));
+  s = {};
+  s.filter = ShadowFilter::Evsm2;
+  s.moments.evsm_exponents = glm::vec2(43.0f, 5.0f);
+  EXPECT_TRUE(refused(s, "shadow_map.moments.evsm_exponents"));
+  s.moments.format = MomentFormat::Float16;
+  s.moments.evsm_exponents.reset(); // float16's defaults fit
+  EXPECT_FALSE(refused(s, "shadow_map.moments"));
+  s.moments.evsm_exponents = glm::vec2(5.0f, 5.6f);
+  EXPECT_TRUE(refused(s, "shadow_map.moments.evsm_exponents"));
+  s = {};
+  s.filter = ShadowFilter::Vsm;
+  s.moments.prefilter_sigma = 17.0f;
+  EXPECT_TRUE(refused(s, "shadow_map.moments.prefilter_sigma"));
+  s.moments.prefilter_sigma = 1.0f;
+  s.moments.light_bleeding_reduction = 1.0f;
+  EXPECT_TRUE(refused(s, "shadow_map.moments.light_bleeding_reduction"));
+  s = {};
+  s.filter = ShadowFilter::Msm;
+  s.moments.msm_moment_bias = -1e-5f;
+  EXPECT_TRUE(refused(s, "shadow_map.moments.msm_moment_bias"));
 }
 
 int run(const std::string &args, const std::filesystem::path &err) {
@@ -613,6 +730,19 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       {"--shadow-error", "--shadow-error: measures shadow maps: it needs --shadows shadowmap"},
       {"--shadow-maps maps", "--shadow-maps: sets up shadow maps: it needs --shadows shadowmap"},
       {"--shadows none --aov visibility", "--aov: visibility needs shadowed lights"},
+      {"--shadows shadowmap --shadow-prefilter 2",
+       "--shadow-prefilter: sets up a moment map: it needs --shadow-filter vsm"},
+      {"--shadows shadowmap --shadow-filter vsm --shadow-evsm-exponents 10,5",
+       "--shadow-evsm-exponents: needs --shadow-filter evsm2 or evsm4, not with --shadow-filter vsm"},
+      {"--shadows shadowmap --shadow-filter evsm4 --shadow-evsm-exponents 43,5",
+       "--shadow-evsm-exponents: must be at most 42 with --shadow-moment-format fp32"},
+      {"--shadows shadowmap --shadow-filter evsm2 --shadow-moment-format fp16 --shadow-evsm-exponents 6,5",
+       "--shadow-evsm-exponents: must be at most 5.54 with --shadow-moment-format fp16"},
+      {"--shadows shadowmap --shadow-filter evsm2 --shadow-msm-bias 1e-4",
+       "--shadow-msm-bias: needs --shadow-filter msm"},
+      {"--shadows shadowmap --shadow-filter msm --shadow-msm-bias 2", "--shadow-msm-bias: the moment bias must be"},
+      {"--shadows shadowmap --shadow-filter vsm --shadow-light-bleeding 1", "--shadow-light-bleeding: must be within"},
+      {"--shadows shadowmap --shadow-filter vsm --shadow-prefilter -1", "--shadow-prefilter: must be within"},
   };
   for (const auto &[options, message] : refused) {
     EXPECT_EQ(run(render + options, err), 2) << options;
@@ -627,6 +757,17 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       0)
       << slurp(err);
   EXPECT_TRUE(std::filesystem::exists(dir / "maps" / "light0_-y.exr"));
+  // A moment map is written with its texture's channels beside the depth.
+  EXPECT_EQ(run(render +
+                    "--shadows shadowmap --shadow-map-size 64 --shadow-filter evsm4 --shadow-moment-format fp16 "
+                    "--shadow-prefilter 2 --shadow-light-bleeding 0.2 --shadow-min-deviation 1e-3 --shadow-maps " +
+                    (dir / "moments").string(),
+                err),
+            0)
+      << slurp(err);
+  const Imf::InputFile moments((dir / "moments" / "light0_-y.exr").string().c_str());
+  for (const char *channel : {"Z", "R", "G", "B", "A"})
+    EXPECT_NE(moments.header().channels().findChannel(channel), nullptr) << channel;
 }
 
 } // namespace
