@@ -78,6 +78,10 @@ struct ShadowMapError {
   uint64_t ray_shadowed = 0;   // pixels the rays see in shadow (visibility 0)
   uint64_t peter_panning = 0;  // of those, lit by the map (map > 0.5)
   uint64_t light_bleeding = 0; // of those, given more than 0.1 by the map
+  // A directional light's cascade seams: the pixels within kCascadeSeamBand of a seam that the
+  // next cascade covers too, and the sum of (this cascade's visibility - the next's)^2 over them.
+  uint64_t seam_pairs = 0;
+  double seam_squared_difference = 0.0;
 };
 
 // The lights whose visibility the visibility layer keeps and whose shadow-map error is measured:

@@ -57,8 +57,9 @@ enum class ShadowFilter : uint8_t {
   // The Witness's optimized PCF (Castano, "Shadow Mapping Summary", 2013): pcf_size 3, 5 or 7
   // texels wide from 4, 9 or 16 bilinear comparisons with weights / 16, / 144, / 2704
   Optimized,
-  // The mean of 16 bilinear comparisons at the points of kPoissonDisk16 (shadow_maps.hpp) times
-  // filter_radius texels, the disc turned per pixel when rotate_per_pixel
+  // The mean of poisson_taps (16 or 64) bilinear comparisons at the points of kPoissonDisk16 or
+  // kPoissonDisk64 (shadow_maps.hpp) times filter_radius texels, the disc turned per pixel when
+  // rotate_per_pixel
   Poisson,
   // The moment filters: the map holds moments of depth (MomentSettings), prefiltered, sampled
   // bilinearly and turned into a visibility by a bound on the lit fraction.
@@ -94,9 +95,20 @@ struct MomentSettings {
 };
 
 // Shadow maps: one perspective map over a spot light's outer cone, six 90-degree maps for a point
-// light (its cube faces), one orthographic map fitted to the view for a directional light.
+// light (its cube faces), orthographic maps fitted to the view for a directional light (one, or
+// one per cascade).
 struct ShadowMapSettings {
   int size = 2048; // texels per side, 16..16384
+  // A directional light's maps: the view's depth range split into this many cascades, 1..8, at
+  // lambda log + (1 - lambda) uniform (the practical split of Zhang et al., "Parallel-Split Shadow
+  // Maps", 2006), lambda in [0, 1]; the receiver's cascade is the first whose far end is past its
+  // view depth.
+  int cascades = 1;
+  float cascade_lambda = 0.5f;
+  // Each directional map a square around its slice's bounding sphere, its centre snapped to whole
+  // texels in the light's frame (Valient, "Stable Rendering of Cascaded Shadow Maps", ShaderX6;
+  // MJP's StabilizeCascades): the texels do not crawl as the view moves or turns.
+  bool stabilize_cascades = false;
   DepthFormat format = DepthFormat::Float32;
   DepthBias bias{1.0f, 1.5f, 0.0f}; // applied while the maps are rasterized
   // The receiver moved along its geometric normal by this many of the map's texels (at its
@@ -105,6 +117,7 @@ struct ShadowMapSettings {
   ShadowFilter filter = ShadowFilter::Bilinear;
   int pcf_size = 3;              // odd: 3..15 for ShadowFilter::Pcf, 3, 5 or 7 for ShadowFilter::Optimized
   float filter_radius = 1.5f;    // texels, > 0: the Poisson disc's radius
+  int poisson_taps = 16;         // 16 or 64: the Poisson disc's points
   bool rotate_per_pixel = false; // Poisson: the disc turned by 2 pi interleaved gradient noise (x, y)
   MomentSettings moments;        // the moment filters'
 };

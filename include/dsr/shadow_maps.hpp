@@ -51,16 +51,40 @@ struct LightShadowMaps {
   glm::vec3 direction{0.0f}; // the light's travel direction, normalized (directional lights)
   bool directional = false;
   std::vector<ShadowMapView> views;
+  // A directional light's cascades: views[i] holds the receivers of view depth (the render
+  // camera's) from cascade_depths[i] to cascade_depths[i + 1]; empty for other lights.
+  std::vector<float> cascade_depths;
 };
 
 struct ShadowMaps {
   ShadowMapSettings settings;
   std::vector<LightShadowMaps> lights; // one per light of the render, in its order
+  glm::vec4 view_depth{0.0f};          // dot(view_depth, (p, 1)): the render camera's view depth of p
 };
 
-// How many maps render_shadow_maps() makes for `lights`: 6 per point light, 1 per spot or
-// directional light.
-size_t shadow_map_view_count(const std::vector<Light> &lights);
+// How many maps render_shadow_maps() makes for `lights`: 6 per point light, 1 per spot light,
+// settings.cascades per directional light.
+size_t shadow_map_view_count(const std::vector<Light> &lights, const ShadowMapSettings &settings);
+
+// The count + 1 view depths that split [near, far] into `count` cascades: lambda near (far /
+// near)^(i / count) + (1 - lambda) (near + (far - near) i / count), i = 0..count, the first exactly
+// `near` and the last exactly `far` (the uniform split alone when near <= 0).
+std::vector<float> cascade_splits(float near, float far, int count, float lambda);
+
+// The view of light `light` that a receiver at `position` is looked up in: the cascade by its view
+// depth, a point light's face by its direction's major axis, else 0.
+size_t shadow_map_view_index(const ShadowMaps &maps, size_t light, const glm::vec3 &position);
+
+// A cascade seam's two sides: a receiver of a directional light within kCascadeSeamBand of its
+// cascade's depth range from its far end, looked up in the next cascade too (when that covers it),
+// with the same normal offset and filter.
+constexpr float kCascadeSeamBand = 0.05f;
+struct CascadeSeamLookup {
+  bool near_seam = false; // in the band, and covered by the next cascade
+  float next = 1.0f;      // the next cascade's visibility
+};
+CascadeSeamLookup next_cascade_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position,
+                                          const glm::vec3 &normal, glm::ivec2 pixel = {0, 0});
 
 // The 16-point Poisson disc of ShadowFilter::Poisson, in the unit disc: the set GPU shadow code
 // commonly uses (opengl-tutorial.org, tutorial 16, "Shadow mapping").
@@ -81,6 +105,27 @@ constexpr std::array<glm::vec2, 16> kPoissonDisk16 = {{
     {-0.81409955f, 0.91437590f},
     {0.19984126f, 0.78641367f},
     {0.14383161f, -0.14100790f},
+}};
+
+// The 64-point Poisson disc of ShadowFilter::Poisson with 64 taps, in the unit disc: the set GPU
+// shadow code commonly uses (Geeks3D, "Ready to use 64-sample Poisson disc", 2010).
+constexpr std::array<glm::vec2, 64> kPoissonDisk64 = {{
+    {-0.613392f, 0.617481f},  {0.170019f, -0.040254f},  {-0.299417f, 0.791925f},  {0.645680f, 0.493210f},
+    {-0.651784f, 0.717887f},  {0.421003f, 0.027070f},   {-0.817194f, -0.271096f}, {-0.705374f, -0.668203f},
+    {0.977050f, -0.108615f},  {0.063326f, 0.142369f},   {0.203528f, 0.214331f},   {-0.667531f, 0.326090f},
+    {-0.098422f, -0.295755f}, {-0.885922f, 0.215369f},  {0.566637f, 0.605213f},   {0.039766f, -0.396100f},
+    {0.751946f, 0.453352f},   {0.078707f, -0.715323f},  {-0.075838f, -0.529344f}, {0.724479f, -0.580798f},
+    {0.222999f, -0.215125f},  {-0.467574f, -0.405438f}, {-0.248268f, -0.814753f}, {0.354411f, -0.887570f},
+    {0.175817f, 0.382366f},   {0.487472f, -0.063082f},  {-0.084078f, 0.898312f},  {0.488876f, -0.783441f},
+    {0.470016f, 0.217933f},   {-0.696890f, -0.549791f}, {-0.149693f, 0.605762f},  {0.034211f, 0.979980f},
+    {0.503098f, -0.308878f},  {-0.016205f, -0.872921f}, {0.385784f, -0.393902f},  {-0.146886f, -0.859249f},
+    {0.643361f, 0.164098f},   {0.634388f, -0.049471f},  {-0.688894f, 0.007843f},  {0.464034f, -0.188818f},
+    {-0.440840f, 0.137486f},  {0.364483f, 0.511704f},   {0.034028f, 0.325968f},   {0.099094f, -0.308023f},
+    {0.693960f, -0.366253f},  {0.678884f, -0.204688f},  {0.001801f, 0.780328f},   {0.145177f, -0.898984f},
+    {0.062655f, -0.611866f},  {0.315226f, -0.604297f},  {-0.780145f, 0.486251f},  {-0.371868f, 0.882138f},
+    {0.200476f, 0.494430f},   {-0.494552f, -0.711051f}, {0.612476f, 0.705252f},   {-0.578845f, -0.768792f},
+    {-0.772454f, -0.090976f}, {0.504440f, 0.372295f},   {0.155736f, 0.065157f},   {0.391522f, 0.849605f},
+    {-0.620106f, -0.328104f}, {0.789239f, -0.419965f},  {-0.545396f, 0.538133f},  {-0.178564f, -0.596057f},
 }};
 
 // Interleaved gradient noise (Jimenez, "Next Generation Post Processing in Call of Duty: Advanced

@@ -132,9 +132,10 @@ void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
     s.filter = ShadowFilter::Hard;
   } else if (text == "bilinear") {
     s.filter = ShadowFilter::Bilinear;
-  } else if (text == "poisson16" || text == "poisson16-rotated") {
+  } else if (text == "poisson16" || text == "poisson16-rotated" || text == "poisson64" || text == "poisson64-rotated") {
     s.filter = ShadowFilter::Poisson;
-    s.rotate_per_pixel = text == "poisson16-rotated";
+    s.poisson_taps = text.rfind("poisson64", 0) == 0 ? 64 : 16;
+    s.rotate_per_pixel = text.size() > 9;
   } else {
     const bool optimized = text.rfind("optimized", 0) == 0;
     const size_t digits = optimized ? 9 : 3;
@@ -149,7 +150,7 @@ void parse_shadow_filter(const std::string &text, ShadowMapSettings &s) {
     if (used != text.size() || !size_ok)
       throw Error("--shadow-filter", "'" + text +
                                          "' is not hard, bilinear, pcfN (N odd, 3..15), optimizedN (N 3, 5 or 7), "
-                                         "poisson16, poisson16-rotated, vsm, evsm2, evsm4 or msm");
+                                         "poisson16|64[-rotated], vsm, evsm2, evsm4 or msm");
     s.filter = optimized ? ShadowFilter::Optimized : ShadowFilter::Pcf;
     s.pcf_size = n;
   }
@@ -161,7 +162,8 @@ std::string shadow_filter_name(const ShadowMapSettings &s) {
   case ShadowFilter::Bilinear: return "bilinear";
   case ShadowFilter::Pcf: return "pcf" + std::to_string(s.pcf_size);
   case ShadowFilter::Optimized: return "optimized" + std::to_string(s.pcf_size);
-  case ShadowFilter::Poisson: return s.rotate_per_pixel ? "poisson16-rotated" : "poisson16";
+  case ShadowFilter::Poisson:
+    return "poisson" + std::to_string(s.poisson_taps) + (s.rotate_per_pixel ? "-rotated" : "");
   case ShadowFilter::Vsm:
   case ShadowFilter::Evsm2:
   case ShadowFilter::Evsm4:
@@ -353,6 +355,9 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["shadows"] = name_of(kShadowModes, a.shadows);
   if (a.shadows == ShadowMethod::ShadowMap)
     j["shadow_map"] = {{"size", a.shadow_map.size},
+                       {"cascades", a.shadow_map.cascades},
+                       {"cascade_lambda", a.shadow_map.cascade_lambda},
+                       {"stabilize_cascades", a.shadow_map.stabilize_cascades},
                        {"depth_format", name_of(kDepthFormats, a.shadow_map.format)},
                        {"bias", {a.shadow_map.bias.constant, a.shadow_map.bias.slope_scaled, a.shadow_map.bias.clamp}},
                        {"normal_offset", a.shadow_map.normal_offset},
@@ -503,6 +508,21 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       cmd, args, "--shadow-map-size", [](RenderArgs &a, int n) { a.shadow_map.size = n; },
       "texels per side of each shadow map (default 2048)")
       ->check(CLI::Range(16, 16384));
+  add_shadow_map_option<int>(
+      cmd, args, "--shadow-cascades", [](RenderArgs &a, int n) { a.shadow_map.cascades = n; },
+      "directional lights: split the view's depth range into this many cascades, 1..8 (default 1)")
+      ->check(CLI::Range(1, 8));
+  add_shadow_map_option<float>(
+      cmd, args, "--cascade-lambda", [](RenderArgs &a, float lambda) { a.shadow_map.cascade_lambda = lambda; },
+      "the cascades' split: lambda logarithmic + (1 - lambda) uniform (PSSM), 0..1 (default 0.5)")
+      ->check(CLI::Range(0.0f, 1.0f));
+  cmd->add_flag_function(
+      "--stabilize-cascades",
+      [args](std::int64_t) {
+        args->shadow_map.stabilize_cascades = true;
+        args->shadow_map_option = "--stabilize-cascades";
+      },
+      "make each directional map a square around its slice's bounding sphere, snapped to whole texels");
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-depth-format",
       [](RenderArgs &a, const std::string &text) {
@@ -523,8 +543,8 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       cmd, args, "--shadow-filter",
       [](RenderArgs &a, const std::string &text) { parse_shadow_filter(text, a.shadow_map); },
       "the maps' filter: hard (nearest texel), bilinear (SampleCmp's 2x2), pcfN (NxN texels, N odd 3..15), "
-      "optimizedN (The Witness's NxN from bilinear taps, N 3, 5, 7), poisson16 or poisson16-rotated (16 "
-      "bilinear taps on a Poisson disc, turned per pixel), or a moment map: vsm, evsm2, evsm4, msm (default "
+      "optimizedN (The Witness's NxN from bilinear taps, N 3, 5, 7), poisson16 or poisson64 (16 or 64 "
+      "bilinear taps on a Poisson disc; -rotated: turned per pixel), or a moment map: vsm, evsm2, evsm4, msm (default "
       "bilinear)");
   add_shadow_map_option<float>(
       cmd, args, "--shadow-filter-radius", [](RenderArgs &a, float texels) { a.shadow_map.filter_radius = texels; },

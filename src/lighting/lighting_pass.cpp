@@ -177,6 +177,14 @@ std::array<float *, 3> gather_geometric_normals(const GBuffer &gb, TileScratch &
 }
 
 // Each light's visibility at the samples it reaches (visibility > 0), times its shadow-map lookup.
+// The pixel (x, y) of tile sample i, where the lookup needs it: it only turns a rotated Poisson
+// disc, and is not worked out per pair otherwise.
+glm::ivec2 lookup_pixel(const ShadowMaps &maps, const GBuffer &gb, const TileScratch &scratch, size_t i) {
+  return maps.settings.rotate_per_pixel
+             ? glm::ivec2(int(scratch.pixel[i] % uint32_t(gb.width)), int(scratch.pixel[i] / uint32_t(gb.width)))
+             : glm::ivec2(0);
+}
+
 void look_up_shadow_maps(const ShadowMaps &maps, const GBuffer &gb, TileScratch &scratch, size_t count,
                          const uint32_t *list, size_t list_size, float *visibility, TileCounters &tc) {
   const std::array<float *, 3> ng = gather_geometric_normals(gb, scratch, count);
@@ -185,13 +193,32 @@ void look_up_shadow_maps(const ShadowMaps &maps, const GBuffer &gb, TileScratch 
     float *v = visibility + k * scratch.capacity;
     for (size_t i = 0; i < count; ++i) {
       if (!(v[i] > 0.0f)) continue;
-      // The pixel only turns a rotated Poisson disc: not worked out per pair otherwise.
-      const glm::ivec2 pixel = maps.settings.rotate_per_pixel ? glm::ivec2(int(scratch.pixel[i] % uint32_t(gb.width)),
-                                                                           int(scratch.pixel[i] / uint32_t(gb.width)))
-                                                              : glm::ivec2(0);
       v[i] *= shadow_map_visibility(maps, list[k], {position[0][i], position[1][i], position[2][i]},
-                                    {ng[0][i], ng[1][i], ng[2][i]}, pixel);
+                                    {ng[0][i], ng[1][i], ng[2][i]}, lookup_pixel(maps, gb, scratch, i));
       ++tc.shadow_map_lookups;
+    }
+  }
+}
+
+// The cascade seams' error: for the reached pairs of the listed lights near a seam (next_cascade_visibility),
+// the squared difference between their visibility `seen` and the next cascade's, summed per light.
+void measure_cascade_seams(const ShadowMaps &maps, const GBuffer &gb, TileScratch &scratch, size_t count,
+                           const uint32_t *list, size_t list_size, const float *reached, const float *seen,
+                           ShadowMapError *errors) {
+  const std::array<float *, 3> ng = gather_geometric_normals(gb, scratch, count);
+  const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition);
+  for (size_t k = 0; k < list_size; ++k) {
+    if (maps.lights[list[k]].cascade_depths.size() < 3) continue;
+    for (size_t i = 0; i < count; ++i) {
+      const size_t at = k * scratch.capacity + i;
+      if (!(reached[at] > 0.0f)) continue;
+      const CascadeSeamLookup seam =
+          next_cascade_visibility(maps, list[k], {position[0][i], position[1][i], position[2][i]},
+                                  {ng[0][i], ng[1][i], ng[2][i]}, lookup_pixel(maps, gb, scratch, i));
+      if (!seam.near_seam) continue;
+      const double jump = double(seen[at]) - double(reached[at] * seam.next);
+      ++errors[k].seam_pairs;
+      errors[k].seam_squared_difference += jump * jump;
     }
   }
 }
@@ -339,6 +366,7 @@ struct ShadingPass {
     std::copy_n(reached, n * cap, traced);
     cast_shadow_rays(*occluders.rays, settings.shadow_packets, gb, scratch, lit, kernel_lights, layer_lights.data(), n,
                      traced, aside);
+    measure_cascade_seams(*occluders.maps, gb, scratch, lit, layer_lights.data(), n, reached, seen, tc.map_error);
     for (size_t l = 0; l < n; ++l) {
       ShadowMapError &e = tc.map_error[l];
       for (size_t i = 0; i < lit; ++i) {
@@ -619,6 +647,8 @@ void shade(const Scene &scene, const GBuffer &gb, const Camera &camera, const st
     e.ray_shadowed += f.ray_shadowed;
     e.peter_panning += f.peter_panning;
     e.light_bleeding += f.light_bleeding;
+    e.seam_pairs += f.seam_pairs;
+    e.seam_squared_difference += f.seam_squared_difference;
   }
   // Ticks to nanoseconds at the rate the counter ran during this stage (x86-64 time-stamp counters
   // tick at a constant rate).

@@ -217,13 +217,18 @@ std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path
     const std::vector<ShadowMapView> &views = maps.lights[l].views;
     for (size_t f = 0; f < views.size(); ++f) {
       const ShadowMapView &map = views[f];
-      const bool faces = views.size() == 6;
-      const std::filesystem::path file =
-          dir / ("light" + std::to_string(l) + (faces ? std::string("_") + kFaces[f] : std::string()) + ".exr");
+      const std::vector<float> &cascades = maps.lights[l].cascade_depths;
+      const bool faces = lights[l].type == LightType::Point, cascaded = cascades.size() > 2;
+      const std::string suffix = faces ? std::string("_") + kFaces[f] : cascaded ? "_c" + std::to_string(f) : "";
+      const std::filesystem::path file = dir / ("light" + std::to_string(l) + suffix + ".exr");
       nlohmann::ordered_json j;
       j["light"] = l;
       j["type"] = kTypes[size_t(lights[l].type)];
       if (faces) j["face"] = kFaces[f];
+      if (cascaded) {
+        j["cascade"] = f;
+        j["view_depths"] = {cascades[f], cascades[f + 1]};
+      }
       j["size"] = map.size;
       j["depth_format"] = kFormats[size_t(s.format)];
       j["bias"] = {s.bias.constant, s.bias.slope_scaled, s.bias.clamp};

@@ -36,6 +36,10 @@ void add_lighting_counters(RenderStats &stats, const LightingCounters &c) {
     stats.measures[key + "acne_percent"] = percent(e.acne, e.ray_lit);
     stats.measures[key + "peter_panning_percent"] = percent(e.peter_panning, e.ray_shadowed);
     stats.measures[key + "light_bleeding_percent"] = percent(e.light_bleeding, e.ray_shadowed);
+    if (e.seam_pairs) {
+      stats.measures[key + "cascade_seam_pairs"] = double(e.seam_pairs);
+      stats.measures[key + "cascade_seam_rmse"] = std::sqrt(e.seam_squared_difference / double(e.seam_pairs));
+    }
   }
   if (c.shadow_rays_cast > 0) {
     const double trace_ms = double(c.shadow_trace_ns) * 1e-6;
@@ -185,7 +189,8 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
     {
       StageTimer timer(stats, "geometry");
       // Sky pixels are cleared only in the layers that are written out: shading reads none there.
-      check_render_memory(scene, settings, layers.gbuffer, 0, mapped ? shadow_map_view_count(out.lights.lights) : 0);
+      check_render_memory(scene, settings, layers.gbuffer, 0,
+                          mapped ? shadow_map_view_count(out.lights.lights, settings.lighting.shadow_map) : 0);
       geometry.emplace(scene, out.camera, raster_params(settings), layers.gbuffer, layers.sky_cleared, span,
                        reused.geometry);
     }

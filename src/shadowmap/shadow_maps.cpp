@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -20,6 +21,7 @@ namespace {
 constexpr int kMinMapSize = 16, kMaxMapSize = 16384;
 constexpr int kMaxPcfSize = 15;
 constexpr float kMaxPrefilterSigma = 16.0f; // texels: at most 97 taps a pass
+constexpr int kMaxCascades = 8;
 // A perspective map's near plane, as a fraction of its far plane (the light's range, or the
 // farthest corner of the scene's bounds): a receiver nearer the light than that is never shadowed.
 constexpr float kNearOverFar = 1e-3f;
@@ -60,46 +62,74 @@ float light_far(const Light &light, const Bounds &scene) {
   return light.range ? std::min(*light.range, reach) : reach;
 }
 
-// The eight world-space corners of the view's frustum, its far plane pulled in to the scene's
-// farthest point from the eye (an infinite or distant far plane would spread the map over nothing).
-std::array<glm::vec3, 8> view_frustum_corners(const Camera &view, const Bounds &scene) {
-  const glm::mat4 to_view = glm::inverse(view.projection);
-  const glm::mat4 to_world = glm::inverse(view.world_to_camera);
-  float far_depth = view.znear;
+// The render camera's view depths of the scene's bounds, within its near and far planes: where its
+// frustum is cut for the directional maps (the empty depths before and behind the scene, and an
+// infinite or distant far plane, would spread them over nothing).
+glm::vec2 view_depth_range(const Camera &view, const Bounds &scene) {
+  float nearest = std::numeric_limits<float>::infinity(), farthest = 0.0f;
   for (int i = 0; i < 8; ++i) {
     const glm::vec3 corner(i & 1 ? scene.max.x : scene.min.x, i & 2 ? scene.max.y : scene.min.y,
                            i & 4 ? scene.max.z : scene.min.z);
-    far_depth = std::max(far_depth, -(view.world_to_camera * glm::vec4(corner, 1.0f)).z);
+    const float depth = -(view.world_to_camera * glm::vec4(corner, 1.0f)).z;
+    nearest = std::min(nearest, depth);
+    farthest = std::max(farthest, depth);
   }
-  far_depth = std::min(far_depth, view.zfar);
+  const float near = std::max(view.znear, 0.0f);
+  const float far = std::max(std::min(farthest, view.zfar), near);
+  return {std::clamp(nearest, near, far), far};
+}
+
+// The eight world-space corners of the slice of the view's frustum between view depths d0 and d1.
+std::array<glm::vec3, 8> frustum_slice_corners(const Camera &view, float d0, float d1) {
+  const glm::mat4 to_view = glm::inverse(view.projection);
+  const glm::mat4 to_world = glm::inverse(view.world_to_camera);
   const float near_ndc = view.reversed_z ? 1.0f : 0.0f;
   std::array<glm::vec3, 8> out;
   for (int i = 0; i < 4; ++i) {
     const glm::vec4 h = to_view * glm::vec4(i & 1 ? 1.0f : -1.0f, i & 2 ? 1.0f : -1.0f, near_ndc, 1.0f);
     const glm::vec3 near_point = glm::vec3(h) / h.w;
-    const glm::vec3 far_point = view.type == ProjectionType::Perspective
-                                    ? near_point * (far_depth / -near_point.z)
-                                    : glm::vec3(near_point.x, near_point.y, -far_depth);
-    out[size_t(i)] = glm::vec3(to_world * glm::vec4(near_point, 1.0f));
-    out[size_t(i) + 4] = glm::vec3(to_world * glm::vec4(far_point, 1.0f));
+    const auto at = [&](float d) {
+      return view.type == ProjectionType::Perspective ? near_point * (d / -near_point.z)
+                                                      : glm::vec3(near_point.x, near_point.y, -d);
+    };
+    out[size_t(i)] = glm::vec3(to_world * glm::vec4(at(d0), 1.0f));
+    out[size_t(i) + 4] = glm::vec3(to_world * glm::vec4(at(d1), 1.0f));
   }
   return out;
 }
 
-// A directional light's orthographic camera: its x-y box the view frustum's (within the scene's
-// bounds) in the light's frame, its depth range the scene's bounds along the light.
-Camera directional_view(const Light &light, const Camera &view, const Bounds &scene) {
+// A directional light's orthographic camera for the view-frustum slice `corners`: its x-y box the
+// slice's in the light's frame, within the scene's bounds, or, stabilized, a square around the
+// slice's bounding sphere (radius rounded up to 1/16) with its centre snapped to whole texels; its
+// depth range the scene's bounds along the light.
+Camera directional_view(const Light &light, const std::array<glm::vec3, 8> &corners, const Bounds &scene,
+                        const ShadowMapSettings &settings) {
   const glm::vec3 forward = glm::normalize(light.direction);
   const glm::mat4 frame = glm::lookAt(glm::vec3(0.0f), forward, light_up(forward));
-  Bounds frustum, world;
-  for (const glm::vec3 &p : view_frustum_corners(view, scene))
-    frustum.extend(glm::vec3(frame * glm::vec4(p, 1.0f)));
+  Bounds slice, world;
+  for (const glm::vec3 &p : corners)
+    slice.extend(glm::vec3(frame * glm::vec4(p, 1.0f)));
   for (int i = 0; i < 8; ++i)
     world.extend(glm::vec3(frame * glm::vec4(i & 1 ? scene.max.x : scene.min.x, i & 2 ? scene.max.y : scene.min.y,
                                              i & 4 ? scene.max.z : scene.min.z, 1.0f)));
-  const glm::vec2 lo = glm::max(glm::vec2(frustum.min), glm::vec2(world.min));
-  const glm::vec2 hi = glm::max(glm::min(glm::vec2(frustum.max), glm::vec2(world.max)), lo);
-  const glm::vec2 centre = 0.5f * (lo + hi), half = glm::max(0.5f * (hi - lo), glm::vec2(1e-6f));
+  glm::vec2 centre, half;
+  if (settings.stabilize_cascades) {
+    glm::vec3 mean(0.0f);
+    for (const glm::vec3 &p : corners)
+      mean += p / 8.0f;
+    float radius = 0.0f;
+    for (const glm::vec3 &p : corners)
+      radius = std::max(radius, glm::length(p - mean));
+    radius = std::max(std::ceil(radius * 16.0f) / 16.0f, 1.0f / 16.0f);
+    const float texel = 2.0f * radius / float(settings.size);
+    centre = glm::round(glm::vec2(frame * glm::vec4(mean, 1.0f)) / texel) * texel;
+    half = glm::vec2(radius);
+  } else {
+    const glm::vec2 lo = glm::max(glm::vec2(slice.min), glm::vec2(world.min));
+    const glm::vec2 hi = glm::max(glm::min(glm::vec2(slice.max), glm::vec2(world.max)), lo);
+    centre = 0.5f * (lo + hi);
+    half = glm::max(0.5f * (hi - lo), glm::vec2(1e-6f));
+  }
   const float margin = kDirectionalDepthMargin * glm::length(world.max - world.min);
   // The eye on the box's centre line, above the scene's nearest point to the light.
   const glm::vec3 eye_in_frame(centre, world.max.z + margin);
@@ -123,10 +153,24 @@ constexpr std::array<std::array<glm::vec3, 2>, 6> kCubeFaces = {{
     {glm::vec3(0, 0, -1), glm::vec3(0, 1, 0)},
 }};
 
-std::vector<Camera> light_cameras(const Light &light, const Camera &view, const Bounds &scene,
-                                  ShadowMapCounters &counters) {
+// A light's map cameras, and a directional light's cascade depths.
+struct LightCameras {
+  std::vector<Camera> cameras;
+  std::vector<float> cascade_depths;
+};
+
+LightCameras light_cameras(const Light &light, const Camera &view, const Bounds &scene,
+                           const ShadowMapSettings &settings, ShadowMapCounters &counters) {
   switch (light.type) {
-  case LightType::Directional: return {directional_view(light, view, scene)};
+  case LightType::Directional: {
+    LightCameras out;
+    const glm::vec2 depths = view_depth_range(view, scene);
+    out.cascade_depths = cascade_splits(depths.x, depths.y, settings.cascades, settings.cascade_lambda);
+    for (size_t i = 0; i + 1 < out.cascade_depths.size(); ++i)
+      out.cameras.push_back(directional_view(
+          light, frustum_slice_corners(view, out.cascade_depths[i], out.cascade_depths[i + 1]), scene, settings));
+    return out;
+  }
   case LightType::Spot: {
     float fov = 2.0f * light.outer_cone_angle;
     if (fov > kMaxSpotFov) {
@@ -134,14 +178,14 @@ std::vector<Camera> light_cameras(const Light &light, const Camera &view, const 
       ++counters.cones_narrowed;
     }
     const glm::vec3 forward = glm::normalize(light.direction);
-    return {perspective_view(light.position, forward, light_up(forward), fov, light_far(light, scene))};
+    return {{perspective_view(light.position, forward, light_up(forward), fov, light_far(light, scene))}, {}};
   }
   case LightType::Point: {
-    std::vector<Camera> faces;
+    LightCameras out;
     for (const auto &[forward, up] : kCubeFaces)
-      faces.push_back(
+      out.cameras.push_back(
           perspective_view(light.position, forward, up, 0.5f * std::numbers::pi_v<float>, light_far(light, scene)));
-    return faces;
+    return out;
   }
   }
   return {};
@@ -156,10 +200,16 @@ void check(const ShadowMapSettings &s) {
     throw Error("shadow_map.pcf_size", "must be 3, 5 or 7 for the optimized filter, not " + std::to_string(s.pcf_size));
   if (s.filter == ShadowFilter::Poisson && !(s.filter_radius > 0.0f && s.filter_radius <= 64.0f))
     throw Error("shadow_map.filter_radius", "must be within (0, 64] texels");
+  if (s.filter == ShadowFilter::Poisson && s.poisson_taps != 16 && s.poisson_taps != 64)
+    throw Error("shadow_map.poisson_taps", "must be 16 or 64, not " + std::to_string(s.poisson_taps));
   if (!std::isfinite(s.normal_offset) || s.normal_offset < 0.0f)
     throw Error("shadow_map.normal_offset", "must be a finite number >= 0 (texels)");
   for (float b : {s.bias.constant, s.bias.slope_scaled, s.bias.clamp})
     if (!std::isfinite(b)) throw Error("shadow_map.bias", "must be finite");
+  if (s.cascades < 1 || s.cascades > kMaxCascades)
+    throw Error("shadow_map.cascades", "must be within 1..8, not " + std::to_string(s.cascades));
+  if (!(s.cascade_lambda >= 0.0f && s.cascade_lambda <= 1.0f))
+    throw Error("shadow_map.cascade_lambda", "must be within [0, 1]");
   if (!is_moment_filter(s.filter)) return;
   const MomentSettings &m = s.moments;
   if (!(m.prefilter_sigma >= 0.0f && m.prefilter_sigma <= kMaxPrefilterSigma))
@@ -179,14 +229,32 @@ void check(const ShadowMapSettings &s) {
   if (!std::isfinite(m.msm_depth_bias)) throw Error("shadow_map.moments.msm_depth_bias", "must be finite");
 }
 
-// The view of `maps` that holds `position`: a point light's face by the major axis of the direction
-// from the light (ties to X, then Y, as Direct3D's cube addressing), else the one view.
-const ShadowMapView &view_of(const LightShadowMaps &maps, const glm::vec3 &position) {
-  if (maps.views.size() != 6) return maps.views[0];
+bool is_point(const LightShadowMaps &maps) { return !maps.directional && maps.views.size() == kCubeFaces.size(); }
+
+// A point light's face of `position`: the major axis of the direction from the light (ties to X,
+// then Y, as Direct3D's cube addressing).
+size_t face_of(const LightShadowMaps &maps, const glm::vec3 &position) {
   const glm::vec3 d = position - maps.position, a = glm::abs(d);
-  if (a.x >= a.y && a.x >= a.z) return maps.views[d.x >= 0.0f ? 0 : 1];
-  if (a.y >= a.z) return maps.views[d.y >= 0.0f ? 2 : 3];
-  return maps.views[d.z >= 0.0f ? 4 : 5];
+  if (a.x >= a.y && a.x >= a.z) return d.x >= 0.0f ? 0 : 1;
+  if (a.y >= a.z) return d.y >= 0.0f ? 2 : 3;
+  return d.z >= 0.0f ? 4 : 5;
+}
+
+// The cascade of a receiver at view depth `depth`: the first whose far end is at or past it (the
+// last beyond them all).
+size_t cascade_of(const LightShadowMaps &maps, float depth) {
+  const std::vector<float> &d = maps.cascade_depths;
+  size_t i = 0;
+  while (i + 2 < d.size() && depth > d[i + 1])
+    ++i;
+  return i;
+}
+
+size_t view_index(const ShadowMaps &maps, const LightShadowMaps &light_maps, const glm::vec3 &position) {
+  if (is_point(light_maps)) return face_of(light_maps, position);
+  if (light_maps.cascade_depths.size() > 2)
+    return cascade_of(light_maps, glm::dot(maps.view_depth, glm::vec4(position, 1.0f)));
+  return 0;
 }
 
 // 1 when the receiver's depth passes COMPARISON_LESS_EQUAL against texel (x, y), clamped to the
@@ -242,13 +310,15 @@ float optimized_pcf(const ShadowMapView &m, int size, float u, float v, float de
   return sum / (across.total * down.total);
 }
 
-// The mean of the bilinear comparisons at the Poisson disc's points, `radius` texels, turned by `angle`.
-float poisson_pcf(const ShadowMapView &m, float radius, float angle, float u, float v, float depth) {
+// The mean of the bilinear comparisons at the points of `disc`, `radius` texels, turned by `angle`.
+template <size_t N>
+float poisson_pcf(const ShadowMapView &m, const std::array<glm::vec2, N> &disc, float radius, float angle, float u,
+                  float v, float depth) {
   const float c = std::cos(angle), s = std::sin(angle);
   float lit = 0.0f;
-  for (const glm::vec2 &d : kPoissonDisk16)
+  for (const glm::vec2 &d : disc)
     lit += bilinear_compare(m, u + radius * (c * d.x - s * d.y), v + radius * (s * d.x + c * d.y), depth);
-  return lit / float(kPoissonDisk16.size());
+  return lit / float(N);
 }
 
 } // namespace
@@ -259,18 +329,23 @@ float interleaved_gradient_noise(int x, int y) {
   return scaled - std::floor(scaled);
 }
 
-size_t shadow_map_view_count(const std::vector<Light> &lights) {
+size_t shadow_map_view_count(const std::vector<Light> &lights, const ShadowMapSettings &settings) {
   size_t n = 0;
   for (const Light &l : lights)
-    n += l.type == LightType::Point ? kCubeFaces.size() : 1;
+    n += l.type == LightType::Point         ? kCubeFaces.size()
+         : l.type == LightType::Directional ? size_t(std::max(settings.cascades, 1))
+                                            : 1;
   return n;
 }
 
 ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std::vector<Light> &lights,
                               const ShadowMapSettings &settings, ShadowMapCounters &counters) {
   check(settings);
-  ShadowMaps maps{settings, {}};
+  ShadowMaps maps{settings, {}, {}};
   maps.lights.resize(lights.size());
+  // Row 2 of world_to_camera, negated: -z in the camera's frame, the depth cascades are split by.
+  for (int c = 0; c < 4; ++c)
+    maps.view_depth[c] = -view.world_to_camera[c][2];
   if (scene.triangle_count() == 0) return maps;
   RasterParams params;
   params.width = params.height = settings.size;
@@ -282,7 +357,9 @@ ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std:
     light_maps.position = lights[l].position;
     light_maps.direction = glm::normalize(lights[l].direction);
     light_maps.directional = lights[l].type == LightType::Directional;
-    for (const Camera &camera : light_cameras(lights[l], view, scene.bounds, counters)) {
+    LightCameras cameras = light_cameras(lights[l], view, scene.bounds, settings, counters);
+    light_maps.cascade_depths = std::move(cameras.cascade_depths);
+    for (const Camera &camera : cameras.cameras) {
       ShadowMapView &map = light_maps.views.emplace_back();
       map.camera = camera;
       map.world_to_clip = camera.world_to_clip();
@@ -299,23 +376,27 @@ ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std:
   return maps;
 }
 
-float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position, const glm::vec3 &normal,
-                            glm::ivec2 pixel) {
-  const LightShadowMaps &light_maps = maps.lights[light];
-  if (light_maps.views.empty()) return 1.0f;
+namespace {
+
+// The filtered lookup of a receiver at `position` in view `index` of `light_maps` (for a point
+// light, the face of the receiver once moved by the normal offset); `covered` false and 1 returned
+// outside the map, nearer than its near plane or beyond its far plane.
+float look_up(const ShadowMaps &maps, const LightShadowMaps &light_maps, size_t index, const glm::vec3 &position,
+              const glm::vec3 &normal, glm::ivec2 pixel, bool &covered) {
+  covered = false;
   const ShadowMapSettings &s = maps.settings;
   glm::vec3 p = position;
   if (s.normal_offset > 0.0f) {
     // One texel's world size at the receiver: 2 w / (P[1][1] size), w its depth from a perspective
     // light (1 for an orthographic one).
-    const ShadowMapView &at = view_of(light_maps, position);
+    const ShadowMapView &at = light_maps.views[index];
     const float w = light_maps.directional ? 1.0f : std::abs((at.world_to_clip * glm::vec4(position, 1.0f)).w);
     const float texel = 2.0f * w / (at.camera.projection[1][1] * float(at.size));
     const glm::vec3 to_light = light_maps.directional ? -light_maps.direction : light_maps.position - position;
     const glm::vec3 n = glm::dot(normal, to_light) < 0.0f ? -normal : normal; // the side facing the light
     p += n * (s.normal_offset * texel);
   }
-  const ShadowMapView &m = view_of(light_maps, p);
+  const ShadowMapView &m = light_maps.views[is_point(light_maps) ? face_of(light_maps, p) : index];
   const glm::vec4 clip = m.world_to_clip * glm::vec4(p, 1.0f);
   if (!(clip.w > 0.0f)) return 1.0f;
   const glm::vec3 ndc = glm::vec3(clip) / clip.w;
@@ -323,6 +404,7 @@ float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec
   // Texel space: u along +x, v down the rows, texel centres at half-integers.
   const float u = (ndc.x * 0.5f + 0.5f) * float(m.size), v = (0.5f - ndc.y * 0.5f) * float(m.size);
   if (!(u >= 0.0f && u < float(m.size) && v >= 0.0f && v < float(m.size))) return 1.0f;
+  covered = true;
   const float z = ndc.z;
   switch (s.filter) {
   case ShadowFilter::Hard: return compare(m, int(u), int(v), z);
@@ -335,7 +417,8 @@ float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec
   case ShadowFilter::Poisson: {
     constexpr float kTwoPi = 2.0f * std::numbers::pi_v<float>;
     const float angle = s.rotate_per_pixel ? kTwoPi * interleaved_gradient_noise(pixel.x, pixel.y) : 0.0f;
-    return poisson_pcf(m, s.filter_radius, angle, u, v, z);
+    return s.poisson_taps == 64 ? poisson_pcf(m, kPoissonDisk64, s.filter_radius, angle, u, v, z)
+                                : poisson_pcf(m, kPoissonDisk16, s.filter_radius, angle, u, v, z);
   }
   case ShadowFilter::Pcf: {
     const int h = s.pcf_size / 2, ix = int(u), iy = int(v);
@@ -347,6 +430,46 @@ float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec
   }
   }
   return 1.0f;
+}
+
+} // namespace
+
+size_t shadow_map_view_index(const ShadowMaps &maps, size_t light, const glm::vec3 &position) {
+  const LightShadowMaps &light_maps = maps.lights[light];
+  return light_maps.views.empty() ? 0 : view_index(maps, light_maps, position);
+}
+
+float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position, const glm::vec3 &normal,
+                            glm::ivec2 pixel) {
+  const LightShadowMaps &light_maps = maps.lights[light];
+  if (light_maps.views.empty()) return 1.0f;
+  bool covered = false;
+  return look_up(maps, light_maps, view_index(maps, light_maps, position), position, normal, pixel, covered);
+}
+
+CascadeSeamLookup next_cascade_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position,
+                                          const glm::vec3 &normal, glm::ivec2 pixel) {
+  const LightShadowMaps &light_maps = maps.lights[light];
+  const std::vector<float> &d = light_maps.cascade_depths;
+  if (d.size() < 3) return {};
+  const float depth = glm::dot(maps.view_depth, glm::vec4(position, 1.0f));
+  const size_t i = cascade_of(light_maps, depth);
+  if (i + 2 >= d.size() || depth < d[i + 1] - kCascadeSeamBand * (d[i + 1] - d[i])) return {};
+  CascadeSeamLookup seam;
+  seam.next = look_up(maps, light_maps, i + 1, position, normal, pixel, seam.near_seam);
+  return seam;
+}
+
+std::vector<float> cascade_splits(float near, float far, int count, float lambda) {
+  std::vector<float> d(size_t(count) + 1);
+  for (int i = 0; i <= count; ++i) {
+    const float t = float(i) / float(count);
+    const float uniform = near + (far - near) * t;
+    d[size_t(i)] = near > 0.0f ? lambda * near * std::pow(far / near, t) + (1.0f - lambda) * uniform : uniform;
+  }
+  d.front() = near;
+  d.back() = far;
+  return d;
 }
 
 } // namespace dsr

@@ -253,8 +253,12 @@ TEST(ShadowMap, EachLightTypeCastsTheSquaresClosedFormShadow) {
     for (ShadowFilter filter : {ShadowFilter::Hard, ShadowFilter::Bilinear, ShadowFilter::Pcf, ShadowFilter::Optimized,
                                 ShadowFilter::Poisson}) {
       maps.filter = filter;
+      // The directional light's maps as cascades too, fitted and stabilized.
+      maps.cascades = filter == ShadowFilter::Hard ? 1 : 3;
+      maps.stabilize_cascades = filter == ShadowFilter::Pcf;
       maps.pcf_size = filter == ShadowFilter::Optimized ? 5 : 3;
       maps.rotate_per_pixel = filter == ShadowFilter::Poisson;
+      maps.poisson_taps = type == LightType::Spot ? 64 : 16;
       RenderStats stats;
       const Light light = light_beside(type);
       const RenderOutput out = render_lit(scene, light, ShadowMethod::ShadowMap, maps, 2, &stats);
@@ -264,7 +268,9 @@ TEST(ShadowMap, EachLightTypeCastsTheSquaresClosedFormShadow) {
       EXPECT_GT(c.outside, 5000u) << int(type);
       EXPECT_EQ(c.inside_lit, 0u) << int(type) << " filter " << int(filter);
       EXPECT_EQ(c.outside_dark, 0u) << int(type) << " filter " << int(filter);
-      EXPECT_EQ(stats.counters.at("shadow_maps_rendered"), type == LightType::Point ? 6u : 1u);
+      EXPECT_EQ(stats.counters.at("shadow_maps_rendered"), type == LightType::Point         ? 6u
+                                                           : type == LightType::Directional ? uint64_t(maps.cascades)
+                                                                                            : 1u);
       EXPECT_EQ(stats.counters.at("shadow_rays_cast"), 0u);
       EXPECT_GT(stats.counters.at("shadow_map_lookups"), 0u);
     }
@@ -274,12 +280,19 @@ TEST(ShadowMap, ThePoissonFilterAveragesBilinearComparisonsOnTheDisc) {
   // On the step map a bilinear comparison at texel coordinate u is clamp(u - 7.5, 0, 1) (the ramp
   // between texel centres 7.5 and 8.5; rows are all alike): the filter is its mean over the disc.
   const ShadowMaps poisson = step_map(ShadowFilter::Poisson);
+  ShadowMaps poisson64 = step_map(ShadowFilter::Poisson);
+  poisson64.settings.poisson_taps = 64;
   for (float u : {6.0f, 7.3f, 8.0f, 8.9f, 10.0f}) {
-    float expected = 0.0f;
+    float expected = 0.0f, expected64 = 0.0f;
     for (const glm::vec2 &d : kPoissonDisk16)
       expected += std::clamp(u + 1.5f * d.x - 7.5f, 0.0f, 1.0f);
+    for (const glm::vec2 &d : kPoissonDisk64)
+      expected64 += std::clamp(u + 1.5f * d.x - 7.5f, 0.0f, 1.0f);
     EXPECT_NEAR(visibility_at(poisson, u), expected / 16.0f, 1e-6f) << u;
+    EXPECT_NEAR(visibility_at(poisson64, u), expected64 / 64.0f, 1e-6f) << u;
   }
+  for (const glm::vec2 &d : kPoissonDisk64) // the disc's points lie in the unit disc
+    EXPECT_LE(glm::length(d), 1.0f);
   EXPECT_EQ(visibility_at(poisson, 3.0f), 0.0f);
   EXPECT_EQ(visibility_at(poisson, 13.0f), 1.0f);
   // Turned per pixel by interleaved gradient noise: no turn where the noise is 0 (pixel 0, 0),
@@ -574,6 +587,149 @@ TEST(ShadowMap, VsmBleedsLightWhereOccludersOverlap) {
   EXPECT_GT(vsm_percent, reduced_percent);
 }
 
+TEST(ShadowMap, CascadeSplitsMixTheLogarithmicAndUniformSplits) {
+  // near 1, far 16, 4 cascades: logarithmic 1, 2, 4, 8, 16; uniform 1, 4.75, 8.5, 12.25, 16.
+  const std::vector<float> log = cascade_splits(1.0f, 16.0f, 4, 1.0f), uniform = cascade_splits(1.0f, 16.0f, 4, 0.0f);
+  const std::vector<float> half = cascade_splits(1.0f, 16.0f, 4, 0.5f);
+  const float expected_log[] = {1, 2, 4, 8, 16}, expected_uniform[] = {1, 4.75f, 8.5f, 12.25f, 16};
+  ASSERT_EQ(log.size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    EXPECT_NEAR(log[i], expected_log[i], 1e-5f) << i;
+    EXPECT_NEAR(uniform[i], expected_uniform[i], 1e-5f) << i;
+    EXPECT_NEAR(half[i], 0.5f * (expected_log[i] + expected_uniform[i]), 1e-5f) << i;
+  }
+  EXPECT_EQ(half.front(), 1.0f);
+  EXPECT_EQ(half.back(), 16.0f);
+  EXPECT_NEAR(cascade_splits(0.0f, 9.0f, 3, 1.0f)[1], 3.0f, 1e-6f); // no logarithm from depth 0
+}
+
+// The floor scene's view (render_lit's camera) and its directional maps with these settings.
+struct CascadedMaps {
+  Camera view;
+  ShadowMaps maps;
+};
+CascadedMaps cascaded_maps(int cascades, bool stabilize, glm::vec3 eye = {0.0f, 4.0f, 1.5f}) {
+  CameraRequest request;
+  request.eye = eye;
+  request.target = glm::vec3(0.0f);
+  CascadedMaps out;
+  out.view = make_camera(floor_and_square(), request, kSize, kSize);
+  ShadowMapSettings s;
+  s.size = 256;
+  s.cascades = cascades;
+  s.stabilize_cascades = stabilize;
+  ShadowMapCounters counters;
+  out.maps = render_shadow_maps(floor_and_square(), out.view, {light_beside(LightType::Directional)}, s, counters);
+  return out;
+}
+
+TEST(ShadowMap, ReceiversUseTheCascadeOfTheirViewDepthAndItHoldsThem) {
+  for (bool stabilize : {false, true}) {
+    const auto [view, maps] = cascaded_maps(3, stabilize);
+    const LightShadowMaps &light = maps.lights[0];
+    ASSERT_EQ(light.views.size(), 3u);
+    ASSERT_EQ(light.cascade_depths.size(), 4u);
+    EXPECT_GT(light.cascade_depths.front(), view.znear); // from the scene's nearest depth
+    // Nearer cascades are finer: a texel's world size grows with the cascade.
+    for (size_t c = 0; c + 1 < 3; ++c)
+      EXPECT_GT(light.views[c].camera.projection[0][0], light.views[c + 1].camera.projection[0][0]) << c;
+    // Points on the view axis just before and after each split go to the cascades on either side.
+    const glm::vec3 eye = view.eye(), forward = -glm::vec3(glm::inverse(view.world_to_camera)[2]);
+    for (size_t c = 1; c < 3; ++c) {
+      const float split = light.cascade_depths[c];
+      EXPECT_EQ(shadow_map_view_index(maps, 0, eye + forward * (split * 0.999f)), c - 1);
+      EXPECT_EQ(shadow_map_view_index(maps, 0, eye + forward * (split * 1.001f)), c);
+    }
+    // Every visible point lies inside the map of its cascade.
+    const RenderOutput seen = render_lit(floor_and_square(), light_beside(LightType::Directional), ShadowMethod::None);
+    std::array<size_t, 3> used{};
+    for (size_t i = 0; i < seen.gbuffer.pixel_count(); ++i) {
+      if (!seen.gbuffer.covered(i)) continue;
+      const glm::vec3 p = position_at(seen, i);
+      const size_t c = shadow_map_view_index(maps, 0, p);
+      ++used[c];
+      const glm::vec4 clip = light.views[c].world_to_clip * glm::vec4(p, 1.0f);
+      ASSERT_LE(std::abs(clip.x / clip.w), 1.0f) << i << " cascade " << c;
+      ASSERT_LE(std::abs(clip.y / clip.w), 1.0f) << i << " cascade " << c;
+    }
+    for (size_t c = 0; c < 3; ++c)
+      EXPECT_GT(used[c], 100u) << c;
+  }
+}
+
+TEST(ShadowMap, StabilizedCascadesMoveByWholeTexels) {
+  // The view moves sideways by a fraction of a texel: a stabilized map keeps its size and moves by
+  // a whole number of texels; one fitted to the slice moves by a fraction.
+  // Across the view axis (the eye looks at the origin), so that the cascades' depths stay.
+  const glm::vec3 eye(0.0f, 4.0f, 1.5f), across = glm::normalize(glm::vec3(0.0f, 1.5f, -4.0f));
+  const glm::vec3 moved = eye + glm::vec3(0.0123f, 0.0f, 0.0f) + 0.0071f * across;
+  for (bool stabilize : {true, false}) {
+    const CascadedMaps a = cascaded_maps(2, stabilize, eye), b = cascaded_maps(2, stabilize, moved);
+    bool fractional = false;
+    for (size_t c = 0; c < 2; ++c) {
+      const ShadowMapView &ma = a.maps.lights[0].views[c], &mb = b.maps.lights[0].views[c];
+      const glm::vec4 origin_a = ma.world_to_clip * glm::vec4(0, 0, 0, 1),
+                      origin_b = mb.world_to_clip * glm::vec4(0, 0, 0, 1);
+      const glm::vec2 texels = (glm::vec2(origin_b) - glm::vec2(origin_a)) * (0.5f * float(ma.size));
+      if (stabilize) {
+        EXPECT_EQ(ma.camera.projection[0][0], mb.camera.projection[0][0]) << c;
+        EXPECT_NEAR(texels.x, std::round(texels.x), 2e-3f) << c;
+        EXPECT_NEAR(texels.y, std::round(texels.y), 2e-3f) << c;
+      }
+      fractional = fractional || std::abs(texels.x - std::round(texels.x)) > 0.01f ||
+                   std::abs(texels.y - std::round(texels.y)) > 0.01f ||
+                   ma.camera.projection[0][0] != mb.camera.projection[0][0];
+    }
+    EXPECT_EQ(fractional, !stabilize);
+  }
+}
+
+TEST(ShadowMap, TheCascadeSeamErrorIsTheJumpBetweenCascades) {
+  ShadowMapSettings maps;
+  maps.size = 256;
+  maps.cascades = 3;
+  maps.filter = ShadowFilter::Pcf;
+  RenderStats stats;
+  const RenderOutput out = render_with_visibility(floor_and_square(), {light_beside(LightType::Directional)},
+                                                  ShadowMethod::ShadowMap, maps, true, stats);
+  ASSERT_TRUE(out.shadow_maps);
+  uint64_t pairs = 0;
+  double squared = 0.0;
+  for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
+    if (!out.gbuffer.covered(i)) continue;
+    const glm::vec3 p = position_at(out, i);
+    const glm::vec3 ng(out.gbuffer.plane(Layer::Ng, 0)[i], out.gbuffer.plane(Layer::Ng, 1)[i],
+                       out.gbuffer.plane(Layer::Ng, 2)[i]);
+    if (glm::dot(ng, -light_beside(LightType::Directional).direction) <= 0.0f) continue; // not reached
+    const CascadeSeamLookup seam = next_cascade_visibility(*out.shadow_maps, 0, p, ng);
+    if (!seam.near_seam) continue;
+    ++pairs;
+    const double jump = double(out.beauty.visibility[0][i]) - double(seam.next);
+    squared += jump * jump;
+  }
+  EXPECT_GT(pairs, 200u);
+  // The band: 5 % of a cascade's depth range before its far split (points on the view axis).
+  const std::vector<float> &d = out.shadow_maps->lights[0].cascade_depths;
+  const glm::vec3 eye(0.0f, 4.0f, 1.5f), forward = glm::normalize(-eye);
+  for (size_t c = 1; c + 1 < d.size(); ++c) {
+    const float range = d[c] - d[c - 1];
+    EXPECT_TRUE(
+        next_cascade_visibility(*out.shadow_maps, 0, eye + forward * (d[c] - 0.04f * range), {0, 1, 0}).near_seam);
+    EXPECT_FALSE(
+        next_cascade_visibility(*out.shadow_maps, 0, eye + forward * (d[c] - 0.06f * range), {0, 1, 0}).near_seam);
+  }
+  EXPECT_EQ(stats.measures.at("shadow_map_error.0.cascade_seam_pairs"), double(pairs));
+  EXPECT_NEAR(stats.measures.at("shadow_map_error.0.cascade_seam_rmse"), std::sqrt(squared / double(pairs)), 1e-9);
+  // The floor's shadow edge crosses the seams: the cascades' texels differ, so do their answers.
+  EXPECT_GT(squared, 0.0);
+  // One map: no seam to measure.
+  maps.cascades = 1;
+  RenderStats one_map;
+  render_with_visibility(floor_and_square(), {light_beside(LightType::Directional)}, ShadowMethod::ShadowMap, maps,
+                         true, one_map);
+  EXPECT_EQ(one_map.measures.count("shadow_map_error.0.cascade_seam_pairs"), 0u);
+}
+
 TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
   // No depth bias: acne, until the receivers move toward the light by two texels.
   ShadowMapSettings maps = unbiased_16_bit_hard(256);
@@ -673,12 +829,23 @@ TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
   s.filter = ShadowFilter::Poisson;
   s.filter_radius = 0.0f;
   EXPECT_TRUE(refused(s, "shadow_map.filter_radius"));
+  s.filter_radius = 1.0f;
+  s.poisson_taps = 32;
+  EXPECT_TRUE(refused(s, "shadow_map.poisson_taps"));
   s = {};
   s.normal_offset = -1.0f;
   EXPECT_TRUE(refused(s, "shadow_map.normal_offset"));
   s = {};
   s.bias.slope_scaled = std::numeric_limits<float>::infinity();
   EXPECT_TRUE(refused(s, "shadow_map.bias"));
+  s = {};
+  s.cascades = 0;
+  EXPECT_TRUE(refused(s, "shadow_map.cascades"));
+  s.cascades = 9;
+  EXPECT_TRUE(refused(s, "shadow_map.cascades"));
+  s.cascades = 2;
+  s.cascade_lambda = 1.5f;
+  EXPECT_TRUE(refused(s, "shadow_map.cascade_lambda"));
   s = {};
   s.filter = ShadowFilter::Evsm2;
   s.moments.evsm_exponents = glm::vec2(43.0f, 5.0f);
@@ -721,7 +888,7 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       {"--shadow-map-size 512", "--shadow-map-size: sets up shadow maps: it needs --shadows shadowmap"},
       {"--shadows shadowmap --shadow-filter pcf4", "--shadow-filter: 'pcf4' is not hard, bilinear, pcfN"},
       {"--shadows shadowmap --shadow-filter optimized9", "--shadow-filter: 'optimized9' is not hard, bilinear, pcfN"},
-      {"--shadows shadowmap --shadow-filter poisson64", "--shadow-filter: 'poisson64' is not hard"},
+      {"--shadows shadowmap --shadow-filter poisson32", "--shadow-filter: 'poisson32' is not hard"},
       {"--shadow-filter-radius 2", "--shadow-filter-radius: sets up shadow maps"},
       {"--shadows shadowmap --shadow-bias 1", "--shadow-bias: '1' is not CONSTANT,SLOPE"},
       {"--shadows shadowmap --shadow-bias 1,x", "--shadow-bias: '1,x' is not CONSTANT,SLOPE"},
@@ -730,6 +897,9 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       {"--shadow-error", "--shadow-error: measures shadow maps: it needs --shadows shadowmap"},
       {"--shadow-maps maps", "--shadow-maps: sets up shadow maps: it needs --shadows shadowmap"},
       {"--shadows none --aov visibility", "--aov: visibility needs shadowed lights"},
+      {"--shadows shadowmap --shadow-cascades 0", "--shadow-cascades"},
+      {"--shadows shadowmap --cascade-lambda 2", "--cascade-lambda"},
+      {"--stabilize-cascades", "--stabilize-cascades: sets up shadow maps: it needs --shadows shadowmap"},
       {"--shadows shadowmap --shadow-prefilter 2",
        "--shadow-prefilter: sets up a moment map: it needs --shadow-filter vsm"},
       {"--shadows shadowmap --shadow-filter vsm --shadow-evsm-exponents 10,5",
