@@ -94,6 +94,11 @@ struct MomentSettings {
   float msm_depth_bias = 0.0f;   // subtracted from the receiver's depth before the MSM bound
 };
 
+// How a point light's six 90-degree maps are filtered where a lookup's taps cross a face's edge:
+// as a cube map, reading the neighbouring face's texels (Direct3D 11's and Vulkan's seamless cube
+// filtering), or as six separate spot-light maps, each clamped at its edge (S.T.A.L.K.E.R.'s).
+enum class PointShadowLayout : uint8_t { Cube, SixSpots };
+
 // Shadow maps: one perspective map over a spot light's outer cone, six 90-degree maps for a point
 // light (its cube faces), orthographic maps fitted to the view for a directional light (one, or
 // one per cascade).
@@ -105,6 +110,7 @@ struct ShadowMapSettings {
   // view depth.
   int cascades = 1;
   float cascade_lambda = 0.5f;
+  PointShadowLayout point_layout = PointShadowLayout::Cube;
   // Each directional map a square around its slice's bounding sphere, its centre snapped to whole
   // texels in the light's frame (Valient, "Stable Rendering of Cascaded Shadow Maps", ShaderX6;
   // MJP's StabilizeCascades): the texels do not crawl as the view moves or turns.

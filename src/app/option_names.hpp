@@ -29,6 +29,8 @@ inline constexpr Named<ShadowMethod> kShadowModes[] = {
     {"raytraced", ShadowMethod::RayTraced}, {"shadowmap", ShadowMethod::ShadowMap}, {"none", ShadowMethod::None}};
 inline constexpr Named<DepthFormat> kDepthFormats[] = {
     {"d16", DepthFormat::Unorm16}, {"d24", DepthFormat::Unorm24}, {"d32f", DepthFormat::Float32}};
+inline constexpr Named<PointShadowLayout> kPointShadowLayouts[] = {{"cube", PointShadowLayout::Cube},
+                                                                   {"six-spots", PointShadowLayout::SixSpots}};
 inline constexpr Named<MomentFormat> kMomentFormats[] = {{"fp32", MomentFormat::Float32},
                                                          {"fp16", MomentFormat::Float16}};
 inline constexpr Named<ShadingPrecision> kPrecisions[] = {{"float", ShadingPrecision::Float},

@@ -355,6 +355,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["shadows"] = name_of(kShadowModes, a.shadows);
   if (a.shadows == ShadowMethod::ShadowMap)
     j["shadow_map"] = {{"size", a.shadow_map.size},
+                       {"point_shadows", name_of(kPointShadowLayouts, a.shadow_map.point_layout)},
                        {"cascades", a.shadow_map.cascades},
                        {"cascade_lambda", a.shadow_map.cascade_lambda},
                        {"stabilize_cascades", a.shadow_map.stabilize_cascades},
@@ -508,6 +509,14 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       cmd, args, "--shadow-map-size", [](RenderArgs &a, int n) { a.shadow_map.size = n; },
       "texels per side of each shadow map (default 2048)")
       ->check(CLI::Range(16, 16384));
+  add_shadow_map_option<std::string>(
+      cmd, args, "--point-shadows",
+      [](RenderArgs &a, const std::string &text) {
+        a.shadow_map.point_layout = parse_named(kPointShadowLayouts, text, "--point-shadows");
+      },
+      "point lights' six maps: cube (filtered across face borders, as a cube map) or six-spots (each face "
+      "clamped at its edge) (default cube)")
+      ->check(CLI::IsMember({"cube", "six-spots"}));
   add_shadow_map_option<int>(
       cmd, args, "--shadow-cascades", [](RenderArgs &a, int n) { a.shadow_map.cascades = n; },
       "directional lights: split the view's depth range into this many cascades, 1..8 (default 1)")

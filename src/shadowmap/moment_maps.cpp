@@ -198,21 +198,8 @@ void build_moment_map(ShadowMapView &map, const ShadowMapSettings &settings) {
   }
 }
 
-float moment_map_visibility(const ShadowMapView &map, const ShadowMapSettings &settings, float u, float v, float z) {
+float moment_visibility(const ShadowMapSettings &settings, glm::vec4 m, float z) {
   const MomentSettings &ms = settings.moments;
-  // Bilinear filtering of each channel, as Sample with a linear filter (no mips).
-  const float x = u - 0.5f, y = v - 0.5f, x0 = std::floor(x), y0 = std::floor(y), fx = x - x0, fy = y - y0;
-  const int last = map.size - 1;
-  const int ix0 = std::clamp(int(x0), 0, last), ix1 = std::clamp(int(x0) + 1, 0, last);
-  const int iy0 = std::clamp(int(y0), 0, last), iy1 = std::clamp(int(y0) + 1, 0, last);
-  const auto at = [&](const Plane<float> &p, int tx, int ty) { return p[size_t(ty) * size_t(map.size) + size_t(tx)]; };
-  glm::vec4 m(0.0f);
-  for (size_t c = 0; c < map.moments.size(); ++c) {
-    const Plane<float> &p = map.moments[c];
-    const float top = at(p, ix0, iy0) * (1.0f - fx) + at(p, ix1, iy0) * fx;
-    const float bottom = at(p, ix0, iy1) * (1.0f - fx) + at(p, ix1, iy1) * fx;
-    m[int(c)] = top * (1.0f - fy) + bottom * fy;
-  }
   const float deviation = ms.min_depth_deviation, bleeding = ms.light_bleeding_reduction;
   switch (settings.filter) {
   case ShadowFilter::Vsm: return chebyshev_upper_bound({m.x, m.y}, z, deviation * deviation, bleeding);

@@ -19,8 +19,8 @@ float moment_depth(const Camera &light, float z);
 // the format again. Parallel over rows; the same result for any thread count.
 void build_moment_map(ShadowMapView &map, const ShadowMapSettings &settings);
 
-// The visibility at moment depth z (moment_depth()) of the moments sampled bilinearly at texel coordinates (u, v)
-// (texel centres at half-integers, addresses clamped to the edge), by the settings' moment filter.
-float moment_map_visibility(const ShadowMapView &map, const ShadowMapSettings &settings, float u, float v, float z);
+// The visibility at moment depth z (moment_depth()) of a moment map's channels `m` as sampled
+// (bilinearly, by the lookup), by the settings' moment filter.
+float moment_visibility(const ShadowMapSettings &settings, glm::vec4 m, float z);
 
 } // namespace dsr

@@ -257,24 +257,72 @@ size_t view_index(const ShadowMaps &maps, const LightShadowMaps &light_maps, con
   return 0;
 }
 
-// 1 when the receiver's depth passes COMPARISON_LESS_EQUAL against texel (x, y), clamped to the
-// map's edge (address mode CLAMP).
-float compare(const ShadowMapView &m, int x, int y, float depth) {
-  x = std::clamp(x, 0, m.size - 1);
-  y = std::clamp(y, 0, m.size - 1);
-  return depth <= m.depth[size_t(y) * size_t(m.size) + size_t(x)] ? 1.0f : 0.0f;
+// The texels a lookup reads: those of view `view` of a light, a texel past the view's edge
+// clamped to the edge (address mode CLAMP) or, in a point light's cube map, read from the face its
+// direction falls in (Direct3D's seamless cube filtering).
+struct TexelSource {
+  const LightShadowMaps &light;
+  size_t view;
+  bool cube;
+
+  // The view and the offset in its planes of texel (x, y).
+  std::pair<const ShadowMapView *, size_t> texel(int x, int y) const {
+    const ShadowMapView &m = light.views[view];
+    const int last = m.size - 1;
+    if (cube && (x < 0 || x > last || y < 0 || y > last)) {
+      // The texel centre's direction from the light: the face's camera looks along -Z at 90
+      // degrees, so NDC (s, t) is the camera-space direction (s, t, -1).
+      const float s = 2.0f * (float(x) + 0.5f) / float(m.size) - 1.0f,
+                  t = 1.0f - 2.0f * (float(y) + 0.5f) / float(m.size);
+      const glm::vec3 direction = glm::transpose(glm::mat3(m.camera.world_to_camera)) * glm::vec3(s, t, -1.0f);
+      const ShadowMapView &g = light.views[face_of(light, light.position + direction)];
+      const glm::vec4 clip = g.world_to_clip * glm::vec4(light.position + direction, 1.0f);
+      const int gx = std::clamp(int(std::floor((clip.x / clip.w * 0.5f + 0.5f) * float(g.size))), 0, last);
+      const int gy = std::clamp(int(std::floor((0.5f - clip.y / clip.w * 0.5f) * float(g.size))), 0, last);
+      return {&g, size_t(gy) * size_t(g.size) + size_t(gx)};
+    }
+    return {&m, size_t(std::clamp(y, 0, last)) * size_t(m.size) + size_t(std::clamp(x, 0, last))};
+  }
+};
+
+// 1 when the receiver's depth passes COMPARISON_LESS_EQUAL against texel (x, y).
+float compare(const TexelSource &src, int x, int y, float depth) {
+  const auto [m, i] = src.texel(x, y);
+  return depth <= m->depth[i] ? 1.0f : 0.0f;
+}
+
+// The 2 x 2 texels around texel coordinates (u, v) and the point's bilinear weights over them.
+struct BilinearFootprint {
+  int x = 0, y = 0;     // the top-left texel
+  float fx = 0, fy = 0; // the weights of the right column and of the bottom row
+};
+BilinearFootprint bilinear_footprint(float u, float v) {
+  const float x0 = std::floor(u - 0.5f), y0 = std::floor(v - 0.5f);
+  return {int(x0), int(y0), u - 0.5f - x0, v - 0.5f - y0};
 }
 
 // SampleCmp's bilinear comparison at texel coordinates (u, v): the 2 x 2 texels around the point
 // compared, then weighted bilinearly.
-float bilinear_compare(const ShadowMapView &m, float u, float v, float depth) {
-  const float x = u - 0.5f, y = v - 0.5f;
-  const float x0 = std::floor(x), y0 = std::floor(y);
-  const float fx = x - x0, fy = y - y0;
-  const int ix = int(x0), iy = int(y0);
-  const float top = compare(m, ix, iy, depth) * (1.0f - fx) + compare(m, ix + 1, iy, depth) * fx;
-  const float bottom = compare(m, ix, iy + 1, depth) * (1.0f - fx) + compare(m, ix + 1, iy + 1, depth) * fx;
-  return top * (1.0f - fy) + bottom * fy;
+float bilinear_compare(const TexelSource &src, float u, float v, float depth) {
+  const BilinearFootprint f = bilinear_footprint(u, v);
+  const float top = compare(src, f.x, f.y, depth) * (1.0f - f.fx) + compare(src, f.x + 1, f.y, depth) * f.fx;
+  const float bottom = compare(src, f.x, f.y + 1, depth) * (1.0f - f.fx) + compare(src, f.x + 1, f.y + 1, depth) * f.fx;
+  return top * (1.0f - f.fy) + bottom * f.fy;
+}
+
+// A moment map's channels sampled bilinearly at (u, v), as Sample with a linear filter (no mips).
+glm::vec4 bilinear_moments(const TexelSource &src, float u, float v) {
+  const BilinearFootprint f = bilinear_footprint(u, v);
+  const auto corner = [&](int x, int y) {
+    const auto [m, i] = src.texel(x, y);
+    glm::vec4 value(0.0f);
+    for (size_t c = 0; c < m->moments.size(); ++c)
+      value[int(c)] = m->moments[c][i];
+    return value;
+  };
+  const glm::vec4 top = corner(f.x, f.y) * (1.0f - f.fx) + corner(f.x + 1, f.y) * f.fx;
+  const glm::vec4 bottom = corner(f.x, f.y + 1) * (1.0f - f.fx) + corner(f.x + 1, f.y + 1) * f.fx;
+  return top * (1.0f - f.fy) + bottom * f.fy;
 }
 
 // One axis of The Witness's optimized PCF: the taps' offsets from the base texel corner and their
@@ -298,7 +346,7 @@ OptimizedTaps optimized_taps(int size, float s) {
   }
 }
 
-float optimized_pcf(const ShadowMapView &m, int size, float u, float v, float depth) {
+float optimized_pcf(const TexelSource &m, int size, float u, float v, float depth) {
   const float base_u = std::floor(u + 0.5f), base_v = std::floor(v + 0.5f);
   const OptimizedTaps across = optimized_taps(size, u + 0.5f - base_u), down = optimized_taps(size, v + 0.5f - base_v);
   float sum = 0.0f;
@@ -312,7 +360,7 @@ float optimized_pcf(const ShadowMapView &m, int size, float u, float v, float de
 
 // The mean of the bilinear comparisons at the points of `disc`, `radius` texels, turned by `angle`.
 template <size_t N>
-float poisson_pcf(const ShadowMapView &m, const std::array<glm::vec2, N> &disc, float radius, float angle, float u,
+float poisson_pcf(const TexelSource &m, const std::array<glm::vec2, N> &disc, float radius, float angle, float u,
                   float v, float depth) {
   const float c = std::cos(angle), s = std::sin(angle);
   float lit = 0.0f;
@@ -396,36 +444,40 @@ float look_up(const ShadowMaps &maps, const LightShadowMaps &light_maps, size_t 
     const glm::vec3 n = glm::dot(normal, to_light) < 0.0f ? -normal : normal; // the side facing the light
     p += n * (s.normal_offset * texel);
   }
-  const ShadowMapView &m = light_maps.views[is_point(light_maps) ? face_of(light_maps, p) : index];
+  const bool point = is_point(light_maps);
+  const TexelSource src{light_maps, point ? face_of(light_maps, p) : index,
+                        point && s.point_layout == PointShadowLayout::Cube};
+  const ShadowMapView &m = light_maps.views[src.view];
   const glm::vec4 clip = m.world_to_clip * glm::vec4(p, 1.0f);
   if (!(clip.w > 0.0f)) return 1.0f;
   const glm::vec3 ndc = glm::vec3(clip) / clip.w;
   if (!(ndc.z >= 0.0f && ndc.z <= 1.0f)) return 1.0f; // nearer than the near plane or beyond the far
   // Texel space: u along +x, v down the rows, texel centres at half-integers.
   const float u = (ndc.x * 0.5f + 0.5f) * float(m.size), v = (0.5f - ndc.y * 0.5f) * float(m.size);
-  if (!(u >= 0.0f && u < float(m.size) && v >= 0.0f && v < float(m.size))) return 1.0f;
+  // A point light's faces hold every direction: one on a face's edge (u or v = size) is the face's.
+  if (!point && !(u >= 0.0f && u < float(m.size) && v >= 0.0f && v < float(m.size))) return 1.0f;
   covered = true;
   const float z = ndc.z;
   switch (s.filter) {
-  case ShadowFilter::Hard: return compare(m, int(u), int(v), z);
-  case ShadowFilter::Bilinear: return bilinear_compare(m, u, v, z);
+  case ShadowFilter::Hard: return compare(src, int(u), int(v), z);
+  case ShadowFilter::Bilinear: return bilinear_compare(src, u, v, z);
   case ShadowFilter::Vsm:
   case ShadowFilter::Evsm2:
   case ShadowFilter::Evsm4:
-  case ShadowFilter::Msm: return moment_map_visibility(m, s, u, v, moment_depth(m.camera, z));
-  case ShadowFilter::Optimized: return optimized_pcf(m, s.pcf_size, u, v, z);
+  case ShadowFilter::Msm: return moment_visibility(s, bilinear_moments(src, u, v), moment_depth(m.camera, z));
+  case ShadowFilter::Optimized: return optimized_pcf(src, s.pcf_size, u, v, z);
   case ShadowFilter::Poisson: {
     constexpr float kTwoPi = 2.0f * std::numbers::pi_v<float>;
     const float angle = s.rotate_per_pixel ? kTwoPi * interleaved_gradient_noise(pixel.x, pixel.y) : 0.0f;
-    return s.poisson_taps == 64 ? poisson_pcf(m, kPoissonDisk64, s.filter_radius, angle, u, v, z)
-                                : poisson_pcf(m, kPoissonDisk16, s.filter_radius, angle, u, v, z);
+    return s.poisson_taps == 64 ? poisson_pcf(src, kPoissonDisk64, s.filter_radius, angle, u, v, z)
+                                : poisson_pcf(src, kPoissonDisk16, s.filter_radius, angle, u, v, z);
   }
   case ShadowFilter::Pcf: {
     const int h = s.pcf_size / 2, ix = int(u), iy = int(v);
     float lit = 0.0f;
     for (int dy = -h; dy <= h; ++dy)
       for (int dx = -h; dx <= h; ++dx)
-        lit += compare(m, ix + dx, iy + dy, z);
+        lit += compare(src, ix + dx, iy + dy, z);
     return lit / float(s.pcf_size * s.pcf_size);
   }
   }

@@ -82,11 +82,7 @@ TEST(MomentMap, HamburgerMsmOfTwoDepthsCountsTheNearerOne) {
   ShadowMapSettings s;
   s.filter = ShadowFilter::Msm;
   s.moments.format = MomentFormat::Float16;
-  ShadowMapView view;
-  view.camera.type = ProjectionType::Orthographic;
-  view.size = 1;
-  view.moments = {{q.x}, {q.y}, {q.z}, {q.w}};
-  EXPECT_NEAR(moment_map_visibility(view, s, 0.5f, 0.5f, 0.5f), 0.75f, 2e-3f);
+  EXPECT_NEAR(moment_visibility(s, q, 0.5f), 0.75f, 2e-3f);
 }
 
 TEST(MomentMap, GaussianWeightsSumToOneAndFallOffAsTheGaussian) {
@@ -172,14 +168,18 @@ TEST(MomentMap, EveryBoundIsWithinZeroAndOneAndFinite) {
       s.filter = f;
       s.moments.format = format;
       for (int trial = 0; trial < 2000; ++trial) {
-        // Two texels of random depths (equal one time in four, at 0 or 1 now and then) and a receiver.
+        // Two texels of random depths (equal one time in four, at 0 or 1 now and then), a receiver.
         float a = depth(rng), b = trial % 4 == 0 ? a : depth(rng);
         if (trial % 50 == 1) a = 0.0f;
         if (trial % 50 == 2) b = 1.0f;
         ShadowMapView view = split_map(2, a, b);
         build_moment_map(view, s);
-        const float u = 2.0f * depth(rng), z = trial % 7 == 0 ? a : depth(rng);
-        const float v = moment_map_visibility(view, s, u, 1.0f, z);
+        // A bilinear sample between the two texels.
+        const float t = depth(rng), z = trial % 7 == 0 ? a : depth(rng);
+        glm::vec4 m(0.0f);
+        for (size_t c = 0; c < view.moments.size(); ++c)
+          m[int(c)] = (1.0f - t) * view.moments[c][0] + t * view.moments[c][1];
+        const float v = moment_visibility(s, m, z);
         ASSERT_TRUE(v >= 0.0f && v <= 1.0f) << int(f) << " " << a << " " << b << " " << z << ": " << v;
       }
     }

@@ -730,6 +730,116 @@ TEST(ShadowMap, TheCascadeSeamErrorIsTheJumpBetweenCascades) {
   EXPECT_EQ(one_map.measures.count("shadow_map_error.0.cascade_seam_pairs"), 0u);
 }
 
+// The inside of the box [-1, 1]^3 (its walls double-sided) with a point light at its centre, and
+// an occluding square of half-size 0.12 facing the light at distance 0.5 along (1, 1, 1): its
+// shadow covers the box's corner, where three cube faces meet.
+struct BoxCorner {
+  Scene scene;
+  glm::vec3 axis, t1, t2; // the square's normal and its edges' directions
+  static constexpr float kHalf = 0.12f, kDistance = 0.5f;
+};
+BoxCorner box_corner() {
+  BoxCorner b;
+  b.axis = glm::normalize(glm::vec3(1.0f));
+  b.t1 = glm::normalize(glm::cross(b.axis, glm::vec3(0, 0, 1)));
+  b.t2 = glm::cross(b.axis, b.t1);
+  std::vector<glm::vec3> p;
+  for (int i = 0; i < 8; ++i)
+    p.push_back({i & 1 ? 1.0f : -1.0f, i & 2 ? 1.0f : -1.0f, i & 4 ? 1.0f : -1.0f});
+  std::vector<uint32_t> idx = {0, 1, 3, 0, 3, 2, 4, 7, 5, 4, 6, 7, 0, 4, 5, 0, 5, 1,
+                               2, 3, 7, 2, 7, 6, 0, 2, 6, 0, 6, 4, 1, 5, 7, 1, 7, 3};
+  const glm::vec3 c = BoxCorner::kDistance * b.axis;
+  const float h = BoxCorner::kHalf;
+  for (const glm::vec2 &corner : {glm::vec2(-h, -h), glm::vec2(h, -h), glm::vec2(h, h), glm::vec2(-h, h)})
+    p.push_back(c + corner.x * b.t1 + corner.y * b.t2);
+  for (uint32_t i : {8u, 9u, 10u, 8u, 10u, 11u})
+    idx.push_back(i);
+  b.scene = make_scene(p, idx, true);
+  return b;
+}
+
+// How far inside (> 0) or outside (< 0) the square's shadow the wall point p lies, measured in the
+// square's plane.
+float inside_square_shadow(const BoxCorner &b, const glm::vec3 &p) {
+  const float along = glm::dot(p, b.axis);
+  if (along <= BoxCorner::kDistance) return -1.0f;
+  const glm::vec3 x = p * (BoxCorner::kDistance / along) - BoxCorner::kDistance * b.axis;
+  return BoxCorner::kHalf - std::max(std::abs(glm::dot(x, b.t1)), std::abs(glm::dot(x, b.t2)));
+}
+
+ShadowMaps box_corner_maps(const BoxCorner &b, ShadowFilter filter, PointShadowLayout layout) {
+  Light light;
+  light.type = LightType::Point;
+  light.position = glm::vec3(0.0f);
+  ShadowMapSettings s;
+  s.size = 256;
+  s.filter = filter;
+  s.pcf_size = 5;
+  s.point_layout = layout;
+  ShadowMapCounters counters;
+  return render_shadow_maps(b.scene, window_camera(8, 8), {light}, s, counters);
+}
+
+TEST(ShadowMap, CubeFaceBordersNeitherCrackNorDoubleTheShadow) {
+  // Wall points whose direction from the light lies exactly on a face edge ((1, 1, s) and its
+  // permutations) or corner ((1, 1, 1)): away from the shadow's edge each is shadowed exactly when
+  // the square blocks it, in both layouts and for every filter.
+  const BoxCorner b = box_corner();
+  for (PointShadowLayout layout : {PointShadowLayout::Cube, PointShadowLayout::SixSpots})
+    for (ShadowFilter filter : {ShadowFilter::Hard, ShadowFilter::Bilinear, ShadowFilter::Pcf}) {
+      const ShadowMaps maps = box_corner_maps(b, filter, layout);
+      size_t shadowed = 0, lit = 0;
+      for (int k = 0; k <= 400; ++k) {
+        const float s = -1.0f + float(k) / 200.0f;
+        for (const glm::vec3 &p : {glm::vec3(1, 1, s), glm::vec3(1, s, 1), glm::vec3(s, 1, 1)}) {
+          const float inside = inside_square_shadow(b, p);
+          if (std::abs(inside) < 0.02f) continue; // the penumbra of the filters: a few texels
+          const float v = shadow_map_visibility(maps, 0, p, -glm::normalize(p));
+          EXPECT_EQ(v, inside > 0.0f ? 0.0f : 1.0f)
+              << "layout " << int(layout) << " filter " << int(filter) << " at " << p.x << "," << p.y << "," << p.z;
+          (inside > 0.0f ? shadowed : lit)++;
+        }
+      }
+      EXPECT_EQ(shadow_map_visibility(maps, 0, glm::vec3(1.0f), glm::vec3(-1.0f)), 0.0f); // the corner
+      EXPECT_GT(shadowed, 30u);
+      EXPECT_GT(lit, 300u);
+    }
+}
+
+TEST(ShadowMap, ACubeMapFiltersAcrossFaceBordersAndSixSpotMapsDoNot) {
+  // In the box, a plate at height 0.6 whose edge, seen from the light, runs along the border of
+  // faces +X and +Y 1.5 texels inside +Y (x / y = 1 - 1.5 texels of 2 / 256). Just either side of
+  // the border, a cube map's PCF reads across it into the neighbouring face; six spot maps clamp
+  // the +X kernel at its face's edge, where it cannot see the plate.
+  BoxCorner b = box_corner();
+  const float edge = 0.6f * (1.0f - 1.5f * 2.0f / 256.0f);
+  Primitive &box = b.scene.primitives[0];
+  const uint32_t first = uint32_t(box.positions.size());
+  for (const glm::vec3 &p : {glm::vec3(-0.5f, 0.6f, -0.5f), glm::vec3(edge, 0.6f, -0.5f), glm::vec3(edge, 0.6f, 0.5f),
+                             glm::vec3(-0.5f, 0.6f, 0.5f)})
+    box.positions.push_back(p);
+  for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u})
+    box.indices.push_back(first + i);
+  float largest_jump[2] = {};
+  for (PointShadowLayout layout : {PointShadowLayout::Cube, PointShadowLayout::SixSpots}) {
+    const ShadowMaps maps = box_corner_maps(b, ShadowFilter::Pcf, layout);
+    for (int k = 0; k <= 100; ++k) {
+      const float s = -0.5f + float(k) / 100.0f, e = 1e-4f;
+      const glm::vec3 on_x(1.0f, 1.0f - e, s), on_y(1.0f - e, 1.0f, s); // faces +X and +Y
+      ASSERT_EQ(shadow_map_view_index(maps, 0, on_x), 0u);
+      ASSERT_EQ(shadow_map_view_index(maps, 0, on_y), 2u);
+      const float jump = std::abs(shadow_map_visibility(maps, 0, on_x, -glm::normalize(on_x)) -
+                                  shadow_map_visibility(maps, 0, on_y, -glm::normalize(on_y)));
+      largest_jump[int(layout)] = std::max(largest_jump[int(layout)], jump);
+    }
+  }
+  // PCF centred on the nearest texel jumps by one row of its 5 x 5 kernel wherever a receiver
+  // crosses a texel boundary, inside a face too: a cube map's border is one more such boundary;
+  // six spot maps jump by more.
+  EXPECT_LE(largest_jump[int(PointShadowLayout::Cube)], 0.2f + 1e-6f) << largest_jump[1];
+  EXPECT_GT(largest_jump[int(PointShadowLayout::SixSpots)], 0.2f + 1e-3f) << largest_jump[0];
+}
+
 TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
   // No depth bias: acne, until the receivers move toward the light by two texels.
   ShadowMapSettings maps = unbiased_16_bit_hard(256);
