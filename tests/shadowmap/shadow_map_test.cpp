@@ -840,6 +840,67 @@ TEST(ShadowMap, ACubeMapFiltersAcrossFaceBordersAndSixSpotMapsDoNot) {
   EXPECT_GT(largest_jump[int(PointShadowLayout::SixSpots)], 0.2f + 1e-3f) << largest_jump[0];
 }
 
+TEST(ShadowMap, TheHardShadowEdgeIsWithinATexelOfTheAnalyticEdge) {
+  // Under the directional light the square's shadow is the square moved along the light. The
+  // rasterizer puts the square's edge within half a texel (texel centres inside it are covered)
+  // and the nearest-texel lookup moves the receiver by at most half a texel: every floor pixel the
+  // map gets wrong lies within one texel of the analytic edge, a texel's footprint on the floor
+  // (its size over the cosine of the light's angle to the floor's normal).
+  const Light light = light_beside(LightType::Directional);
+  for (int size : {128, 512}) {
+    ShadowMapSettings maps;
+    maps.size = size;
+    maps.filter = ShadowFilter::Hard;
+    RenderStats stats;
+    const RenderOutput out =
+        render_with_visibility(floor_and_square(), {light}, ShadowMethod::ShadowMap, maps, false, stats);
+    const glm::mat4 &projection = out.shadow_maps->lights[0].views[0].camera.projection;
+    const float texel = 2.0f / (std::min(projection[0][0], projection[1][1]) * float(size));
+    const float footprint = texel / std::abs(light.direction.y);
+    const Footprint shadow = shadow_of_square(light);
+    size_t wrong = 0, far_wrong = 0;
+    for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
+      const glm::vec3 p = position_at(out, i);
+      if (!out.gbuffer.covered(i) || std::abs(p.y) > 1e-4f) continue;
+      const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
+      if ((out.beauty.visibility[0][i] == 0.0f) == (edge < 0.0f)) continue;
+      ++wrong;
+      far_wrong += std::abs(edge) > footprint;
+    }
+    EXPECT_EQ(far_wrong, 0u) << size << ": " << wrong << " wrong, footprint " << footprint;
+    if (size == 128) {
+      EXPECT_GT(wrong, 0u); // a coarse map misplaces the edge, within the bound
+    }
+  }
+}
+
+TEST(ShadowMap, TheDefaultBiasLeavesNoAcneFromGrazingToSteepLight) {
+  // The floor alone under a directional or spot light from 5 to 85 degrees of elevation: the rays
+  // see every floor pixel lit; with the default bias and filter, so must the maps, in every depth
+  // format.
+  const Scene floor = make_scene({{-2, 0, -2}, {2, 0, -2}, {2, 0, 2}, {-2, 0, 2}}, {0, 2, 1, 0, 3, 2}, true);
+  for (DepthFormat format : {DepthFormat::Float32, DepthFormat::Unorm24, DepthFormat::Unorm16})
+    for (LightType type : {LightType::Directional, LightType::Spot})
+      for (int degrees = 5; degrees <= 85; degrees += 10) {
+        const float elevation = float(degrees) * std::numbers::pi_v<float> / 180.0f;
+        const glm::vec3 toward(std::cos(elevation), -std::sin(elevation), 0.3f * std::cos(elevation));
+        Light light;
+        light.type = type;
+        light.direction = glm::normalize(toward);
+        light.position = -3.0f * light.direction; // the spot looks at the floor's centre
+        light.outer_cone_angle = 1.2f;
+        light.intensity = 5.0f;
+        ShadowMapSettings maps;
+        maps.size = 512;
+        maps.format = format;
+        RenderStats stats;
+        render_with_visibility(floor, {light}, ShadowMethod::ShadowMap, maps, true, stats);
+        EXPECT_GT(stats.measures.at("shadow_map_error.0.pairs"), 1000.0);
+        EXPECT_EQ(stats.measures.at("shadow_map_error.0.acne_percent"), 0.0)
+            << "format " << int(format) << " light " << int(type) << " at " << degrees << " degrees";
+      }
+}
+
 TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
   // No depth bias: acne, until the receivers move toward the light by two texels.
   ShadowMapSettings maps = unbiased_16_bit_hard(256);
