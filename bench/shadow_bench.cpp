@@ -11,6 +11,13 @@
 // overhead (shadow part of the stage / trace_ms: 1.0 means nothing but Embree), rays,
 // mrays_per_s (per core, inside Embree), skipped_unreached and skipped_culled (shares of the lit
 // pixels' pixel-light pairs for which no ray was cast, by reason), bvh_ms (BVH build CPU).
+//
+// BM_ShadowMaps: the same frames shadowed by 512^2 shadow maps (six per point light) with each
+// filter: maps_cpu_ms (rendering the maps, moment maps' build included), cpu_ms (culling and
+// shading with the lookups), ns_per_lookup (the shadowed stage less the unshadowed one, per
+// pixel-light lookup), mtriangles_per_s and mtexels_per_s (the depth-only passes: triangles binned
+// and texels per second of maps_cpu_ms), frame_cpu_ms (maps + stage: against BM_Shadows' cpu_ms
+// plus bvh_ms, the ray-traced frame).
 #include <map>
 #include <memory>
 
@@ -22,6 +29,7 @@
 #include "dsr/lighting_pass.hpp"
 #include "dsr/load_gltf.hpp"
 #include "dsr/ray_scene.hpp"
+#include "dsr/shadow_maps.hpp"
 #include "dsr/stats.hpp"
 #include "util/clock.hpp"
 
@@ -97,6 +105,66 @@ void BM_Shadows(benchmark::State &state, const std::string &name) {
   state.counters["bvh_ms"] = sf->ray_stats.build_cpu_ms;
 }
 
+void BM_ShadowMaps(benchmark::State &state, const std::string &name) {
+  const ShadowFrame *sf = shadow_frame(name);
+  if (!sf) {
+    state.SkipWithError("scene not found");
+    return;
+  }
+  const dsr::bench::Frame *f = sf->frame;
+  const std::vector<dsr::Light> lights = dsr::bench::point_lights(f->scene, int(state.range(0)), true);
+  constexpr dsr::ShadowFilter kFilters[] = {
+      dsr::ShadowFilter::Hard,    dsr::ShadowFilter::Bilinear, dsr::ShadowFilter::Pcf,   dsr::ShadowFilter::Optimized,
+      dsr::ShadowFilter::Poisson, dsr::ShadowFilter::Vsm,      dsr::ShadowFilter::Evsm4, dsr::ShadowFilter::Msm};
+  dsr::LightingSettings settings;
+  settings.shadows = dsr::ShadowMethod::ShadowMap;
+  settings.shadow_map.size = 512;
+  settings.shadow_map.filter = kFilters[state.range(1)];
+  settings.shadow_map.pcf_size = 5;
+  tbb::task_arena arena(1);
+  dsr::ShadedImage image;
+  dsr::LightingCounters counters;
+  dsr::ShadowMapCounters map_counters;
+  const auto stage = [&](const dsr::ShadowMaps *maps) {
+    double cpu = 0.0;
+    arena.execute([&] {
+      counters = {};
+      const double cpu0 = dsr::process_cpu_ms();
+      const dsr::LightGrid grid = dsr::cull_lights(f->gbuffer, f->camera, lights, settings);
+      dsr::shade(f->scene, f->gbuffer, f->camera, lights, grid,
+                 maps ? dsr::Occluders::shadow_maps(*maps) : dsr::Occluders(), settings, image, counters);
+      benchmark::DoNotOptimize(image.rgba[0].data());
+      cpu = dsr::process_cpu_ms() - cpu0;
+    });
+    return cpu;
+  };
+  stage(nullptr); // first touch of the image's memory
+  const double unshadowed = stage(nullptr);
+  double maps_ms = 0.0, cpu_ms = 0.0;
+  for (auto _ : state) {
+    dsr::ShadowMaps maps;
+    arena.execute([&] {
+      map_counters = {};
+      const double cpu0 = dsr::process_cpu_ms();
+      maps = dsr::render_shadow_maps(f->scene, f->camera, lights, settings.shadow_map, map_counters);
+      maps_ms += dsr::process_cpu_ms() - cpu0;
+    });
+    cpu_ms += stage(&maps);
+  }
+  const double frames = double(state.iterations());
+  maps_ms /= frames;
+  cpu_ms /= frames;
+  const double texels = double(map_counters.maps_rendered) * 512.0 * 512.0;
+  state.counters["maps_cpu_ms"] = maps_ms;
+  state.counters["cpu_ms"] = cpu_ms;
+  state.counters["frame_cpu_ms"] = maps_ms + cpu_ms;
+  state.counters["lookups"] = double(counters.shadow_map_lookups);
+  state.counters["ns_per_lookup"] =
+      counters.shadow_map_lookups ? (cpu_ms - unshadowed) * 1e6 / double(counters.shadow_map_lookups) : 0.0;
+  state.counters["mtriangles_per_s"] = maps_ms > 0.0 ? double(map_counters.triangles_binned) / maps_ms * 1e-3 : 0.0;
+  state.counters["mtexels_per_s"] = maps_ms > 0.0 ? texels / maps_ms * 1e-3 : 0.0;
+}
+
 } // namespace
 
 // Second argument: 1 = rtcOccluded16 packets, 0 = rtcOccluded1 per ray.
@@ -107,6 +175,16 @@ BENCHMARK_CAPTURE(BM_Shadows, Igea, std::string("Igea"))
 BENCHMARK_CAPTURE(BM_Shadows, Atrium, std::string("atrium"))
     ->ArgsProduct({{1, 8, 64}, {1, 0}})
     ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// Second argument: the filter, hard, bilinear, pcf5, optimized5, poisson16, vsm, evsm4, msm.
+BENCHMARK_CAPTURE(BM_ShadowMaps, Igea, std::string("Igea"))
+    ->ArgsProduct({{1, 8, 64}, {0, 1, 2, 3, 4, 5, 6, 7}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ShadowMaps, Atrium, std::string("atrium"))
+    ->ArgsProduct({{1, 8, 64}, {0, 1, 2, 3, 4, 5, 6, 7}})
+    ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
