@@ -93,12 +93,12 @@ std::vector<Setting> settings_grid(bool quick) {
     s.shadow_map_size = 1024;
     s.shadow_filter = dsr::ShadowFilter::Pcf;
   });
-  variant("shadow maps 1024, evsm4", [](Setting &s) {
-    s.shadow_map_size = 1024;
+  variant("shadow maps 512, evsm4", [](Setting &s) {
+    s.shadow_map_size = 512;
     s.shadow_filter = dsr::ShadowFilter::Evsm4;
   });
-  variant("shadow maps 1024, msm", [](Setting &s) {
-    s.shadow_map_size = 1024;
+  variant("shadow maps 512, msm", [](Setting &s) {
+    s.shadow_map_size = 512;
     s.shadow_filter = dsr::ShadowFilter::Msm;
   });
   variant("shadow maps 512 d16, hard", [](Setting &s) {
