@@ -841,37 +841,42 @@ TEST(ShadowMap, ACubeMapFiltersAcrossFaceBordersAndSixSpotMapsDoNot) {
 }
 
 TEST(ShadowMap, TheHardShadowEdgeIsWithinATexelOfTheAnalyticEdge) {
-  // Under the directional light the square's shadow is the square moved along the light. The
-  // rasterizer puts the square's edge within half a texel (texel centres inside it are covered)
-  // and the nearest-texel lookup moves the receiver by at most half a texel: every floor pixel the
-  // map gets wrong lies within one texel of the analytic edge, a texel's footprint on the floor
-  // (its size over the cosine of the light's angle to the floor's normal).
-  const Light light = light_beside(LightType::Directional);
-  for (int size : {128, 512}) {
-    ShadowMapSettings maps;
-    maps.size = size;
-    maps.filter = ShadowFilter::Hard;
-    RenderStats stats;
-    const RenderOutput out =
-        render_with_visibility(floor_and_square(), {light}, ShadowMethod::ShadowMap, maps, false, stats);
-    const glm::mat4 &projection = out.shadow_maps->lights[0].views[0].camera.projection;
-    const float texel = 2.0f / (std::min(projection[0][0], projection[1][1]) * float(size));
-    const float footprint = texel / std::abs(light.direction.y);
-    const Footprint shadow = shadow_of_square(light);
-    size_t wrong = 0, far_wrong = 0;
-    for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
-      const glm::vec3 p = position_at(out, i);
-      if (!out.gbuffer.covered(i) || std::abs(p.y) > 1e-4f) continue;
-      const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
-      if ((out.beauty.visibility[0][i] == 0.0f) == (edge < 0.0f)) continue;
-      ++wrong;
-      far_wrong += std::abs(edge) > footprint;
+  // The rasterizer puts the square's edge within half a texel (texel centres inside it are
+  // covered) and the nearest-texel lookup moves the receiver by at most half a texel: every floor
+  // pixel the map gets wrong lies within one texel's footprint on the floor of the analytic edge.
+  // Directional light: a texel's size over the cosine of the light's angle to the floor's normal.
+  // Spot light looking straight down: the map's plane is the floor's, so half a texel at the
+  // square, projected to the floor, and half a texel at the floor make one texel at the floor's
+  // depth.
+  for (LightType type : {LightType::Directional, LightType::Spot})
+    for (int size : {128, 512}) {
+      const Light light = light_beside(type);
+      ShadowMapSettings maps;
+      maps.size = size;
+      maps.filter = ShadowFilter::Hard;
+      RenderStats stats;
+      const RenderOutput out =
+          render_with_visibility(floor_and_square(), {light}, ShadowMethod::ShadowMap, maps, false, stats);
+      const glm::mat4 &projection = out.shadow_maps->lights[0].views[0].camera.projection;
+      const float footprint =
+          type == LightType::Directional
+              ? 2.0f / (std::min(projection[0][0], projection[1][1]) * float(size)) / std::abs(light.direction.y)
+              : 2.0f * light.position.y / (projection[1][1] * float(size));
+      const Footprint shadow = shadow_of_square(light);
+      size_t wrong = 0, far_wrong = 0;
+      for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
+        const glm::vec3 p = position_at(out, i);
+        if (!out.gbuffer.covered(i) || std::abs(p.y) > 1e-4f) continue;
+        const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
+        if ((out.beauty.visibility[0][i] == 0.0f) == (edge < 0.0f)) continue;
+        ++wrong;
+        far_wrong += std::abs(edge) > footprint;
+      }
+      EXPECT_EQ(far_wrong, 0u) << int(type) << " " << size << ": " << wrong << " wrong, footprint " << footprint;
+      if (size == 128) {
+        EXPECT_GT(wrong, 0u) << int(type); // a coarse map misplaces the edge, within the bound
+      }
     }
-    EXPECT_EQ(far_wrong, 0u) << size << ": " << wrong << " wrong, footprint " << footprint;
-    if (size == 128) {
-      EXPECT_GT(wrong, 0u); // a coarse map misplaces the edge, within the bound
-    }
-  }
 }
 
 TEST(ShadowMap, TheDefaultBiasLeavesNoAcneFromGrazingToSteepLight) {
