@@ -56,30 +56,47 @@ const ShadowFrame *shadow_frame(const std::string &name) {
   return slot.get();
 }
 
-void BM_Shadows(benchmark::State &state, const std::string &name) {
+// The benchmark's frame and its state.range(0) point lights; nullptr, the benchmark skipped, when
+// the scene is not found.
+const ShadowFrame *frame_with_lights(benchmark::State &state, const std::string &name,
+                                     std::vector<dsr::Light> &lights) {
   const ShadowFrame *sf = shadow_frame(name);
   if (!sf) {
     state.SkipWithError("scene not found");
-    return;
+    return nullptr;
   }
+  lights = dsr::bench::point_lights(sf->frame->scene, int(state.range(0)), true);
+  return sf;
+}
+
+// One frame's culling and shading in `arena`, occluded by `occluders`: its process CPU ms.
+double shade_stage(tbb::task_arena &arena, const dsr::bench::Frame &f, const std::vector<dsr::Light> &lights,
+                   dsr::Occluders occluders, const dsr::LightingSettings &settings, dsr::ShadedImage &image,
+                   dsr::LightingCounters &counters) {
+  double cpu = 0.0;
+  arena.execute([&] {
+    counters = {};
+    const double cpu0 = dsr::process_cpu_ms();
+    const dsr::LightGrid grid = dsr::cull_lights(f.gbuffer, f.camera, lights, settings);
+    dsr::shade(f.scene, f.gbuffer, f.camera, lights, grid, occluders, settings, image, counters);
+    benchmark::DoNotOptimize(image.rgba[0].data());
+    cpu = dsr::process_cpu_ms() - cpu0;
+  });
+  return cpu;
+}
+
+void BM_Shadows(benchmark::State &state, const std::string &name) {
+  std::vector<dsr::Light> lights;
+  const ShadowFrame *sf = frame_with_lights(state, name, lights);
+  if (!sf) return;
   const dsr::bench::Frame *f = sf->frame;
-  const std::vector<dsr::Light> lights = dsr::bench::point_lights(f->scene, int(state.range(0)), true);
   dsr::LightingSettings settings;
   settings.shadow_packets = state.range(1) != 0;
   tbb::task_arena arena(1);
   dsr::ShadedImage image;
   dsr::LightingCounters counters;
-  auto stage = [&](const dsr::RayScene *rays) {
-    double cpu = 0.0;
-    arena.execute([&] {
-      counters = {};
-      const double cpu0 = dsr::process_cpu_ms();
-      const dsr::LightGrid grid = dsr::cull_lights(f->gbuffer, f->camera, lights, settings);
-      dsr::shade(f->scene, f->gbuffer, f->camera, lights, grid, rays, settings, image, counters);
-      benchmark::DoNotOptimize(image.rgba[0].data());
-      cpu = dsr::process_cpu_ms() - cpu0;
-    });
-    return cpu;
+  const auto stage = [&](const dsr::RayScene *rays) {
+    return shade_stage(arena, *f, lights, rays, settings, image, counters);
   };
   stage(nullptr); // first touch of the image's memory
   double unshadowed = 0.0;
@@ -106,13 +123,10 @@ void BM_Shadows(benchmark::State &state, const std::string &name) {
 }
 
 void BM_ShadowMaps(benchmark::State &state, const std::string &name) {
-  const ShadowFrame *sf = shadow_frame(name);
-  if (!sf) {
-    state.SkipWithError("scene not found");
-    return;
-  }
+  std::vector<dsr::Light> lights;
+  const ShadowFrame *sf = frame_with_lights(state, name, lights);
+  if (!sf) return;
   const dsr::bench::Frame *f = sf->frame;
-  const std::vector<dsr::Light> lights = dsr::bench::point_lights(f->scene, int(state.range(0)), true);
   constexpr dsr::ShadowFilter kFilters[] = {
       dsr::ShadowFilter::Hard,    dsr::ShadowFilter::Bilinear, dsr::ShadowFilter::Pcf,   dsr::ShadowFilter::Optimized,
       dsr::ShadowFilter::Poisson, dsr::ShadowFilter::Vsm,      dsr::ShadowFilter::Evsm4, dsr::ShadowFilter::Msm};
@@ -126,17 +140,8 @@ void BM_ShadowMaps(benchmark::State &state, const std::string &name) {
   dsr::LightingCounters counters;
   dsr::ShadowMapCounters map_counters;
   const auto stage = [&](const dsr::ShadowMaps *maps) {
-    double cpu = 0.0;
-    arena.execute([&] {
-      counters = {};
-      const double cpu0 = dsr::process_cpu_ms();
-      const dsr::LightGrid grid = dsr::cull_lights(f->gbuffer, f->camera, lights, settings);
-      dsr::shade(f->scene, f->gbuffer, f->camera, lights, grid,
-                 maps ? dsr::Occluders::shadow_maps(*maps) : dsr::Occluders(), settings, image, counters);
-      benchmark::DoNotOptimize(image.rgba[0].data());
-      cpu = dsr::process_cpu_ms() - cpu0;
-    });
-    return cpu;
+    return shade_stage(arena, *f, lights, maps ? dsr::Occluders::shadow_maps(*maps) : dsr::Occluders(), settings, image,
+                       counters);
   };
   stage(nullptr); // first touch of the image's memory
   const double unshadowed = stage(nullptr);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 
 #include <sys/wait.h>
 
@@ -221,6 +222,16 @@ Footprint shadow_of_square(const Light &light) {
   return {glm::vec2(light.position.x, light.position.z) * (1.0f - k), 0.5f * k};
 }
 
+// For a floor pixel, how far outside (> 0) or inside (< 0) the closed-form shadow it lies
+// (Chebyshev distance in the floor, world units); nothing for other pixels.
+std::optional<float> floor_edge_distance(const RenderOutput &out, size_t i, const Footprint &shadow) {
+  if (!out.gbuffer.covered(i)) return std::nullopt;
+  const glm::vec3 p(out.gbuffer.plane(Layer::P, 0)[i], out.gbuffer.plane(Layer::P, 1)[i],
+                    out.gbuffer.plane(Layer::P, 2)[i]);
+  if (std::abs(p.y) > 1e-4f) return std::nullopt; // the square itself
+  return std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
+}
+
 // Floor pixels by where the closed-form shadow puts them, `margin` (world units) from its edge.
 struct ShadowCount {
   size_t inside = 0, inside_lit = 0, outside = 0, outside_dark = 0;
@@ -228,11 +239,9 @@ struct ShadowCount {
 ShadowCount count_against_closed_form(const RenderOutput &out, const Footprint &shadow, float margin) {
   ShadowCount c;
   for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
-    if (!out.gbuffer.covered(i)) continue;
-    const glm::vec3 p(out.gbuffer.plane(Layer::P, 0)[i], out.gbuffer.plane(Layer::P, 1)[i],
-                      out.gbuffer.plane(Layer::P, 2)[i]);
-    if (std::abs(p.y) > 1e-4f) continue; // the square itself
-    const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
+    const std::optional<float> distance = floor_edge_distance(out, i, shadow);
+    if (!distance) continue;
+    const float edge = *distance;
     const bool lit = out.beauty.rgba[0][i] > 0.0f;
     if (edge < -margin) {
       ++c.inside;
@@ -512,10 +521,9 @@ TEST(ShadowMap, MomentFiltersCastTheSquaresClosedFormShadow) {
       const Footprint shadow = shadow_of_square(light);
       size_t inside = 0, outside = 0;
       for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
-        const glm::vec3 p = position_at(out, i);
-        if (!out.gbuffer.covered(i) || std::abs(p.y) > 1e-4f) continue;
-        const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
-        const float v = out.beauty.visibility[0][i];
+        const std::optional<float> distance = floor_edge_distance(out, i, shadow);
+        if (!distance) continue;
+        const float edge = *distance, v = out.beauty.visibility[0][i];
         if (edge < -0.08f) {
           ++inside;
           EXPECT_LT(v, 0.02f) << int(type) << " filter " << int(filter) << " pixel " << i;
@@ -865,9 +873,9 @@ TEST(ShadowMap, TheHardShadowEdgeIsWithinATexelOfTheAnalyticEdge) {
       const Footprint shadow = shadow_of_square(light);
       size_t wrong = 0, far_wrong = 0;
       for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i) {
-        const glm::vec3 p = position_at(out, i);
-        if (!out.gbuffer.covered(i) || std::abs(p.y) > 1e-4f) continue;
-        const float edge = std::max(std::abs(p.x - shadow.centre.x), std::abs(p.z - shadow.centre.y)) - shadow.half;
+        const std::optional<float> distance = floor_edge_distance(out, i, shadow);
+        if (!distance) continue;
+        const float edge = *distance;
         if ((out.beauty.visibility[0][i] == 0.0f) == (edge < 0.0f)) continue;
         ++wrong;
         far_wrong += std::abs(edge) > footprint;
