@@ -173,7 +173,7 @@ ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std:
                               const ShadowMapSettings &settings, ShadowMapCounters &counters);
 
 // The visibility in [0, 1] of light `light` at world position `position`, whose geometric normal is
-// `normal` (for the normal offset), from its maps with the settings' filter: 1 outside every map.
+// `normal` (for the normal offset), from its maps with the settings' filter: 1 outside them.
 // `pixel` (x, y) turns the Poisson disc when the settings ask for it.
 float shadow_map_visibility(const ShadowMaps &maps, size_t light, const glm::vec3 &position, const glm::vec3 &normal,
                             glm::ivec2 pixel = {0, 0});
