@@ -182,9 +182,14 @@ LightCameras light_cameras(const Light &light, const Camera &view, const Bounds 
   }
   case LightType::Point: {
     LightCameras out;
-    for (const auto &[forward, up] : kCubeFaces)
-      out.cameras.push_back(
-          perspective_view(light.position, forward, up, 0.5f * std::numbers::pi_v<float>, light_far(light, scene)));
+    for (const auto &[forward, up] : kCubeFaces) {
+      Camera face =
+          perspective_view(light.position, forward, up, 0.5f * std::numbers::pi_v<float>, light_far(light, scene));
+      // Mirrored in x: a Direct3D cube face's texel layout is left-handed (face +X: u along -Z,
+      // v along -Y), the right-handed view's mirror image.
+      face.world_to_camera = glm::scale(glm::mat4(1.0f), glm::vec3(-1.0f, 1.0f, 1.0f)) * face.world_to_camera;
+      out.cameras.push_back(face);
+    }
     return out;
   }
   }

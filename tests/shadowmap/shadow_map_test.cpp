@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numbers>
 #include <optional>
+#include <random>
 
 #include <sys/wait.h>
 
@@ -788,6 +789,26 @@ ShadowMaps box_corner_maps(const BoxCorner &b, ShadowFilter filter, PointShadowL
   return render_shadow_maps(b.scene, window_camera(8, 8), {light}, s, counters);
 }
 
+TEST(ShadowMap, PointLightFacesAreLaidOutAsADirect3DCubeMap) {
+  // Each face's texel (s, t) of a direction r is Direct3D's (and Vulkan's) cube addressing: face by
+  // the major axis, s = (sc / |ma| + 1) / 2, t = (tc / |ma| + 1) / 2 (t down the rows), with
+  // (sc, tc) = (-rz, -ry), (rz, -ry), (rx, rz), (rx, -rz), (rx, -ry), (-rx, -ry) on +X .. -Z.
+  const BoxCorner b = box_corner();
+  const ShadowMaps maps = box_corner_maps(b, ShadowFilter::Hard, PointShadowLayout::Cube);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> coordinate(-1.0f, 1.0f);
+  for (int k = 0; k < 600; ++k) {
+    const glm::vec3 r(coordinate(rng), coordinate(rng), coordinate(rng));
+    const size_t face = shadow_map_view_index(maps, 0, r);
+    const glm::vec2 sc_tc[6] = {{-r.z, -r.y}, {r.z, -r.y}, {r.x, r.z}, {r.x, -r.z}, {r.x, -r.y}, {-r.x, -r.y}};
+    const float major = std::abs(r[int(face / 2)]);
+    const glm::vec2 st = 0.5f * (sc_tc[face] / major + 1.0f);
+    const glm::vec4 clip = maps.lights[0].views[face].world_to_clip * glm::vec4(r, 1.0f);
+    EXPECT_NEAR(0.5f + 0.5f * clip.x / clip.w, st.x, 1e-5f) << k << " face " << face;
+    EXPECT_NEAR(0.5f - 0.5f * clip.y / clip.w, st.y, 1e-5f) << k << " face " << face;
+  }
+}
+
 TEST(ShadowMap, CubeFaceBordersNeitherCrackNorDoubleTheShadow) {
   // Wall points whose direction from the light lies exactly on a face edge ((1, 1, s) and its
   // permutations) or corner ((1, 1, 1)): away from the shadow's edge each is shadowed exactly when
@@ -816,11 +837,11 @@ TEST(ShadowMap, CubeFaceBordersNeitherCrackNorDoubleTheShadow) {
 
 TEST(ShadowMap, ACubeMapFiltersAcrossFaceBordersAndSixSpotMapsDoNot) {
   // In the box, a plate at height 0.6 whose edge, seen from the light, runs along the border of
-  // faces +X and +Y 1.5 texels inside +Y (x / y = 1 - 1.5 texels of 2 / 256). Just either side of
+  // faces +X and +Y 1.25 texels inside +Y (x / y = 1 - 1.25 texels of 2 / 256: off texel centres). Just either side of
   // the border, a cube map's PCF reads across it into the neighbouring face; six spot maps clamp
   // the +X kernel at its face's edge, where it cannot see the plate.
   BoxCorner b = box_corner();
-  const float edge = 0.6f * (1.0f - 1.5f * 2.0f / 256.0f);
+  const float edge = 0.6f * (1.0f - 1.25f * 2.0f / 256.0f);
   Primitive &box = b.scene.primitives[0];
   const uint32_t first = uint32_t(box.positions.size());
   for (const glm::vec3 &p : {glm::vec3(-0.5f, 0.6f, -0.5f), glm::vec3(edge, 0.6f, -0.5f), glm::vec3(edge, 0.6f, 0.5f),
