@@ -176,7 +176,6 @@ std::array<float *, 3> gather_geometric_normals(const GBuffer &gb, TileScratch &
   return ng;
 }
 
-// Each light's visibility at the samples it reaches (visibility > 0), times its shadow-map lookup.
 // The pixel (x, y) of tile sample i, where the lookup needs it: it only turns a rotated Poisson
 // disc, and is not worked out per pair otherwise.
 glm::ivec2 lookup_pixel(const ShadowMaps &maps, const GBuffer &gb, const TileScratch &scratch, size_t i) {
@@ -185,6 +184,7 @@ glm::ivec2 lookup_pixel(const ShadowMaps &maps, const GBuffer &gb, const TileScr
              : glm::ivec2(0);
 }
 
+// Each light's visibility at the samples it reaches (visibility > 0), times its shadow-map lookup.
 void look_up_shadow_maps(const ShadowMaps &maps, const GBuffer &gb, TileScratch &scratch, size_t count,
                          const uint32_t *list, size_t list_size, float *visibility, TileCounters &tc) {
   const std::array<float *, 3> ng = gather_geometric_normals(gb, scratch, count);
@@ -205,6 +205,9 @@ void look_up_shadow_maps(const ShadowMaps &maps, const GBuffer &gb, TileScratch 
 void measure_cascade_seams(const ShadowMaps &maps, const GBuffer &gb, TileScratch &scratch, size_t count,
                            const uint32_t *list, size_t list_size, const float *reached, const float *seen,
                            ShadowMapError *errors) {
+  // Only cascaded lights have seams: the normals are gathered for none otherwise.
+  if (std::none_of(list, list + list_size, [&](uint32_t l) { return maps.lights[l].cascade_depths.size() > 2; }))
+    return;
   const std::array<float *, 3> ng = gather_geometric_normals(gb, scratch, count);
   const std::array<float *, 3> position = scratch.planes3(TileScratch::kPosition);
   for (size_t k = 0; k < list_size; ++k) {

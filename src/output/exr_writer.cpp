@@ -215,10 +215,10 @@ std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path
   const ShadowMapSettings &s = maps.settings;
   for (size_t l = 0; l < maps.lights.size(); ++l) {
     const std::vector<ShadowMapView> &views = maps.lights[l].views;
+    const std::vector<float> &cascades = maps.lights[l].cascade_depths;
+    const bool faces = lights[l].type == LightType::Point, cascaded = cascades.size() > 2;
     for (size_t f = 0; f < views.size(); ++f) {
       const ShadowMapView &map = views[f];
-      const std::vector<float> &cascades = maps.lights[l].cascade_depths;
-      const bool faces = lights[l].type == LightType::Point, cascaded = cascades.size() > 2;
       const std::string suffix = faces ? std::string("_") + kFaces[f] : cascaded ? "_c" + std::to_string(f) : "";
       const std::filesystem::path file = dir / ("light" + std::to_string(l) + suffix + ".exr");
       nlohmann::ordered_json j;
