@@ -120,6 +120,11 @@ struct ShadowMapSettings {
   // The receiver moved along its geometric normal by this many of the map's texels (at its
   // distance from the light) before the lookup; 0: not moved.
   float normal_offset = 0.0f;
+  // Receiver-plane depth bias (Isidoro, "Shadow Mapping: GPU-based Tips and Techniques", GDC 2006;
+  // the form of MJP's Shadows sample): each comparison filter's tap compares the depth of the
+  // receiver's plane at the tap's offset, less min(|dz/du| + |dz/dv|, 0.01) for the texels of its
+  // footprint; the plane is the geometric normal's. Not for the moment filters.
+  bool receiver_plane_bias = false;
   ShadowFilter filter = ShadowFilter::Bilinear;
   int pcf_size = 3;              // odd: 3..15 for ShadowFilter::Pcf, 3, 5 or 7 for ShadowFilter::Optimized
   float filter_radius = 1.5f;    // texels, > 0: the Poisson disc's radius

@@ -35,6 +35,7 @@ struct ShadowMapCounters {
 struct ShadowMapView {
   Camera camera;
   glm::mat4 world_to_clip{1.0f}; // camera.world_to_clip(), for the lookups
+  glm::mat4 clip_to_world{1.0f}; // its inverse (in double, rounded): receiver planes into clip space
   int size = 0;
   Plane<float> depth;
   // The moment filters' map: the channels R, G[, B, A] of the GPU's moment texture
@@ -166,6 +167,13 @@ float msm_hamburger_visibility(glm::vec4 b, float z, float depth_bias, float mom
 // The prefilter's taps: a Gaussian of standard deviation sigma texels sampled at whole texels out
 // to ceil(3 sigma), normalized to sum 1; {1} for sigma 0.
 std::vector<float> gaussian_weights(float sigma);
+
+// The receiver-plane depth gradient (dz/du, dz/dv) in `map`, window depth per texel (u along +x,
+// v down the rows): of the plane through `position` with normal `normal`, exact for any light
+// (a plane stays a plane through the perspective divide). A GPU shader takes it from the
+// screen-space derivatives of the lookup position (ddx, ddy), the same on a planar triangle up to
+// their finite differences; infinite where the plane holds the light's ray.
+glm::vec2 receiver_plane_depth_gradient(const ShadowMapView &map, const glm::vec3 &position, const glm::vec3 &normal);
 
 // Every light's maps for a render seen by `view` (the directional maps are fitted to its frustum
 // within the scene's bounds). Throws dsr::Error naming the setting when `settings` is out of range.

@@ -201,6 +201,10 @@ void check_moment_options(const RenderArgs &a) {
   const std::string filter = "not with --shadow-filter " + shadow_filter_name(a.shadow_map);
   if (!a.moment_option.empty() && !is_moment_filter(f))
     throw Error(a.moment_option, "sets up a moment map: it needs --shadow-filter vsm, evsm2, evsm4 or msm, " + filter);
+  if (a.shadow_map.receiver_plane_bias && is_moment_filter(f))
+    throw Error("--shadow-receiver-plane", "applies to the comparison filters (hard, bilinear, pcf, optimized, "
+                                           "poisson), " +
+                                               filter);
   const bool evsm = f == ShadowFilter::Evsm2 || f == ShadowFilter::Evsm4;
   if (a.shadow_map.moments.evsm_exponents && !evsm)
     throw Error("--shadow-evsm-exponents", "needs --shadow-filter evsm2 or evsm4, " + filter);
@@ -362,6 +366,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                        {"depth_format", name_of(kDepthFormats, a.shadow_map.format)},
                        {"bias", {a.shadow_map.bias.constant, a.shadow_map.bias.slope_scaled, a.shadow_map.bias.clamp}},
                        {"normal_offset", a.shadow_map.normal_offset},
+                       {"receiver_plane_bias", a.shadow_map.receiver_plane_bias},
                        {"filter", shadow_filter_name(a.shadow_map)},
                        {"filter_radius", a.shadow_map.filter_radius},
                        {"error", a.shadow_error}};
@@ -548,6 +553,14 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       cmd, args, "--shadow-normal-offset", [](RenderArgs &a, float texels) { a.shadow_map.normal_offset = texels; },
       "move each receiver along its geometric normal by this many map texels before the lookup (default 0)")
       ->check(CLI::Range(0.0f, 64.0f));
+  cmd->add_flag_function(
+      "--shadow-receiver-plane",
+      [args](std::int64_t) {
+        args->shadow_map.receiver_plane_bias = true;
+        args->shadow_map_option = "--shadow-receiver-plane";
+      },
+      "receiver-plane depth bias: each filter tap compares the depth of the receiver's plane at its offset "
+      "(comparison filters)");
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-filter",
       [](RenderArgs &a, const std::string &text) { parse_shadow_filter(text, a.shadow_map); },

@@ -22,6 +22,9 @@ constexpr int kMinMapSize = 16, kMaxMapSize = 16384;
 constexpr int kMaxPcfSize = 15;
 constexpr float kMaxPrefilterSigma = 16.0f; // texels: at most 97 taps a pass
 constexpr int kMaxCascades = 8;
+// Receiver-plane bias: the most window depth taken off for the texels around a tap (MJP's Shadows
+// sample's min(fractionalSamplingError, 0.01)).
+constexpr float kMaxFractionalSamplingBias = 0.01f;
 // A perspective map's near plane, as a fraction of its far plane (the light's range, or the
 // farthest corner of the scene's bounds): a receiver nearer the light than that is never shadowed.
 constexpr float kNearOverFar = 1e-3f;
@@ -215,6 +218,8 @@ void check(const ShadowMapSettings &s) {
     throw Error("shadow_map.cascades", "must be within 1..8, not " + std::to_string(s.cascades));
   if (!(s.cascade_lambda >= 0.0f && s.cascade_lambda <= 1.0f))
     throw Error("shadow_map.cascade_lambda", "must be within [0, 1]");
+  if (s.receiver_plane_bias && is_moment_filter(s.filter))
+    throw Error("shadow_map.receiver_plane_bias", "applies to the comparison filters, not to a moment filter");
   if (!is_moment_filter(s.filter)) return;
   const MomentSettings &m = s.moments;
   if (!(m.prefilter_sigma >= 0.0f && m.prefilter_sigma <= kMaxPrefilterSigma))
@@ -290,6 +295,15 @@ struct TexelSource {
   }
 };
 
+// The depth a filter's tap compares: the receiver's, plus the receiver plane's gradient (zero
+// without receiver-plane bias) times the tap's offset in texels from the point the shader measures
+// it from.
+struct TapDepth {
+  float z = 0.0f;
+  glm::vec2 gradient{0.0f};
+  float at(float du, float dv) const { return z + gradient.x * du + gradient.y * dv; }
+};
+
 // 1 when the receiver's depth passes COMPARISON_LESS_EQUAL against texel (x, y).
 float compare(const TexelSource &src, int x, int y, float depth) {
   const auto [m, i] = src.texel(x, y);
@@ -351,26 +365,29 @@ OptimizedTaps optimized_taps(int size, float s) {
   }
 }
 
-float optimized_pcf(const TexelSource &m, int size, float u, float v, float depth) {
+// The taps' offsets are measured from the nearest texel corner's centre, as MJP's sample does.
+float optimized_pcf(const TexelSource &m, int size, float u, float v, const TapDepth &depth) {
   const float base_u = std::floor(u + 0.5f), base_v = std::floor(v + 0.5f);
   const OptimizedTaps across = optimized_taps(size, u + 0.5f - base_u), down = optimized_taps(size, v + 0.5f - base_v);
   float sum = 0.0f;
   for (int j = 0; j < down.count; ++j)
     for (int i = 0; i < across.count; ++i)
-      sum +=
-          across.weight[size_t(i)] * down.weight[size_t(j)] *
-          bilinear_compare(m, base_u - 0.5f + across.offset[size_t(i)], base_v - 0.5f + down.offset[size_t(j)], depth);
+      sum += across.weight[size_t(i)] * down.weight[size_t(j)] *
+             bilinear_compare(m, base_u - 0.5f + across.offset[size_t(i)], base_v - 0.5f + down.offset[size_t(j)],
+                              depth.at(across.offset[size_t(i)], down.offset[size_t(j)]));
   return sum / (across.total * down.total);
 }
 
 // The mean of the bilinear comparisons at the points of `disc`, `radius` texels, turned by `angle`.
 template <size_t N>
 float poisson_pcf(const TexelSource &m, const std::array<glm::vec2, N> &disc, float radius, float angle, float u,
-                  float v, float depth) {
+                  float v, const TapDepth &depth) {
   const float c = std::cos(angle), s = std::sin(angle);
   float lit = 0.0f;
-  for (const glm::vec2 &d : disc)
-    lit += bilinear_compare(m, u + radius * (c * d.x - s * d.y), v + radius * (s * d.x + c * d.y), depth);
+  for (const glm::vec2 &d : disc) {
+    const float du = radius * (c * d.x - s * d.y), dv = radius * (s * d.x + c * d.y);
+    lit += bilinear_compare(m, u + du, v + dv, depth.at(du, dv));
+  }
   return lit / float(N);
 }
 
@@ -416,6 +433,7 @@ ShadowMaps render_shadow_maps(const Scene &scene, const Camera &view, const std:
       ShadowMapView &map = light_maps.views.emplace_back();
       map.camera = camera;
       map.world_to_clip = camera.world_to_clip();
+      map.clip_to_world = glm::mat4(glm::inverse(glm::dmat4(map.world_to_clip)));
       map.size = settings.size;
       GeometryCounters pass;
       render_depth(scene, camera, params, settings.format, map.depth, pass, &workspace);
@@ -463,26 +481,32 @@ float look_up(const ShadowMaps &maps, const LightShadowMaps &light_maps, size_t 
   if (!point && !(u >= 0.0f && u < float(m.size) && v >= 0.0f && v < float(m.size))) return 1.0f;
   covered = true;
   const float z = ndc.z;
+  TapDepth tap{z};
+  if (s.receiver_plane_bias) {
+    tap.gradient = receiver_plane_depth_gradient(m, p, normal);
+    // The 2 x 2 texels a tap compares are up to a texel from it along each axis.
+    tap.z -= std::min(std::abs(tap.gradient.x) + std::abs(tap.gradient.y), kMaxFractionalSamplingBias);
+  }
   switch (s.filter) {
-  case ShadowFilter::Hard: return compare(src, int(u), int(v), z);
-  case ShadowFilter::Bilinear: return bilinear_compare(src, u, v, z);
+  case ShadowFilter::Hard: return compare(src, int(u), int(v), tap.z);
+  case ShadowFilter::Bilinear: return bilinear_compare(src, u, v, tap.z);
   case ShadowFilter::Vsm:
   case ShadowFilter::Evsm2:
   case ShadowFilter::Evsm4:
   case ShadowFilter::Msm: return moment_visibility(s, bilinear_moments(src, u, v), moment_depth(m.camera, z));
-  case ShadowFilter::Optimized: return optimized_pcf(src, s.pcf_size, u, v, z);
+  case ShadowFilter::Optimized: return optimized_pcf(src, s.pcf_size, u, v, tap);
   case ShadowFilter::Poisson: {
     constexpr float kTwoPi = 2.0f * std::numbers::pi_v<float>;
     const float angle = s.rotate_per_pixel ? kTwoPi * interleaved_gradient_noise(pixel.x, pixel.y) : 0.0f;
-    return s.poisson_taps == 64 ? poisson_pcf(src, kPoissonDisk64, s.filter_radius, angle, u, v, z)
-                                : poisson_pcf(src, kPoissonDisk16, s.filter_radius, angle, u, v, z);
+    return s.poisson_taps == 64 ? poisson_pcf(src, kPoissonDisk64, s.filter_radius, angle, u, v, tap)
+                                : poisson_pcf(src, kPoissonDisk16, s.filter_radius, angle, u, v, tap);
   }
   case ShadowFilter::Pcf: {
     const int h = s.pcf_size / 2, ix = int(u), iy = int(v);
     float lit = 0.0f;
     for (int dy = -h; dy <= h; ++dy)
       for (int dx = -h; dx <= h; ++dx)
-        lit += compare(src, ix + dx, iy + dy, z);
+        lit += compare(src, ix + dx, iy + dy, tap.at(float(dx), float(dy)));
     return lit / float(s.pcf_size * s.pcf_size);
   }
   }
@@ -490,6 +514,15 @@ float look_up(const ShadowMaps &maps, const LightShadowMaps &light_maps, size_t 
 }
 
 } // namespace
+
+glm::vec2 receiver_plane_depth_gradient(const ShadowMapView &map, const glm::vec3 &position, const glm::vec3 &normal) {
+  // The plane (n, -n.p) in clip space is transpose(clip_to_world) times it; on the divided point
+  // (x, y, z, 1) it gives z = -(a x + b y + d) / c, and u = (x + 1) size / 2, v = (1 - y) size / 2.
+  const glm::vec4 plane(normal, -glm::dot(normal, position));
+  const glm::vec4 clip_plane = glm::transpose(map.clip_to_world) * plane;
+  const float ndc_per_texel = 2.0f / float(map.size);
+  return {-clip_plane.x / clip_plane.z * ndc_per_texel, clip_plane.y / clip_plane.z * ndc_per_texel};
+}
 
 size_t shadow_map_view_index(const ShadowMaps &maps, size_t light, const glm::vec3 &position) {
   const LightShadowMaps &light_maps = maps.lights[light];

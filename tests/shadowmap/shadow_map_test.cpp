@@ -908,22 +908,29 @@ TEST(ShadowMap, TheHardShadowEdgeIsWithinATexelOfTheAnalyticEdge) {
     }
 }
 
+// The floor alone under a directional or spot light at `degrees` of elevation.
+Light light_at_elevation(LightType type, int degrees) {
+  const float elevation = float(degrees) * std::numbers::pi_v<float> / 180.0f;
+  Light light;
+  light.type = type;
+  light.direction = glm::normalize(glm::vec3(std::cos(elevation), -std::sin(elevation), 0.3f * std::cos(elevation)));
+  light.position = -3.0f * light.direction; // the spot looks at the floor's centre
+  light.outer_cone_angle = 1.2f;
+  light.intensity = 5.0f;
+  return light;
+}
+
+Scene lone_floor() { return make_scene({{-2, 0, -2}, {2, 0, -2}, {2, 0, 2}, {-2, 0, 2}}, {0, 2, 1, 0, 3, 2}, true); }
+
 TEST(ShadowMap, TheDefaultBiasLeavesNoAcneFromGrazingToSteepLight) {
   // The floor alone under a directional or spot light from 5 to 85 degrees of elevation: the rays
   // see every floor pixel lit; with the default bias and filter, so must the maps, in every depth
   // format.
-  const Scene floor = make_scene({{-2, 0, -2}, {2, 0, -2}, {2, 0, 2}, {-2, 0, 2}}, {0, 2, 1, 0, 3, 2}, true);
+  const Scene floor = lone_floor();
   for (DepthFormat format : {DepthFormat::Float32, DepthFormat::Unorm24, DepthFormat::Unorm16})
     for (LightType type : {LightType::Directional, LightType::Spot})
       for (int degrees = 5; degrees <= 85; degrees += 10) {
-        const float elevation = float(degrees) * std::numbers::pi_v<float> / 180.0f;
-        const glm::vec3 toward(std::cos(elevation), -std::sin(elevation), 0.3f * std::cos(elevation));
-        Light light;
-        light.type = type;
-        light.direction = glm::normalize(toward);
-        light.position = -3.0f * light.direction; // the spot looks at the floor's centre
-        light.outer_cone_angle = 1.2f;
-        light.intensity = 5.0f;
+        const Light light = light_at_elevation(type, degrees);
         ShadowMapSettings maps;
         maps.size = 512;
         maps.format = format;
@@ -948,6 +955,68 @@ TEST(ShadowMap, TheNormalOffsetMovesReceiversOutOfTheirOwnShadow) {
   }
   EXPECT_GT(acne[0], 5.0);
   EXPECT_LT(acne[1], 0.5);
+}
+
+TEST(ShadowMap, TheReceiverPlaneGradientIsThePlanesDepthPerTexel) {
+  // Points on the plane a few texels apart, projected (in double): their depth changes by the gradient
+  // along u and v, for a perspective (spot) and an orthographic (directional) map.
+  for (LightType type : {LightType::Spot, LightType::Directional}) {
+    ShadowMapSettings settings;
+    settings.size = 256;
+    ShadowMapCounters counters;
+    const ShadowMaps maps =
+        render_shadow_maps(lone_floor(), window_camera(8, 8), {light_at_elevation(type, 40)}, settings, counters);
+    const ShadowMapView &m = maps.lights[0].views[0];
+    const auto texel_space = [&](const glm::vec3 &p) {
+      const glm::dvec4 c = glm::dmat4(m.world_to_clip) * glm::dvec4(p, 1.0);
+      return glm::dvec3((c.x / c.w * 0.5 + 0.5) * m.size, (0.5 - c.y / c.w * 0.5) * m.size, c.z / c.w);
+    };
+    const glm::vec3 normal = glm::normalize(glm::vec3(0.2f, 1.0f, -0.4f));
+    const glm::vec3 p(0.3f, 0.1f, -0.2f), t1 = glm::normalize(glm::cross(normal, glm::vec3(1, 0, 0))),
+                                          t2 = glm::cross(normal, t1);
+    const glm::vec2 g = receiver_plane_depth_gradient(m, p, normal);
+    // Solve d = (du, dv, dz) of the two tangents for dz = a du + b dv.
+    const glm::dvec3 d1 = texel_space(p + 0.1f * t1) - texel_space(p - 0.1f * t1),
+                     d2 = texel_space(p + 0.1f * t2) - texel_space(p - 0.1f * t2);
+    const double det = d1.x * d2.y - d2.x * d1.y;
+    const double a = (d1.z * d2.y - d2.z * d1.y) / det, b = (d1.x * d2.z - d2.x * d1.z) / det;
+    EXPECT_NEAR(g.x, a, 1e-3 * std::abs(a) + 1e-9) << int(type);
+    EXPECT_NEAR(g.y, b, 1e-3 * std::abs(b) + 1e-9) << int(type);
+    EXPECT_GT(std::abs(a) + std::abs(b), 1e-6) << int(type); // the plane is tilted in the map
+  }
+}
+
+TEST(ShadowMap, ReceiverPlaneBiasTakesTheAcneOfWideKernelsWithoutBias) {
+  // Unbiased maps under light at 30 degrees: the taps of a wide kernel away from the receiver
+  // compare its own depth against the floor's texels nearer the light, which are darker by half
+  // the kernel; taking each tap's depth from the receiver's plane removes that acne.
+  struct Kernel {
+    ShadowFilter filter;
+    int size;
+  };
+  for (Kernel k : {Kernel{ShadowFilter::Pcf, 7}, Kernel{ShadowFilter::Optimized, 7}, Kernel{ShadowFilter::Poisson, 0},
+                   Kernel{ShadowFilter::Hard, 0}})
+    for (LightType type : {LightType::Directional, LightType::Spot}) {
+      double acne[2] = {}, rmse[2] = {};
+      for (int plane = 0; plane < 2; ++plane) {
+        ShadowMapSettings maps;
+        maps.size = 512;
+        maps.bias = {0.0f, 0.0f, 0.0f};
+        maps.filter = k.filter;
+        maps.pcf_size = k.size == 0 ? 3 : k.size;
+        maps.filter_radius = 3.0f;
+        maps.receiver_plane_bias = plane == 1;
+        RenderStats stats;
+        render_with_visibility(lone_floor(), {light_at_elevation(type, 30)}, ShadowMethod::ShadowMap, maps, true,
+                               stats);
+        acne[plane] = stats.measures.at("shadow_map_error.0.acne_percent");
+        rmse[plane] = stats.measures.at("shadow_map_error.0.visibility_rmse");
+      }
+      EXPECT_GT(acne[0], 5.0) << int(k.filter) << " light " << int(type);
+      EXPECT_LT(acne[1], 0.1) << int(k.filter) << " light " << int(type);
+      // Every floor pixel is lit by the rays: no tap may darken it, not even partly.
+      EXPECT_LT(rmse[1], 1e-3) << int(k.filter) << " light " << int(type) << " without: " << rmse[0];
+    }
 }
 
 TEST(ShadowMap, VisibilityLayersStopAtEightLightsAndSaySo) {
@@ -1041,6 +1110,10 @@ TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
   s.normal_offset = -1.0f;
   EXPECT_TRUE(refused(s, "shadow_map.normal_offset"));
   s = {};
+  s.filter = ShadowFilter::Vsm;
+  s.receiver_plane_bias = true;
+  EXPECT_TRUE(refused(s, "shadow_map.receiver_plane_bias"));
+  s = {};
   s.bias.slope_scaled = std::numeric_limits<float>::infinity();
   EXPECT_TRUE(refused(s, "shadow_map.bias"));
   s = {};
@@ -1118,18 +1191,22 @@ TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
       {"--shadows shadowmap --shadow-filter msm --shadow-msm-bias 2", "--shadow-msm-bias: the moment bias must be"},
       {"--shadows shadowmap --shadow-filter vsm --shadow-light-bleeding 1", "--shadow-light-bleeding: must be within"},
       {"--shadows shadowmap --shadow-filter vsm --shadow-prefilter -1", "--shadow-prefilter: must be within"},
+      {"--shadows shadowmap --shadow-filter msm --shadow-receiver-plane",
+       "--shadow-receiver-plane: applies to the comparison filters"},
+      {"--shadow-receiver-plane", "--shadow-receiver-plane"},
   };
   for (const auto &[options, message] : refused) {
     EXPECT_EQ(run(render + options, err), 2) << options;
     EXPECT_NE(slurp(err).find(message), std::string::npos) << options << ": " << slurp(err);
   }
-  EXPECT_EQ(
-      run(render +
-              "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
-              "--shadow-normal-offset 1 --shadow-filter optimized5 --shadow-error --aov visibility --shadow-maps " +
-              (dir / "maps").string(),
-          err),
-      0)
+  EXPECT_EQ(run(render +
+                    "--shadows shadowmap --shadow-map-size 64 --shadow-depth-format d24 --shadow-bias 2,1.5,0.01 "
+                    "--shadow-normal-offset 1 --shadow-receiver-plane --shadow-filter optimized5 --shadow-error --aov "
+                    "visibility "
+                    "--shadow-maps " +
+                    (dir / "maps").string(),
+                err),
+            0)
       << slurp(err);
   EXPECT_TRUE(std::filesystem::exists(dir / "maps" / "light0_-y.exr"));
   // A moment map is written with its texture's channels beside the depth.
