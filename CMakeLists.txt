@@ -85,6 +85,7 @@ add_library(dsr
   src/surface/surface_writer.cpp
   src/output/exr_writer.cpp
   src/output/png_preview.cpp
+  src/output/display.cpp
   src/output/stats.cpp
   src/util/clock.cpp
   src/output/atomic_file.cpp
@@ -106,6 +107,11 @@ add_library(dsr
   src/render/sampling.cpp
   src/transparency/fragments.cpp
   src/transparency/forward_pass.cpp
+  src/post/exposure.cpp
+  src/post/tone_map.cpp
+  src/post/bloom.cpp
+  src/post/fxaa.cpp
+  src/post/post_chain.cpp
 )
 add_library(dsr::dsr ALIAS dsr)
 # The compare report's page, embedded as a string (src/compare/report_page.html stays a plain HTML
@@ -139,7 +145,7 @@ add_dependencies(dsr dsr_image_io)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp
   src/app/render_options.cpp src/app/validate_command.cpp src/app/compare_command.cpp
-  src/app/batch_command.cpp)
+  src/app/batch_command.cpp src/app/post_command.cpp src/app/post_options.cpp)
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)

@@ -72,3 +72,4 @@ set_tests_properties(InstalledPackage.FindPackageAndLink PROPERTIES TIMEOUT 600)
 # their shell blocks run; and the library guide's shading example, compiled as written.
 dsr_test(docs_test docs/docs_test.cpp)
 dsr_test(ggx_port_example ${PROJECT_SOURCE_DIR}/docs/examples/ggx_port_test.cpp)
+dsr_test(post_test post/post_test.cpp)

@@ -4,8 +4,12 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
+
+#include <sys/wait.h>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -26,6 +30,18 @@ inline std::filesystem::path scene_file(const std::string &name) {
   const auto file = find_scene(name);
   if (!file) ADD_FAILURE() << "scene " << name << " not found under scenes/ or $DSR_SCENES";
   return file.value_or(std::filesystem::path(name));
+}
+
+// `dsr ARGS` with stderr to `err`: its exit status (-1 when it did not exit).
+inline int run_dsr(const std::string &args, const std::filesystem::path &err) {
+  const int status = std::system((std::string(DSR_CLI) + " " + args + " 2> " + err.string()).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// A file's bytes.
+inline std::string slurp(const std::filesystem::path &file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
 }
 
 // The committed inputs a fuzzer once failed on (fuzz/regression/KIND, see tools/fuzz.sh), in name order.

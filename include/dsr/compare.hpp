@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "dsr/display.hpp"
+
 namespace dsr {
 
 // Which pixels near edges are left out of the comparison (REF's layers decide).
@@ -18,13 +20,6 @@ namespace dsr {
 // interior is always compared. Triangles: where id.inst or id.prim changes (every triangle edge:
 // on a dense mesh that is every pixel, which `min_compared_percent` then refuses to pass).
 enum class EdgeMask : uint8_t { None, Silhouettes, Triangles };
-
-// How values are compared. Linear: as stored (float); an 8- or 16-bit integer image is refused,
-// since it holds display code values, not radiance. Srgb, Gamma22: both images as display code
-// values of `display_bits`: a float value is clamped to [0, 1], encoded with the sRGB curve
-// (IEC 61966-2-1) or x^(1/2.2), and rounded to the nearest code; an integer image of that
-// depth is taken as already encoded.
-enum class DisplayEncoding : uint8_t { Linear, Srgb, Gamma22 };
 
 // How the heat map scales the error to colours: Linear from 0 to the largest error; Log over
 // four decades below it; P99 from 0 to the 99th percentile (a single hot pixel cannot wash the
@@ -49,6 +44,10 @@ struct CompareOptions {
   // neighbourhood (per channel): a one-pixel shift of an edge costs nothing, a wrong colour does.
   int shift_tolerance = 0;
   bool all_pixels = false; // count the background too; default: only pixels REF covers (A > 0)
+  // How values are compared. Linear: as stored (float); an 8- or 16-bit integer image is refused,
+  // since it holds display code values, not radiance. Srgb, Gamma22: both images as display code
+  // values of `display_bits` (display_code()); an integer image of that depth is taken as already
+  // encoded.
   DisplayEncoding display = DisplayEncoding::Linear;
   int display_bits = 8;                    // 8, 10 or 16
   double rel_floor = 1e-3;                 // relative error = |test - ref| / max(|ref|, rel_floor)

@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "dsr/post.hpp"
 #include "dsr/render.hpp"
 
 namespace dsr {
@@ -25,14 +26,28 @@ struct ExrOptions {
   std::string beauty_note;   // what the beauty holds (header dsr:beauty)
   std::string inputs_hash;   // fingerprint of the scene files and settings (header dsr:inputs)
   std::vector<std::string> ignored_extensions; // extensionsUsed dsr does not implement (dsr:ignoredExtensions)
+  // More float channels of the image's size (the post chain's layers), and the chain (dsr:post).
+  std::vector<std::pair<std::string, const float *>> extra_channels;
+  std::string post_chain;
 };
 
 // Written atomically: a temporary file beside `file`, renamed over it when complete.
 void write_exr(const std::filesystem::path &file, const RenderOutput &render, const ExrOptions &options);
 
-// Float channels by name (e.g. "mask.edge"), row-major planes of width x height; written atomically.
+// Float channels by name (e.g. "mask.edge"), row-major planes of width x height, and string
+// attributes of the header; written atomically.
 void write_exr_channels(const std::filesystem::path &file, int width, int height,
-                        const std::vector<std::pair<std::string, const float *>> &channels);
+                        const std::vector<std::pair<std::string, const float *>> &channels,
+                        const std::vector<std::pair<std::string, std::string>> &attributes = {});
+
+// A post chain's result as channels: post.<layer>.R, G, B for each stage's output and
+// post.display.R, G, B, the 8-bit display codes / 255 (held in `display_values`).
+std::vector<std::pair<std::string, const float *>> post_channels(const PostResult &post, int width, int height,
+                                                                 std::array<Plane<float>, 3> &display_values);
+
+// An 8-bit RGB PNG of display codes (row-major planes); written atomically.
+void write_display_png(const std::filesystem::path &file, int width, int height,
+                       const std::array<Plane<uint8_t>, 3> &codes);
 
 // Each shadow map of `maps` as an EXR in `dir` (created if needed): `light<l>.exr`, or
 // `light<l>_<face>.exr` with face +x, -x, +y, -y, +z, -z for a point light; channel Z the stored

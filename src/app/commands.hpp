@@ -15,5 +15,6 @@ std::function<int()> add_info_command(CLI::App &cli);
 std::function<int()> add_validate_command(CLI::App &cli);
 std::function<int()> add_compare_command(CLI::App &cli);
 std::function<int()> add_batch_command(CLI::App &cli);
+std::function<int()> add_post_command(CLI::App &cli);
 
 } // namespace dsr::app

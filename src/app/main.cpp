@@ -18,6 +18,7 @@ int main(int argc, char **argv) {
   auto validate = dsr::app::add_validate_command(cli);
   auto compare = dsr::app::add_compare_command(cli);
   auto batch = dsr::app::add_batch_command(cli);
+  auto post = dsr::app::add_post_command(cli);
   try {
     cli.parse(argc, argv);
     if (cli.got_subcommand("render")) return render();
@@ -25,6 +26,7 @@ int main(int argc, char **argv) {
     if (cli.got_subcommand("validate")) return validate();
     if (cli.got_subcommand("compare")) return compare();
     if (cli.got_subcommand("batch")) return batch();
+    if (cli.got_subcommand("post")) return post();
   } catch (const CLI::CallForHelp &e) {
     return cli.exit(e);
   } catch (const CLI::CallForAllHelp &e) {

@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <tbb/task_arena.h>
 
 #include "app/commands.hpp"
 #include "app/progress.hpp"
@@ -149,7 +150,19 @@ void refuse_clobbering_inputs(const RenderArgs &args) {
   if (std::filesystem::is_regular_file(args.scene_file))
     for (const std::filesystem::path &file : scene_uri_files(args.scene_file, load_options(args)))
       inputs.emplace_back("a file of the scene", file);
+  if (!args.post.chain_file().empty()) inputs.emplace_back("the post chain", args.post.chain_file());
   refuse_clobbering({{"-o", args.output}, {"--stats", args.stats_file}, {"--png", args.png_file}}, inputs);
+}
+
+// The beauty's RGB through the chain, on `threads` workers (0: all).
+PostResult post_process(const PostChain &chain, const ShadedImage &beauty, int threads) {
+  RgbImage image;
+  image.width = beauty.width;
+  image.height = beauty.height;
+  for (size_t c = 0; c < 3; ++c)
+    image.rgb[c] = beauty.rgba[c];
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  return arena.execute([&] { return apply_post_chain(chain, image); });
 }
 
 void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cache) {
@@ -159,6 +172,9 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     StageTimer total(stats, "total");
     const ParsedRender parsed = to_settings(args);
     const RenderSettings &settings = parsed.settings;
+    if (args.post.display && !args.post.given()) throw Error("--display", "needs --post (the chain it encodes)");
+    const std::optional<PostChain> post_chain =
+        args.post.given() ? std::optional(parse_post_options(args.post, "--post")) : std::nullopt;
     SceneCache local;
     SceneCache &c = cache ? *cache : local;
     if (!c.loaded || c.file != args.scene_file || c.scene != args.scene || c.features != args.features) {
@@ -184,7 +200,17 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     if (out.lights.default_added)
       log << "dsr: no lights in the scene or on the command line: using the default directional light "
              "(pi lux from over the camera's right shoulder)\n";
+    std::optional<PostResult> post;
+    if (post_chain) {
+      StageTimer post_timer(stats, "post");
+      post = post_process(*post_chain, out.beauty, settings.threads);
+      for (const auto &[name, value] : post->measures)
+        stats.measures["post." + name] = value;
+      if (const double bad = stats.measures["post.display.non_finite_values"]; bad > 0)
+        log << "dsr: " << bad << " non-finite values of the post chain's last stage were written as display code 0\n";
+    }
     StageTimer timer(stats, "write");
+    std::array<Plane<float>, 3> display_values;
     ExrOptions exr;
     exr.half_beauty = settings.half;
     exr.compression = args.compression;
@@ -212,8 +238,17 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
         ", emission" + (settings.lighting.ambient != glm::vec3(0.0f) ? ", ambient x occlusion" : "") +
         (has_transparency(scene) ? std::string(", alpha BLEND composited (") + transparency_name(args) + ")"
                                  : std::string());
+    if (post) {
+      exr.extra_channels = post_channels(*post, out.beauty.width, out.beauty.height, display_values);
+      exr.post_chain = post_chain_json(*post_chain);
+    }
     write_exr(args.output, out, exr);
-    if (!args.png_file.empty()) write_png_preview(args.png_file, out.beauty);
+    if (!args.png_file.empty()) {
+      if (post)
+        write_display_png(args.png_file, out.beauty.width, out.beauty.height, post->display);
+      else
+        write_png_preview(args.png_file, out.beauty);
+    }
     if (!args.shadow_maps_dir.empty() && out.shadow_maps)
       stats.add("shadow_map_files",
                 write_shadow_maps(args.shadow_maps_dir, *out.shadow_maps, out.lights.lights).size());

@@ -455,7 +455,9 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
                    "EXR compression: none, rle, zips, zip, piz; lossy, for a beauty without G-buffer layers: pxr24, "
                    "b44, dwaa (default zip)");
   cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
-  cmd->add_option("--png", args->png_file, "write an sRGB PNG preview of the beauty");
+  cmd->add_option("--png", args->png_file,
+                  "write an sRGB PNG preview of the beauty (with --post: the chain's display image)");
+  add_post_options(cmd, args->post, "--post");
   cmd->add_flag("--quiet", args->quiet, "no progress bar (shown on a terminal for renders over 2 s)");
 }
 

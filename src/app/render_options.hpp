@@ -8,6 +8,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "app/post_options.hpp"
 #include "dsr/gbuffer.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/load_gltf.hpp"
@@ -79,7 +80,8 @@ struct RenderArgs {
   bool half = false;
   ExrCompression compression = ExrCompression::Zip;
   std::string stats_file, png_file;
-  bool quiet = false; // no progress bar
+  PostOptionText post; // --post and --display
+  bool quiet = false;  // no progress bar
 };
 
 // The scene file, scene index, image size, camera and thread options.

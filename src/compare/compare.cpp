@@ -32,20 +32,6 @@ const char *edge_mask_name(EdgeMask m) {
   return m == EdgeMask::Silhouettes ? "silhouettes" : m == EdgeMask::Triangles ? "triangles" : "none";
 }
 
-// sRGB transfer function, IEC 61966-2-1: 12.92 c below 0.0031308, else 1.055 c^(1/2.4) - 0.055.
-double srgb_encode(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
-// The display gamma of the Khronos glTF Sample Viewer and many engines: c^(1/2.2).
-double gamma22_encode(double c) { return std::pow(c, 1.0 / 2.2); }
-
-// A linear value as a display code: clamped to [0, 1], encoded, rounded to the nearest code (as
-// a UNORM render target stores it). Non-finite values stay non-finite, to be counted as such.
-double to_code(double linear, DisplayEncoding d, double max_code) {
-  if (!std::isfinite(linear)) return linear;
-  const double c = std::clamp(linear, 0.0, 1.0);
-  const double e = d == DisplayEncoding::Srgb ? srgb_encode(c) : gamma22_encode(c);
-  return std::floor(e * max_code + 0.5);
-}
-
 // The values a channel is compared in, in place: linear floats as read, or display codes.
 const float *compared_values(CompareImage &img, int c, const CompareOptions &o, const char *role) {
   ImageChannel &ch = img.channels[size_t(c)];
@@ -68,7 +54,7 @@ const float *compared_values(CompareImage &img, int c, const CompareOptions &o, 
       v = float(std::floor(double(v) * max_code + 0.5)); // already encoded
   } else {
     for (float &v : ch.values)
-      v = float(to_code(v, o.display, max_code));
+      v = float(display_code(v, o.display, max_code));
   }
   ch.encoded = true;
   return ch.values.data();

@@ -184,16 +184,24 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
               Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.visibility[l].data())), 4,
                          4 * size_t(w)));
   }
+  for (const auto &[name, data] : options.extra_channels) {
+    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+    fb.insert(name, Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(w)));
+  }
+  if (!options.post_chain.empty()) header.insert("dsr:post", Imf::StringAttribute(options.post_chain));
   insert_counts("lights", beauty.lights);
   insert_counts("layers", render.transparent_layers);
   write_header_and_pixels(file, header, fb, h, options.threads);
 }
 
 void write_exr_channels(const std::filesystem::path &file, int width, int height,
-                        const std::vector<std::pair<std::string, const float *>> &channels) {
+                        const std::vector<std::pair<std::string, const float *>> &channels,
+                        const std::vector<std::pair<std::string, std::string>> &attributes) {
   Imf::Header header(width, height);
   header.compression() = Imf::ZIP_COMPRESSION;
   header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
+  for (const auto &[name, value] : attributes)
+    header.insert(name, Imf::StringAttribute(value));
   Imf::FrameBuffer fb;
   for (const auto &[name, data] : channels) {
     header.channels().insert(name, Imf::Channel(Imf::FLOAT));
@@ -201,6 +209,23 @@ void write_exr_channels(const std::filesystem::path &file, int width, int height
               Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(width)));
   }
   write_header_and_pixels(file, header, fb, height, 0);
+}
+
+std::vector<std::pair<std::string, const float *>> post_channels(const PostResult &post, int width, int height,
+                                                                 std::array<Plane<float>, 3> &display_values) {
+  static constexpr const char *kRgb[3] = {"R", "G", "B"};
+  std::vector<std::pair<std::string, const float *>> channels;
+  for (const auto &[layer, image] : post.stages)
+    for (size_t c = 0; c < 3; ++c)
+      channels.emplace_back("post." + layer + "." + kRgb[c], image.rgb[c].data());
+  const size_t n = size_t(width) * size_t(height);
+  for (size_t c = 0; c < 3; ++c) {
+    size_plane(display_values[c], n);
+    for (size_t i = 0; i < n; ++i)
+      display_values[c][i] = float(post.display[c][i]) / 255.0f;
+    channels.emplace_back(std::string("post.display.") + kRgb[c], display_values[c].data());
+  }
+  return channels;
 }
 
 std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path &dir, const ShadowMaps &maps,

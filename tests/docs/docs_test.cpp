@@ -112,7 +112,7 @@ std::set<std::string> options_in_cli_doc(const std::string &command) {
 }
 
 TEST(Docs, CliReferenceListsExactlyTheOptionsOfEachCommand) {
-  for (const std::string command : {"render", "info", "validate", "compare", "batch"}) {
+  for (const std::string command : {"render", "info", "validate", "compare", "batch", "post"}) {
     SCOPED_TRACE(command);
     int status = -1;
     const std::set<std::string> help =

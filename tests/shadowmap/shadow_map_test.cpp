@@ -1146,15 +1146,8 @@ TEST(ShadowMap, SettingsOutOfRangeAreRefusedByName) {
   EXPECT_TRUE(refused(s, "shadow_map.moments.msm_moment_bias"));
 }
 
-int run(const std::string &args, const std::filesystem::path &err) {
-  const int status = std::system((std::string(DSR_CLI) + " " + args + " 2> " + err.string()).c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string slurp(const std::filesystem::path &p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test::slurp;
+int run(const std::string &args, const std::filesystem::path &err) { return test::run_dsr(args, err); }
 
 TEST(ShadowMap, TheCommandLineRefusesMisusedOptions) {
   const auto dir = test::temp_dir("shadow_map_cli");
