@@ -111,6 +111,7 @@ add_library(dsr
   src/post/tone_map.cpp
   src/post/bloom.cpp
   src/post/fxaa.cpp
+  src/post/edge_blur.cpp
   src/post/post_chain.cpp
 )
 add_library(dsr::dsr ALIAS dsr)

@@ -11,6 +11,7 @@ dsr_bench(geometry_pass_bench)
 dsr_bench(shading_bench)
 dsr_bench(shadow_bench)
 dsr_bench(transparency_bench)
+dsr_bench(post_bench)
 
 # Not a Google Benchmark program: a driver that times a grid of settings and measures their error.
 add_executable(time_vs_error time_vs_error.cpp)

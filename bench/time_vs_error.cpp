@@ -1,6 +1,10 @@
 // Run time against error: each benchmark scene rendered under a grid of fast settings, timed, and
 // compared with its ground truth (--ground-truth: double-precision shading, no light cut-off,
-// ray-traced shadows, 64 stratified samples, box filter) with dsr compare's metrics.
+// ray-traced shadows, 64 stratified samples, box filter) with dsr compare's metrics, and after a
+// fixed display chain (the ground truth's auto exposure, PBR Neutral, 8-bit sRGB): RMSE in codes,
+// and the share of silhouette pixels (id.inst changes in the ground truth's 3 x 3) over one code.
+// The post-AA settings run FXAA in that chain on the spp 1 image; their time includes the whole
+// display chain (exposure, tone map, FXAA, encoding), the others' none of it.
 //
 //   time_vs_error OUT_DIR [--quick] [--runs 5] [--width W --height H] [--scenes a,b,...]
 //
@@ -23,6 +27,7 @@
 #include "bench_scenes.hpp"
 #include "dsr/compare.hpp"
 #include "dsr/output.hpp"
+#include "dsr/post.hpp"
 #include "dsr/render.hpp"
 #include "dsr/stats.hpp"
 #include "util/clock.hpp"
@@ -43,6 +48,7 @@ struct Setting {
   int shadow_map_size = 0; // > 0: shadow maps of this size instead of rays
   dsr::ShadowFilter shadow_filter = dsr::ShadowFilter::Bilinear;
   dsr::DepthFormat shadow_format = dsr::DepthFormat::Float32;
+  int fxaa_preset = 0; // > 0: FXAA in the display chain
 };
 
 struct Point {
@@ -50,6 +56,7 @@ struct Point {
   Setting setting;
   double wall_ms = 0, cpu_ms = 0; // medians
   double rmse = 0, mean_abs = 0, max_rel = 0, share_over = 0;
+  double display_rmse = 0, edge_over = 0; // display codes; share of silhouette pixels over one code
   bool pareto = false;
 };
 
@@ -106,6 +113,9 @@ std::vector<Setting> settings_grid(bool quick) {
     s.shadow_filter = dsr::ShadowFilter::Hard;
     s.shadow_format = dsr::DepthFormat::Unorm16;
   });
+  // Post-process anti-aliasing of the spp 1 image, against --spp 4 and the --spp 64 truth.
+  for (int preset : {12, 29, 39})
+    variant("spp 1, FXAA " + std::to_string(preset), [preset](Setting &s) { s.fxaa_preset = preset; });
   return out;
 }
 
@@ -142,6 +152,66 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
+dsr::RgbImage rgb_of(const dsr::ShadedImage &b) {
+  dsr::RgbImage image;
+  image.width = b.width;
+  image.height = b.height;
+  for (size_t c = 0; c < 3; ++c)
+    image.rgb[c] = b.rgba[c];
+  return image;
+}
+
+// The fixed display chain: exposure by `scale`, PBR Neutral, FXAA when the setting asks, sRGB.
+dsr::PostChain display_chain(float scale, int fxaa_preset) {
+  dsr::PostChain chain;
+  dsr::ExposureStage exposure;
+  exposure.mode = dsr::ExposureMode::Manual;
+  exposure.compensation = std::log2(scale);
+  chain.stages.emplace_back(exposure);
+  chain.stages.emplace_back(dsr::ToneMapStage{});
+  if (fxaa_preset > 0) {
+    dsr::FxaaStage fxaa;
+    fxaa.preset = fxaa_preset;
+    chain.stages.emplace_back(fxaa);
+  }
+  return chain;
+}
+
+// Silhouette pixels: id.inst differs somewhere in the 3 x 3 neighbourhood.
+std::vector<bool> silhouettes(const dsr::GBuffer &gb) {
+  const int w = gb.width, h = gb.height;
+  std::vector<bool> edge(size_t(w) * size_t(h), false);
+  const dsr::Plane<uint32_t> &inst = gb.id[1];
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = std::clamp(x + dx, 0, w - 1), ny = std::clamp(y + dy, 0, h - 1);
+          if (inst[size_t(ny) * size_t(w) + size_t(nx)] != inst[size_t(y) * size_t(w) + size_t(x)])
+            edge[size_t(y) * size_t(w) + size_t(x)] = true;
+        }
+  return edge;
+}
+
+// RMSE of the codes over R, G, B, and the share of edge pixels with a channel over one code.
+void display_error(const dsr::PostResult &test, const dsr::PostResult &truth, const std::vector<bool> &edge, Point &p) {
+  double sum = 0.0;
+  size_t edges = 0, over = 0;
+  const size_t n = edge.size();
+  for (size_t i = 0; i < n; ++i) {
+    int worst = 0;
+    for (size_t c = 0; c < 3; ++c) {
+      const int d = int(test.display[c][i]) - int(truth.display[c][i]);
+      sum += double(d * d);
+      worst = std::max(worst, std::abs(d));
+    }
+    edges += edge[i];
+    over += edge[i] && worst > 1;
+  }
+  p.display_rmse = std::sqrt(sum / double(3 * n));
+  p.edge_over = edges ? double(over) / double(edges) : 0.0;
+}
+
 // On the front: no other setting of the scene is as fast and as accurate, one of the two strictly.
 // RMSEs within 1% count as equal (settings that do the same work differ by rounding only), so a
 // setting is not on the front for being slower by the last digits of its error.
@@ -159,7 +229,7 @@ void mark_pareto(std::vector<Point> &points) {
 void write_csv(const std::filesystem::path &file, const std::vector<Point> &points, int runs) {
   std::ofstream out(file);
   out << "scene,setting,spp,light_threshold,shadows,precision,tile,normals,position,runs,wall_ms_median,cpu_ms_"
-         "median,rmse,mean_abs,max_rel,share_over_1e-3,pareto\n";
+         "median,rmse,mean_abs,max_rel,share_over_1e-3,display_rmse_codes,edge_pixels_over_1_code,pareto\n";
   for (const Point &p : points) {
     const Setting &s = p.setting;
     out << p.scene << ",\"" << s.name << "\"," << s.spp << ',' << s.threshold << ','
@@ -168,8 +238,8 @@ void write_csv(const std::filesystem::path &file, const std::vector<Point> &poin
                                 : std::string("rays"))
         << ',' << (s.double_precision ? "double" : "float") << ',' << s.tile << ',' << (s.oct16 ? "oct16" : "float32")
         << ',' << (s.position_from_depth ? "depth" : "stored") << ',' << runs << ',' << p.wall_ms << ',' << p.cpu_ms
-        << ',' << p.rmse << ',' << p.mean_abs << ',' << p.max_rel << ',' << p.share_over << ',' << (p.pareto ? 1 : 0)
-        << '\n';
+        << ',' << p.rmse << ',' << p.mean_abs << ',' << p.max_rel << ',' << p.share_over << ',' << p.display_rmse << ','
+        << p.edge_over << ',' << (p.pareto ? 1 : 0) << '\n';
   }
 }
 
@@ -178,7 +248,9 @@ void write_markdown(const std::filesystem::path &file, std::vector<Point> points
   out << "# Run time against error\n\n"
       << width << "x" << height << ", " << runs
       << " timed runs per setting (median), all hardware threads; error of the beauty (R, G, B) against "
-         "`--ground-truth`. `*`: on the Pareto front of wall time and RMSE.\n";
+         "`--ground-truth`; display: after exposure (the truth's auto), PBR Neutral and 8-bit sRGB, RMSE in codes "
+         "and the share of silhouette pixels off by more than one code. `*`: on the Pareto front of wall time and "
+         "RMSE.\n";
   std::stable_sort(points.begin(), points.end(), [](const Point &a, const Point &b) {
     return a.scene != b.scene ? a.scene < b.scene : a.wall_ms < b.wall_ms;
   });
@@ -186,12 +258,15 @@ void write_markdown(const std::filesystem::path &file, std::vector<Point> points
   for (const Point &p : points) {
     if (p.scene != scene) {
       scene = p.scene;
-      out << "\n## " << scene << "\n\n| | setting | wall ms | CPU ms | RMSE | mean abs | max rel | pixels over 1e-3 |\n"
-          << "|---|---|---:|---:|---:|---:|---:|---:|\n";
+      out << "\n## " << scene
+          << "\n\n| | setting | wall ms | CPU ms | RMSE | mean abs | max rel | pixels over 1e-3 | display RMSE | "
+             "edges over 1 code |\n"
+          << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     }
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.2f | %.3g | %.3g | %.3g | %.2f%% |\n", p.pareto ? "*" : "",
-                  p.setting.name.c_str(), p.wall_ms, p.cpu_ms, p.rmse, p.mean_abs, p.max_rel, 100.0 * p.share_over);
+    std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.2f | %.3g | %.3g | %.3g | %.2f%% | %.3g | %.1f%% |\n",
+                  p.pareto ? "*" : "", p.setting.name.c_str(), p.wall_ms, p.cpu_ms, p.rmse, p.mean_abs, p.max_rel,
+                  100.0 * p.share_over, p.display_rmse, 100.0 * p.edge_over);
     out << line;
   }
 }
@@ -297,9 +372,16 @@ int main(int argc, char **argv) {
       truth.spp = 64;
       truth.lighting.precision = dsr::ShadingPrecision::Double;
       truth.lighting.light_threshold = 0.0f;
+      truth.aovs = {dsr::Layer::Id};
       dsr::RenderStats stats;
       const auto truth_file = images / (name + "_ground_truth.exr");
-      write_beauty(truth_file, dsr::render(scene, truth, stats, {&lights, &bvh}));
+      const dsr::RenderOutput truth_out = dsr::render(scene, truth, stats, {&lights, &bvh});
+      write_beauty(truth_file, truth_out);
+      const dsr::RgbImage truth_rgb = rgb_of(truth_out.beauty);
+      dsr::ExposureStage auto_exposure;
+      const float scale = dsr::expose(auto_exposure, truth_rgb).scale;
+      const dsr::PostResult truth_display = dsr::apply_post_chain(display_chain(scale, 0), truth_rgb);
+      const std::vector<bool> edge = silhouettes(truth_out.gbuffer);
       std::cerr << name << ": ground truth in " << std::chrono::duration<double>(Clock::now() - start).count()
                 << " s since start\n";
       for (size_t k = 0; k < grid.size(); ++k) {
@@ -319,13 +401,17 @@ int main(int argc, char **argv) {
         r.gbuffer_format.position =
             s.position_from_depth ? dsr::PositionSource::FromDepth : dsr::PositionSource::Stored;
         const auto test_file = images / (name + "_" + std::to_string(k) + ".exr");
-        write_beauty(test_file, dsr::render(scene, r, stats, {&lights, &bvh})); // also the warm-up run
+        const dsr::RenderOutput test_out = dsr::render(scene, r, stats, {&lights, &bvh}); // also the warm-up run
+        write_beauty(test_file, test_out);
+        const dsr::PostChain chain = display_chain(scale, s.fxaa_preset);
+        const dsr::PostResult test_display = dsr::apply_post_chain(chain, rgb_of(test_out.beauty));
         std::vector<double> wall, cpu;
         for (int i = 0; i < runs; ++i) {
           dsr::RenderStats run_stats;
           const double cpu0 = dsr::process_cpu_ms();
           const auto t0 = Clock::now();
-          dsr::render(scene, r, run_stats, {&lights, &bvh});
+          const dsr::RenderOutput run = dsr::render(scene, r, run_stats, {&lights, &bvh});
+          if (s.fxaa_preset > 0) dsr::apply_post_chain(chain, rgb_of(run.beauty));
           wall.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
           cpu.push_back(dsr::process_cpu_ms() - cpu0);
         }
@@ -340,6 +426,7 @@ int main(int argc, char **argv) {
           p.max_rel = e.max_rel;
         }
         p.share_over = report.pixels_compared ? double(report.pixels_over) / double(report.pixels_compared) : 0.0;
+        display_error(test_display, truth_display, edge, p);
         points.push_back(p);
       }
       rendered.push_back(name);

@@ -12,7 +12,9 @@
 
 #include <glm/glm.hpp>
 
+#include "dsr/camera.hpp"
 #include "dsr/display.hpp"
+#include "dsr/gbuffer.hpp"
 #include "dsr/plane.hpp"
 
 namespace dsr {
@@ -131,16 +133,41 @@ std::vector<float> fxaa_steps(int preset);
 // The image through FXAA; the stage's preset must be known (fxaa_steps not empty).
 RgbImage fxaa(const FxaaStage &stage, const RgbImage &image);
 
+// The edge-detect blur of S.T.A.L.K.E.R. (Shishkovtsov, "Deferred Shading in S.T.A.L.K.E.R.", GPU
+// Gems 2, 2005, §9.3.3): a pixel is an edge by its G-buffer, not its colour. Of its four diagonal
+// neighbours, ne counts the share whose normal is within normal_barrier (cosine) of its own, and of
+// its four pairs of opposite neighbours de the share whose depths it lies between smoothly
+// (|2 z - za - zb| <= depth_barrier z, view depth z); w = kernel (1 - ne de), and the output is
+// the mean of four bilinear samples w texels along the diagonals: 0 away from edges.
+struct EdgeBlurStage {
+  float normal_barrier = 0.8f;
+  float depth_barrier = 0.01f; // relative second difference of view depth
+  float kernel = 0.5f;         // texels at a full edge
+};
+
+// What the edge-detect blur reads of a render: view depth (+infinity at the sky) and the unit
+// shading normal per pixel, row-major.
+struct PostGBuffer {
+  int width = 0, height = 0;
+  std::vector<float> view_depth;
+  std::array<std::vector<float>, 3> normal;
+};
+
+// A render's: view depth from its depth buffer through the camera's projection, N's normal.
+PostGBuffer post_gbuffer(const GBuffer &gbuffer, const Camera &camera);
+
+RgbImage edge_blur(const EdgeBlurStage &stage, const RgbImage &image, const PostGBuffer &gbuffer);
+
 // --- The chain ----------------------------------------------------------------------------------
 
-using PostStage = std::variant<ExposureStage, BloomStage, ToneMapStage, FxaaStage>;
+using PostStage = std::variant<ExposureStage, BloomStage, ToneMapStage, FxaaStage, EdgeBlurStage>;
 
 struct PostChain {
   std::vector<PostStage> stages;                   // applied in order, each kind at most once
   DisplayEncoding display = DisplayEncoding::Srgb; // Srgb or Gamma22
 };
 
-// The layer a stage writes: "exposed", "bloom", "tonemapped", "aa".
+// The layer a stage writes: "exposed", "bloom", "tonemapped", "aa", "edgeblur".
 std::string post_stage_layer(const PostStage &stage);
 
 // A chain from its JSON ({"display": "srgb", "stages": [{"stage": "exposure", "mode": "auto"},
@@ -156,7 +183,8 @@ struct PostResult {
   std::vector<std::pair<std::string, double>> measures; // e.g. exposure.scale, tonemapped.white
 };
 
-// Runs `chain` on `image`. Throws dsr::Error for a non-finite exposure.
-PostResult apply_post_chain(const PostChain &chain, const RgbImage &image);
+// Runs `chain` on `image`, with the G-buffer for the edge-detect blur. Throws dsr::Error for a
+// non-finite exposure, or an edge blur without a G-buffer.
+PostResult apply_post_chain(const PostChain &chain, const RgbImage &image, const PostGBuffer *gbuffer = nullptr);
 
 } // namespace dsr

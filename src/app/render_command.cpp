@@ -154,15 +154,19 @@ void refuse_clobbering_inputs(const RenderArgs &args) {
   refuse_clobbering({{"-o", args.output}, {"--stats", args.stats_file}, {"--png", args.png_file}}, inputs);
 }
 
-// The beauty's RGB through the chain, on `threads` workers (0: all).
-PostResult post_process(const PostChain &chain, const ShadedImage &beauty, int threads) {
+// The beauty's RGB through the chain (the edge blur reading the G-buffer), on `threads` workers
+// (0: all).
+PostResult post_process(const PostChain &chain, const RenderOutput &out, int threads) {
   RgbImage image;
-  image.width = beauty.width;
-  image.height = beauty.height;
+  image.width = out.beauty.width;
+  image.height = out.beauty.height;
   for (size_t c = 0; c < 3; ++c)
-    image.rgb[c] = beauty.rgba[c];
+    image.rgb[c] = out.beauty.rgba[c];
+  const bool blur = std::any_of(chain.stages.begin(), chain.stages.end(),
+                                [](const PostStage &s) { return std::holds_alternative<EdgeBlurStage>(s); });
+  const std::optional<PostGBuffer> gbuffer = blur ? std::optional(post_gbuffer(out.gbuffer, out.camera)) : std::nullopt;
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  return arena.execute([&] { return apply_post_chain(chain, image); });
+  return arena.execute([&] { return apply_post_chain(chain, image, gbuffer ? &*gbuffer : nullptr); });
 }
 
 void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cache) {
@@ -203,7 +207,7 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     std::optional<PostResult> post;
     if (post_chain) {
       StageTimer post_timer(stats, "post");
-      post = post_process(*post_chain, out.beauty, settings.threads);
+      post = post_process(*post_chain, out, settings.threads);
       for (const auto &[name, value] : post->measures)
         stats.measures["post." + name] = value;
       if (const double bad = stats.measures["post.display.non_finite_values"]; bad > 0)

@@ -7,6 +7,7 @@
 
 #include "dsr/post.hpp"
 #include "dsr/shadow_maps.hpp"
+#include "post/texel_sampling.hpp"
 
 namespace dsr {
 namespace {
@@ -20,21 +21,12 @@ RgbImage sized(int width, int height) {
   return image;
 }
 
-// Texel (x, y) with clamped addressing.
+// Texel (x, y) and bilinear samples with clamped addressing.
 glm::vec3 texel(const RgbImage &image, int x, int y) {
-  x = std::clamp(x, 0, image.width - 1);
-  y = std::clamp(y, 0, image.height - 1);
-  return image.at(size_t(y) * size_t(image.width) + size_t(x));
+  return image.at(ClampedTexels{image.width, image.height}(x, y));
 }
-
-// A bilinear sample at (u, v) in texel units (texel centres at half-integers), clamped addressing.
-glm::vec3 bilinear(const RgbImage &image, float u, float v) {
-  const float x0 = std::floor(u - 0.5f), y0 = std::floor(v - 0.5f);
-  const float fx = u - 0.5f - x0, fy = v - 0.5f - y0;
-  const int x = int(x0), y = int(y0);
-  const glm::vec3 top = texel(image, x, y) * (1.0f - fx) + texel(image, x + 1, y) * fx;
-  const glm::vec3 bottom = texel(image, x, y + 1) * (1.0f - fx) + texel(image, x + 1, y + 1) * fx;
-  return top * (1.0f - fy) + bottom * fy;
+glm::vec3 sample(const RgbImage &image, float u, float v) {
+  return bilinear(u, v, [&](int x, int y) { return texel(image, x, y); });
 }
 
 // Rows of `out` computed in parallel, each pixel by `pixel(x, y)`.
@@ -46,14 +38,31 @@ template <typename Pixel> void for_each_pixel(RgbImage &out, Pixel pixel) {
 }
 
 // A separable pass of `weights` (taps -r..r) across (dx = 1) or down (dy = 1).
+// Each channel's plane row by row, the taps summed in order; clamping only where the taps reach
+// past the image.
 RgbImage convolve(const RgbImage &in, const std::vector<float> &weights, int dx, int dy) {
   RgbImage out = sized(in.width, in.height);
-  const int r = int(weights.size() / 2);
-  for_each_pixel(out, [&](int x, int y) {
-    glm::vec3 sum(0.0f);
-    for (int t = -r; t <= r; ++t)
-      sum += weights[size_t(t + r)] * texel(in, x + t * dx, y + t * dy);
-    return sum;
+  const int r = int(weights.size() / 2), w = in.width, h = in.height;
+  const ClampedTexels at{w, h};
+  const ptrdiff_t stride = dx + ptrdiff_t(dy) * w;
+  tbb::parallel_for(0, h, [&](int y) {
+    for (size_t c = 0; c < 3; ++c) {
+      const float *src = in.rgb[c].data();
+      float *dst = out.rgb[c].data() + size_t(y) * size_t(w);
+      for (int x = 0; x < w; ++x) {
+        const int along = dx ? x : y, length = dx ? w : h;
+        float sum = 0.0f;
+        if (along >= r && along + r < length) {
+          const float *centre = src + size_t(y) * size_t(w) + size_t(x);
+          for (int t = -r; t <= r; ++t)
+            sum += weights[size_t(t + r)] * centre[t * stride];
+        } else {
+          for (int t = -r; t <= r; ++t)
+            sum += weights[size_t(t + r)] * src[at(x + t * dx, y + t * dy)];
+        }
+        dst[x] = sum;
+      }
+    }
   });
   return out;
 }
@@ -64,7 +73,7 @@ RgbImage downsample_13_tap(const RgbImage &in) {
   RgbImage out = sized((in.width + 1) / 2, (in.height + 1) / 2);
   for_each_pixel(out, [&](int x, int y) {
     const float u = 2.0f * float(x) + 1.0f, v = 2.0f * float(y) + 1.0f;
-    const auto s = [&](float du, float dv) { return bilinear(in, u + du, v + dv); };
+    const auto s = [&](float du, float dv) { return sample(in, u + du, v + dv); };
     const glm::vec3 a = s(-2, -2), b = s(0, -2), c = s(2, -2), d = s(-1, -1), e = s(1, -1), f = s(-2, 0), g = s(0, 0),
                     h = s(2, 0), i = s(-1, 1), j = s(1, 1), k = s(-2, 2), l = s(0, 2), m = s(2, 2);
     return 0.5f * 0.25f * (d + e + i + j) +
@@ -82,7 +91,7 @@ void add_tent_upsample(RgbImage &fine, const RgbImage &coarse) {
     glm::vec3 sum(0.0f);
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx)
-        sum += float((2 - std::abs(dx)) * (2 - std::abs(dy))) * bilinear(coarse, u + float(dx), v + float(dy));
+        sum += float((2 - std::abs(dx)) * (2 - std::abs(dy))) * sample(coarse, u + float(dx), v + float(dy));
     return fine.at(size_t(y) * size_t(fine.width) + size_t(x)) + sum / 16.0f;
   });
 }

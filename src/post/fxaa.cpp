@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "dsr/post.hpp"
+#include "post/texel_sampling.hpp"
 
 namespace dsr {
 namespace {
@@ -19,25 +20,9 @@ float fxaa_luma(glm::vec3 c) { return std::sqrt(std::max(glm::dot(c, glm::vec3(0
 struct Texture {
   const RgbImage &image;
   const std::vector<float> &luma;
-  float at(int x, int y) const {
-    x = std::clamp(x, 0, image.width - 1);
-    y = std::clamp(y, 0, image.height - 1);
-    return luma[size_t(y) * size_t(image.width) + size_t(x)];
-  }
-  glm::vec3 rgb(int x, int y) const {
-    x = std::clamp(x, 0, image.width - 1);
-    y = std::clamp(y, 0, image.height - 1);
-    return image.at(size_t(y) * size_t(image.width) + size_t(x));
-  }
-  // Bilinear samples at (u, v), texel centres at half-integers.
-  template <typename Fetch> auto bilinear(float u, float v, Fetch fetch) const {
-    const float x0 = std::floor(u - 0.5f), y0 = std::floor(v - 0.5f);
-    const float fx = u - 0.5f - x0, fy = v - 0.5f - y0;
-    const int x = int(x0), y = int(y0);
-    const auto top = fetch(x, y) * (1.0f - fx) + fetch(x + 1, y) * fx;
-    const auto bottom = fetch(x, y + 1) * (1.0f - fx) + fetch(x + 1, y + 1) * fx;
-    return top * (1.0f - fy) + bottom * fy;
-  }
+  ClampedTexels index{image.width, image.height};
+  float at(int x, int y) const { return luma[index(x, y)]; }
+  glm::vec3 rgb(int x, int y) const { return image.at(index(x, y)); }
   float luma_at(float u, float v) const {
     return bilinear(u, v, [&](int x, int y) { return at(x, y); });
   }

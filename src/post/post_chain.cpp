@@ -23,7 +23,7 @@ struct StageName {
   const char *name, *bare;
 };
 constexpr StageName kStageNames[] = {
-    {"exposure", "mode"}, {"bloom", "method"}, {"tonemap", "curve"}, {"fxaa", "preset"}};
+    {"edgeblur", "kernel"}, {"exposure", "mode"}, {"bloom", "method"}, {"tonemap", "curve"}, {"fxaa", "preset"}};
 
 // One stage's JSON object, read field by field: each read marks the field used, and finish()
 // refuses any field left unread.
@@ -146,6 +146,14 @@ ToneMapStage parse_tone_map(Fields &f) {
   return s;
 }
 
+EdgeBlurStage parse_edge_blur(Fields &f) {
+  EdgeBlurStage s;
+  s.normal_barrier = f.number("normal_barrier", s.normal_barrier, -1.0f, 1.0f);
+  s.depth_barrier = f.number("depth_barrier", s.depth_barrier, 0.0f, 1e30f);
+  s.kernel = f.number("kernel", s.kernel, 0.0f, 1.0f);
+  return s;
+}
+
 FxaaStage parse_fxaa(Fields &f) {
   FxaaStage s;
   const float preset = f.number("preset", float(s.preset), 10.0f, 39.0f);
@@ -200,7 +208,7 @@ json compact_to_json(const std::string &text, const std::string &source) {
 } // namespace
 
 std::string post_stage_layer(const PostStage &stage) {
-  static constexpr const char *kLayers[] = {"exposed", "bloom", "tonemapped", "aa"};
+  static constexpr const char *kLayers[] = {"exposed", "bloom", "tonemapped", "aa", "edgeblur"};
   return kLayers[stage.index()];
 }
 
@@ -229,7 +237,7 @@ PostChain parse_post_chain(const std::string &text, const std::string &source) {
     const json &object = j["stages"][i];
     const std::string where = source + ": stage " + std::to_string(i + 1);
     if (!object.is_object() || !object.contains("stage") || !object["stage"].is_string())
-      throw Error(where, "needs \"stage\": exposure, bloom, tonemap or fxaa");
+      throw Error(where, "needs \"stage\": exposure, bloom, tonemap, fxaa or edgeblur");
     const std::string name = object["stage"].get<std::string>();
     Fields f(object, where + " (" + name + ")");
     if (name == "exposure")
@@ -240,8 +248,10 @@ PostChain parse_post_chain(const std::string &text, const std::string &source) {
       chain.stages.emplace_back(parse_tone_map(f));
     else if (name == "fxaa")
       chain.stages.emplace_back(parse_fxaa(f));
+    else if (name == "edgeblur")
+      chain.stages.emplace_back(parse_edge_blur(f));
     else
-      throw Error(where, "unknown stage \"" + name + "\" (exposure, bloom, tonemap, fxaa)");
+      throw Error(where, "unknown stage \"" + name + "\" (exposure, bloom, tonemap, fxaa, edgeblur)");
     f.finish();
     if (!kinds.insert(chain.stages.back().index()).second)
       throw Error(where + " (" + name + ")", "appears twice: each stage runs at most once");
@@ -281,13 +291,18 @@ std::string post_chain_json(const PostChain &chain) {
            {"subpix", a->subpix},
            {"edge_threshold", a->edge_threshold},
            {"edge_threshold_min", a->edge_threshold_min}};
+    } else if (const auto *e = std::get_if<EdgeBlurStage>(&stage)) {
+      o = {{"stage", "edgeblur"},
+           {"normal_barrier", e->normal_barrier},
+           {"depth_barrier", e->depth_barrier},
+           {"kernel", e->kernel}};
     }
     j["stages"].push_back(o);
   }
   return j.dump();
 }
 
-PostResult apply_post_chain(const PostChain &chain, const RgbImage &input) {
+PostResult apply_post_chain(const PostChain &chain, const RgbImage &input, const PostGBuffer *gbuffer) {
   PostResult result;
   result.stages.reserve(chain.stages.size());
   const RgbImage *current = &input;
@@ -301,6 +316,11 @@ PostResult apply_post_chain(const PostChain &chain, const RgbImage &input) {
     out.height = input.height;
     if (const auto *a = std::get_if<FxaaStage>(&stage)) {
       out = fxaa(*a, *current);
+    } else if (const auto *e = std::get_if<EdgeBlurStage>(&stage)) {
+      if (!gbuffer || gbuffer->width != input.width || gbuffer->height != input.height)
+        throw Error("post stage edgeblur", "needs the render's G-buffer (depth and normals): only with dsr render "
+                                           "--post, not on an image alone");
+      out = edge_blur(*e, *current, *gbuffer);
     } else if (const auto *b = std::get_if<BloomStage>(&stage)) {
       out = bloom_glow(*b, *current);
       const float weight = b->weight;

@@ -216,6 +216,73 @@ TEST(Post, FxaaMovesEdgesTowardTheSupersampledEdgeAndLeavesFlatRegions) {
   EXPECT_EQ(ramp_aa.rgb[0], ramp.rgb[0]);
 }
 
+RgbImage noisy_scene(int size) {
+  RgbImage image = filled(size, size, glm::vec3(0.0f));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 4.0f);
+  for (size_t i = 0; i < size_t(size * size); ++i)
+    image.set(i, glm::vec3(u(rng), u(rng), u(rng)) * ((i / 7) % 3 == 0 ? 8.0f : 0.2f));
+  return image;
+}
+
+// A 32 x 32 G-buffer: view depth 5 left of x = 16 and 10 right of it, or one slanted plane; normals
+// turned by 90 degrees below y = 16 when `crease`.
+PostGBuffer step_gbuffer(bool depth_step, bool crease) {
+  PostGBuffer g;
+  g.width = g.height = 32;
+  g.view_depth.resize(32 * 32);
+  for (auto &n : g.normal)
+    n.resize(32 * 32);
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const size_t i = size_t(y * 32 + x);
+      g.view_depth[i] = depth_step ? (x < 16 ? 5.0f : 10.0f) : 5.0f + 0.25f * float(x);
+      const glm::vec3 n = crease && y >= 16 ? glm::vec3(0, 1, 0) : glm::vec3(0, 0, 1);
+      for (size_t c = 0; c < 3; ++c)
+        g.normal[c][i] = n[int(c)];
+    }
+  return g;
+}
+
+TEST(Post, TheEdgeBlurTouchesOnlyPixelsNextToGBufferDiscontinuities) {
+  const RgbImage image = noisy_scene(32);
+  // A slanted plane has no edge: nothing changes inside. At the image's border, clamped addressing
+  // repeats the edge depth, which the second difference sees as a crease, as on a GPU.
+  const RgbImage plane = edge_blur(EdgeBlurStage{}, image, step_gbuffer(false, false));
+  for (int y = 0; y < 32; ++y)
+    for (int x = 1; x < 31; ++x)
+      EXPECT_EQ(plane.at(size_t(y * 32 + x)), image.at(size_t(y * 32 + x))) << x << ", " << y;
+  EXPECT_NE(plane.at(0), image.at(0));
+  const RgbImage blurred = edge_blur(EdgeBlurStage{}, image, step_gbuffer(true, true));
+  size_t changed_next_to = 0, next_to = 0;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      // Next to a discontinuity: the 3 x 3 neighbourhood crosses x = 16 or y = 16.
+      const bool near_step = x == 15 || x == 16, near_crease = y == 15 || y == 16;
+      const size_t i = size_t(y * 32 + x);
+      const bool changed = blurred.at(i) != image.at(i);
+      if (near_step || near_crease) {
+        ++next_to;
+        changed_next_to += changed;
+      } else {
+        EXPECT_FALSE(changed) << x << ", " << y;
+      }
+    }
+  EXPECT_EQ(changed_next_to, next_to); // the noise changes under any blur
+  // The sky (infinite depth, no normal) is smooth next to the sky: an all-sky G-buffer blurs nothing.
+  PostGBuffer sky = step_gbuffer(true, false);
+  std::fill(sky.view_depth.begin(), sky.view_depth.end(), INFINITY);
+  for (auto &n : sky.normal)
+    std::fill(n.begin(), n.end(), 0.0f);
+  EXPECT_EQ(edge_blur(EdgeBlurStage{}, image, sky).rgb[0], image.rgb[0]);
+  // kernel 0: no blur anywhere.
+  EdgeBlurStage off;
+  off.kernel = 0.0f;
+  EXPECT_EQ(edge_blur(off, image, step_gbuffer(true, true)).rgb[1], image.rgb[1]);
+  // Without a G-buffer the chain refuses the stage.
+  EXPECT_THROW(apply_post_chain(parse_post_chain("edgeblur", "test"), image), Error);
+}
+
 TEST(Post, FxaaPresetsAreTheHeadersSteps) {
   EXPECT_EQ(fxaa_steps(10), (std::vector<float>{1.5f, 3.0f, 12.0f}));
   EXPECT_EQ(fxaa_steps(12), (std::vector<float>{1.0f, 1.5f, 2.0f, 4.0f, 12.0f}));
@@ -278,15 +345,6 @@ TEST(Post, ABadChainNamesTheStageAndTheField) {
   EXPECT_THROW(expose(ExposureStage{}, filled(4, 4, glm::vec3(NAN))), Error);
 }
 
-RgbImage noisy_scene(int size) {
-  RgbImage image = filled(size, size, glm::vec3(0.0f));
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<float> u(0.0f, 4.0f);
-  for (size_t i = 0; i < size_t(size * size); ++i)
-    image.set(i, glm::vec3(u(rng), u(rng), u(rng)) * ((i / 7) % 3 == 0 ? 8.0f : 0.2f));
-  return image;
-}
-
 TEST(Post, TheChainGivesTheSameBytesForAnyThreadCount) {
   const PostChain chain = parse_post_chain("exposure:auto,high_percentile=99;bloom:pyramid,threshold=2;"
                                            "tonemap:reinhard-extended;fxaa:preset=39",
@@ -330,6 +388,14 @@ TEST(Post, RenderAndPostWriteEachStagesLayerAndTheChain) {
   const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf";
   const auto err = dir / "err.txt";
   const std::string chain = "\"exposure:auto;bloom:pyramid;tonemap:pbr-neutral;fxaa\"";
+  // The edge blur reads the render's G-buffer: with render --post only.
+  ASSERT_EQ(
+      run("render " + scene + " --width 96 --height 64 -o " + (dir / "b.exr").string() + " --post \"tonemap;edgeblur\"",
+          err),
+      0)
+      << slurp(err);
+  EXPECT_NE(Imf::InputFile((dir / "b.exr").string().c_str()).header().channels().findChannel("post.edgeblur.G"),
+            nullptr);
   ASSERT_EQ(run("render " + scene + " --width 96 --height 64 -o " + (dir / "r.exr").string() + " --post " + chain +
                     " --png " + (dir / "r.png").string(),
                 err),
@@ -355,6 +421,8 @@ TEST(Post, RenderAndPostWriteEachStagesLayerAndTheChain) {
        "--chain: stage 1 (tonemap): \"curve\" must be one of"},
       {"post " + (dir / "r.exr").string() + " -o " + (dir / "r.exr").string() + " --chain fxaa", "-o"},
       {"render " + scene + " -o " + (dir / "q.exr").string() + " --display srgb", "--display: needs --post"},
+      {"post " + (dir / "r.exr").string() + " -o " + (dir / "q.exr").string() + " --chain edgeblur",
+       "post stage edgeblur: needs the render's G-buffer"},
   };
   for (const auto &[args, message] : refused) {
     EXPECT_EQ(run(args, err), 2) << args;
