@@ -26,7 +26,8 @@ glm::vec3 texel(const RgbImage &image, int x, int y) {
   return image.at(ClampedTexels{image.width, image.height}(x, y));
 }
 glm::vec3 sample(const RgbImage &image, float u, float v) {
-  return bilinear(u, v, [&](int x, int y) { return texel(image, x, y); });
+  const ClampedTexels at{image.width, image.height};
+  return bilinear(u, v, [&](int x, int y) { return image.at(at(x, y)); });
 }
 
 // Rows of `out` computed in parallel, each pixel by `pixel(x, y)`.
