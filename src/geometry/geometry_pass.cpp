@@ -107,10 +107,20 @@ float triangle_depth_bias(const TriangleRecord &r, DepthFormat format, const Dep
 bool has_bias(const DepthBias &b) { return b.constant != 0.0f || b.slope_scaled != 0.0f; }
 
 // The depth a sample of triangle r tests and stores: biased (then clamped to [0, 1], the viewport's
-// depth range) when the pass has a bias, and rounded to `format`.
+// depth range) when the pass has a bias, and rounded to `format`. The bias is the triangle's: it is
+// worked out once for the consecutive samples of one triangle (a tile rasterizes a triangle's
+// samples together), not per sample.
 auto depth_store(const RasterParams &params, DepthFormat format) {
-  return [bias = params.depth_bias, biased = has_bias(params.depth_bias), format](float z, const TriangleRecord &r) {
-    if (biased) z = std::clamp(z + triangle_depth_bias(r, format, bias), 0.0f, 1.0f);
+  return [bias = params.depth_bias, biased = has_bias(params.depth_bias), format,
+          last = static_cast<const TriangleRecord *>(nullptr),
+          last_bias = 0.0f](float z, const TriangleRecord &r) mutable {
+    if (biased) {
+      if (&r != last) {
+        last = &r;
+        last_bias = triangle_depth_bias(r, format, bias);
+      }
+      z = std::clamp(z + last_bias, 0.0f, 1.0f);
+    }
     return stored_depth(format, z);
   };
 }
