@@ -1,6 +1,5 @@
 // dsr post: a post chain on a linear image read by channel names (dsr's beauty or a GPU's HDR
 // output), written as an EXR of the final linear image and each stage's layer, and a PNG.
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>

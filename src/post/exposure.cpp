@@ -1,6 +1,7 @@
 // Exposure: a manual factor, a camera's EV100, or Reinhard's automatic key over the log average.
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <vector>
 
 #include <tbb/parallel_for.h>

@@ -307,7 +307,7 @@ PostResult apply_post_chain(const PostChain &chain, const RgbImage &input, const
   result.stages.reserve(chain.stages.size());
   const RgbImage *current = &input;
   const size_t n = size_t(input.width) * size_t(input.height);
-  const auto for_each = [&](RgbImage &out, auto pixel) {
+  const auto map_pixels = [&](RgbImage &out, auto pixel) {
     tbb::parallel_for(size_t(0), n, [&](size_t i) { out.set(i, pixel(current->at(i))); });
   };
   for (const PostStage &stage : chain.stages) {
@@ -339,7 +339,7 @@ PostResult apply_post_chain(const PostChain &chain, const RgbImage &input, const
           result.measures.emplace_back("exposure.pixels_invalid", double(exposure.average.invalid));
         }
         const float scale = exposure.scale;
-        for_each(out, [scale](glm::vec3 c) { return c * scale; });
+        map_pixels(out, [scale](glm::vec3 c) { return c * scale; });
       } else if (const auto *t = std::get_if<ToneMapStage>(&stage)) {
         float white = t->white;
         if (t->curve == ToneCurve::ReinhardExtended && white == 0.0f) {
@@ -350,7 +350,7 @@ PostResult apply_post_chain(const PostChain &chain, const RgbImage &input, const
           result.measures.emplace_back("tonemap.white", white);
         }
         const ToneCurve curve = t->curve;
-        for_each(out, [curve, white](glm::vec3 c) { return tone_map(curve, c, white); });
+        map_pixels(out, [curve, white](glm::vec3 c) { return tone_map(curve, c, white); });
       }
     }
     result.stages.emplace_back(post_stage_layer(stage), std::move(out));
