@@ -29,6 +29,11 @@ std::string sampling_description(int spp, PixelFilter filter);
 float filter_radius(PixelFilter filter);
 float filter_weight(PixelFilter filter, float d);
 
+// The taps of a separable Gaussian image filter (the moment maps' prefilter, bloom's blur): a
+// Gaussian of standard deviation sigma texels sampled at whole texels out to ceil(3 sigma),
+// normalized to sum 1; {1} for sigma 0.
+std::vector<float> gaussian_weights(float sigma);
+
 // Sums the samples of a multi-sample render into pixels, weighted by the filter.
 class SampleAccumulator {
 public:

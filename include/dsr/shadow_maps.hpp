@@ -164,10 +164,6 @@ float chebyshev_upper_bound(glm::vec2 m, float t, float min_variance, float ligh
 // toward 0.5 by moment_bias, z lowered by depth_bias; saturate() as Direct3D's (NaN to 0).
 float msm_hamburger_visibility(glm::vec4 b, float z, float depth_bias, float moment_bias);
 
-// The prefilter's taps: a Gaussian of standard deviation sigma texels sampled at whole texels out
-// to ceil(3 sigma), normalized to sum 1; {1} for sigma 0.
-std::vector<float> gaussian_weights(float sigma);
-
 // The receiver-plane depth gradient (dz/du, dz/dv) in `map`, window depth per texel (u along +x,
 // v down the rows): of the plane through `position` with normal `normal`, exact for any light
 // (a plane stays a plane through the perspective divide). A GPU shader takes it from the

@@ -6,7 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include "dsr/post.hpp"
-#include "dsr/shadow_maps.hpp"
+#include "dsr/sampling.hpp"
 #include "post/texel_sampling.hpp"
 
 namespace dsr {

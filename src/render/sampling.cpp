@@ -198,4 +198,16 @@ void SampleAccumulator::resolve(ShadedImage &out) const {
   }
 }
 
+std::vector<float> gaussian_weights(float sigma) {
+  if (!(sigma > 0.0f)) return {1.0f};
+  const int radius = int(std::ceil(3.0f * sigma));
+  std::vector<float> w(size_t(2 * radius + 1));
+  float sum = 0.0f;
+  for (int k = -radius; k <= radius; ++k)
+    sum += w[size_t(k + radius)] = std::exp(-float(k * k) / (2.0f * sigma * sigma));
+  for (float &v : w)
+    v /= sum;
+  return w;
+}
+
 } // namespace dsr

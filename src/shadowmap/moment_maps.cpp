@@ -9,6 +9,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "dsr/sampling.hpp"
+
 namespace dsr {
 
 namespace {
@@ -152,18 +154,6 @@ float msm_hamburger_visibility(glm::vec4 moments, float z, float depth_bias, flo
   else if (z1 < z0)
     shadow = (z0 * z2 - b[0] * (z0 + z2) + b[1]) / ((z2 - z1) * (z0 - z1));
   return 1.0f - saturate(shadow);
-}
-
-std::vector<float> gaussian_weights(float sigma) {
-  if (!(sigma > 0.0f)) return {1.0f};
-  const int radius = int(std::ceil(3.0f * sigma));
-  std::vector<float> w(size_t(2 * radius + 1));
-  float sum = 0.0f;
-  for (int k = -radius; k <= radius; ++k)
-    sum += w[size_t(k + radius)] = std::exp(-float(k * k) / (2.0f * sigma * sigma));
-  for (float &v : w)
-    v /= sum;
-  return w;
 }
 
 float moment_depth(const Camera &light, float z) {

@@ -7,6 +7,7 @@
 
 #include <Imath/half.h>
 
+#include "dsr/sampling.hpp"
 #include "dsr/shadow_maps.hpp"
 #include "shadowmap/moment_maps.hpp"
 
