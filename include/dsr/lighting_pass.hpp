@@ -107,6 +107,9 @@ struct ShadedImage {
   // reaches the pixel (the factor shading multiplies it by), 0 where it does not, at sky and at
   // unlit pixels.
   std::vector<Plane<float>> visibility;
+  // With AoMethod::RayTraced: the ambient occlusion of each pixel's sample (include/dsr/
+  // ambient_occlusion.hpp), 1 at the sky.
+  Plane<float> ao;
 };
 
 struct ShadowMaps;
@@ -117,6 +120,7 @@ struct ShadowMaps;
 struct Occluders {
   const RayScene *rays = nullptr;
   const ShadowMaps *maps = nullptr;
+  const Plane<float> *ambient = nullptr; // per pixel, the ambient light's visibility (ambient occlusion)
   Occluders(const RayScene *traced = nullptr) : rays(traced) {} // NOLINT(google-explicit-constructor)
   static Occluders shadow_maps(const ShadowMaps &m, const RayScene *checked_by = nullptr) {
     Occluders o(checked_by);

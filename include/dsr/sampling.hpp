@@ -29,6 +29,10 @@ std::string sampling_description(int spp, PixelFilter filter);
 float filter_radius(PixelFilter filter);
 float filter_weight(PixelFilter filter, float d);
 
+// A 32-bit integer hash (Chris Wellons' lowbias32, 2020): the fixed jitter of the stratified
+// patterns and the per-pixel rotation of ambient occlusion's points, reproducible by any reader.
+uint32_t hash32(uint32_t x);
+
 // The taps of a separable Gaussian image filter (the moment maps' prefilter, bloom's blur): a
 // Gaussian of standard deviation sigma texels sampled at whole texels out to ceil(3 sigma),
 // normalized to sum 1; {1} for sigma 0.

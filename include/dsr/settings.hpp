@@ -141,6 +141,17 @@ enum class MaterialMix { Specification, Simplified };
 // shading.hpp for every sample and light, the reference the kernel is measured against.
 enum class ShadingPrecision : uint8_t { Float, Double };
 
+// Ambient occlusion of the ambient term (docs/design.md §6): none, or Embree rays from each visible
+// sample, cosine-distributed over the hemisphere of its normal, reaching `radius` world units.
+enum class AoMethod : uint8_t { None, RayTraced };
+enum class AoNormal : uint8_t { Shading, Geometric };
+struct AoSettings {
+  AoMethod method = AoMethod::None;
+  float radius = 1.0f; // world units, > 0
+  int samples = 16;    // rays a sample, 1..4096
+  AoNormal normal = AoNormal::Shading;
+};
+
 struct LightingSettings {
   MaterialMix mix = MaterialMix::Specification;
   // Perceptual roughness is clamped to [min_roughness, 1] at shading: 0 is the glTF specification
@@ -166,6 +177,7 @@ struct LightingSettings {
   bool split_layers = false;     // also keep the diffuse and specular halves
   bool lights_layer = false;     // also keep the number of lights evaluated per pixel
   bool visibility_layer = false; // also keep each light's visibility (ShadedImage::visibility)
+  AoSettings ao;                 // multiplies the ambient term, and is kept as ShadedImage::ao
 };
 
 // How lights given beside the scene (a lights or setup file) combine with the scene's own.

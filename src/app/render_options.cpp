@@ -243,6 +243,7 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.raster_tile = a.raster_tile;
   s.lighting.tile = a.light_tile;
   s.lighting.ambient = a.ambient;
+  s.lighting.ao = a.ao;
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;
   s.lighting.shadows = a.shadows;
@@ -392,6 +393,10 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["gbuffer_normals"] = name_of(kNormalEncodings, a.gbuffer_normals);
   j["gbuffer_position"] = name_of(kPositionSources, a.gbuffer_position);
   j["ambient"] = array(a.ambient);
+  j["ao"] = name_of(kAoMethods, a.ao.method);
+  if (a.ao.method != AoMethod::None)
+    j["ao_settings"] = {
+        {"radius", a.ao.radius}, {"samples", a.ao.samples}, {"normal", name_of(kAoNormals, a.ao.normal)}};
   j["spp"] = s.spp;
   j["filter"] = name_of(kPixelFilters, s.filter);
   j["transparency"] = transparency_name(a);
@@ -492,6 +497,15 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       ->check(CLI::Range(1, 256));
   add_lights_options(cmd, args);
   add_vec3_option(cmd, "--ambient", &args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
+  add_named_option(cmd, "--ao", &args->ao.method, kAoMethods,
+                   "ambient occlusion of the ambient term: raytraced (Embree rays, cosine-distributed, the `ao` "
+                   "layer) or none (default none)");
+  cmd->add_option("--ao-radius", args->ao.radius, "world-space reach of the ambient-occlusion rays (default 1)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--ao-samples", args->ao.samples, "ambient-occlusion rays a sample, 1..4096 (default 16)")
+      ->check(CLI::Range(1, 4096));
+  add_named_option(cmd, "--ao-normal", &args->ao.normal, kAoNormals,
+                   "the hemisphere's normal: shading (N) or geometric (Ng) (default shading)");
   add_named_option(cmd, "--brdf", &args->brdf, kMaterialMixes,
                    "material mix: spec (glTF specification) or simplified (default spec)");
   cmd->add_option("--min-roughness", args->min_roughness,

@@ -56,6 +56,7 @@ struct RenderArgs {
   MaterialMix brdf = MaterialMix::Specification;
   bool tiled_culling = true;
   ShadowMethod shadows = ShadowMethod::RayTraced;
+  AoSettings ao;
   ShadowMapSettings shadow_map;
   bool shadow_error = false;     // measure the maps against ray-traced shadows
   std::string shadow_maps_dir;   // write each map as an EXR there

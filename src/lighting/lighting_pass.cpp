@@ -25,7 +25,7 @@ LayerSet lighting_inputs(const LightingSettings &settings) {
   LayerSet in{Layer::Z,         Layer::P,        Layer::N,        Layer::Albedo,
               Layer::Roughness, Layer::Metallic, Layer::Emission, Layer::Id};
   if (settings.ambient != glm::vec3(0.0f)) in.insert(Layer::Occlusion);
-  if (settings.shadows != ShadowMethod::None) in.insert(Layer::Ng);
+  if (settings.shadows != ShadowMethod::None || settings.ao.method != AoMethod::None) in.insert(Layer::Ng);
   return in;
 }
 
@@ -512,7 +512,8 @@ struct ShadingPass {
         const float metallic = scratch.cplane(TileScratch::kMetallic)[k];
         const glm::vec3 base(scratch.cplane(TileScratch::kBaseColor)[k], scratch.cplane(TileScratch::kBaseColor + 1)[k],
                              scratch.cplane(TileScratch::kBaseColor + 2)[k]);
-        diffuse += settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * (base * (1.0f - metallic));
+        const float ao = occluders.ambient ? (*occluders.ambient)[i] : 1.0f;
+        diffuse += settings.ambient * gb.plane(Layer::Occlusion, 0)[i] * ao * (base * (1.0f - metallic));
       }
       write(i, diffuse, specular, 1.0f, list_size);
     }

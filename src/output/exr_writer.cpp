@@ -184,6 +184,11 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
               Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.visibility[l].data())), 4,
                          4 * size_t(w)));
   }
+  if (!beauty.ao.empty()) {
+    header.channels().insert("ao", Imf::Channel(Imf::FLOAT));
+    fb.insert("ao", Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.ao.data())), 4,
+                               4 * size_t(w)));
+  }
   for (const auto &[name, data] : options.extra_channels) {
     header.channels().insert(name, Imf::Channel(Imf::FLOAT));
     fb.insert(name, Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(w)));

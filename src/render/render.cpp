@@ -8,6 +8,7 @@
 
 #include <tbb/task_arena.h>
 
+#include "dsr/ambient_occlusion.hpp"
 #include "dsr/forward_pass.hpp"
 #include "dsr/geometry_pass.hpp"
 #include "dsr/sampling.hpp"
@@ -83,7 +84,8 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   // The BVH only when a light can cast a shadow on something; kept for the next sample and, in
   // the caller's slot, for the next render of the same scene.
   const bool traced = settings.lighting.shadows == ShadowMethod::RayTraced || settings.lighting.shadow_map_error;
-  if (traced && !ctx.lights.empty() && ctx.scene.triangle_count() > 0) {
+  const bool ao = settings.lighting.ao.method == AoMethod::RayTraced;
+  if (((traced && !ctx.lights.empty()) || ao) && ctx.scene.triangle_count() > 0) {
     const bool transmissive = ctx.transparency && settings.transparency.shadows == TransparentShadows::Transmittance;
     if (ctx.rays && ctx.rays->transmissive_blend() != transmissive) ctx.rays.reset(); // built for other settings
     if (ctx.rays) {
@@ -95,10 +97,21 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
       add_counters(stats, ray_stats);
     }
   }
-  const Occluders shadows = ctx.shadow_maps
-                                ? Occluders::shadow_maps(*ctx.shadow_maps, traced ? ctx.rays.get() : nullptr)
-                            : settings.lighting.shadows == ShadowMethod::RayTraced ? Occluders(ctx.rays.get())
-                                                                                   : Occluders();
+  Occluders shadows = ctx.shadow_maps ? Occluders::shadow_maps(*ctx.shadow_maps, traced ? ctx.rays.get() : nullptr)
+                      : settings.lighting.shadows == ShadowMethod::RayTraced ? Occluders(ctx.rays.get())
+                                                                             : Occluders();
+  if (ao) {
+    StageTimer timer(stats, "ao");
+    AoCounters ao_counters;
+    if (ctx.rays) {
+      ray_traced_ao(*ctx.rays, gbuffer, settings.lighting.ao, beauty.ao, ao_counters);
+    } else { // nothing to occlude
+      size_plane(beauty.ao, gbuffer.pixel_count());
+      std::fill(beauty.ao.begin(), beauty.ao.end(), 1.0f);
+    }
+    add_counters(stats, ao_counters);
+    shadows.ambient = &beauty.ao;
+  }
   {
     StageTimer timer(stats, "shading");
     LightingCounters lighting;

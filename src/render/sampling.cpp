@@ -42,16 +42,6 @@ template <size_t N> std::vector<SamplePosition> from_d3d(const std::array<std::a
   return out;
 }
 
-// A 32-bit integer hash (Chris Wellons' lowbias32): fixed jitter that any reader can reproduce.
-uint32_t hash32(uint32_t x) {
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
-}
-
 std::vector<SamplePosition> stratified(int side) {
   const int cell = 256 / side;
   std::vector<SamplePosition> out;
@@ -208,6 +198,15 @@ std::vector<float> gaussian_weights(float sigma) {
   for (float &v : w)
     v /= sum;
   return w;
+}
+
+uint32_t hash32(uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352dU;
+  x ^= x >> 15;
+  x *= 0x846ca68bU;
+  x ^= x >> 16;
+  return x;
 }
 
 } // namespace dsr

@@ -1,0 +1,43 @@
+// Ambient occlusion by rays (docs/design.md §6): at each visible sample, the share of cosine-
+// distributed directions over the hemisphere of its normal along which nothing lies within a
+// radius — the cosine-weighted visibility the ambient term is multiplied by. The reference the
+// screen-space techniques are measured against.
+#pragma once
+
+#include <cstdint>
+
+#include <glm/glm.hpp>
+
+#include "dsr/counters.hpp"
+#include "dsr/gbuffer.hpp"
+#include "dsr/plane.hpp"
+#include "dsr/ray_scene.hpp"
+#include "dsr/settings.hpp"
+
+namespace dsr {
+
+#define DSR_AO_COUNTERS(X)                                                                                             \
+  X(rays, "ao_rays_cast", Sum)                                                                                         \
+  X(rays_occluded, "ao_rays_occluded", Sum)
+
+struct AoCounters {
+  DSR_COUNTERS(AoCounters, DSR_AO_COUNTERS)
+};
+
+// Point i of n in [0, 1)^2: the Hammersley set (i + 1/2) / n and the base-2 radical inverse of i
+// (stratified: one point in each 1/n strip of either axis), shifted modulo 1 by two 24-bit
+// hashes of the pixel index (Cranley-Patterson rotation): the same for any thread count.
+glm::vec2 ao_sample_point(uint32_t i, uint32_t n, uint32_t pixel);
+
+// The direction of u in the hemisphere around the unit normal n, cosine-distributed (Malley's
+// method: the unit disc's uniform point lifted to the hemisphere), in the orthonormal basis of
+// Duff et al., "Building an Orthonormal Basis, Revisited" (JCGT 2017).
+glm::vec3 cosine_hemisphere_direction(glm::vec2 u, const glm::vec3 &n);
+
+// Each covered pixel's ambient occlusion in [0, 1] (1 at the sky) into `ao`: settings.samples
+// rays from its G-buffer position, offset off the surface as shadow rays are (offset_ray_origin
+// along the geometric normal), over [offset, settings.radius]. Needs N (or Ng) and Ng, P.
+void ray_traced_ao(const RayScene &rays, const GBuffer &gbuffer, const AoSettings &settings, Plane<float> &ao,
+                   AoCounters &counters);
+
+} // namespace dsr
