@@ -186,6 +186,18 @@ CLI::Option *add_shadow_map_option(CLI::App *cmd, RenderArgs *args, const char *
       help);
 }
 
+// A shadow-map flag: sets *member and, like the options above, is noted as a shadow-map option.
+void add_shadow_map_flag(CLI::App *cmd, RenderArgs *args, const char *flag, bool ShadowMapSettings::*member,
+                         const std::string &help) {
+  cmd->add_flag_function(
+      flag,
+      [args, flag, member](std::int64_t) {
+        args->shadow_map.*member = true;
+        args->shadow_map_option = flag;
+      },
+      help);
+}
+
 // Adds `option`, an X,Y,Z vector parsed into *value, to `cmd`.
 template <typename Vec3>
 CLI::Option *add_vec3_option(CLI::App *cmd, const char *option, Vec3 *value, const std::string &help) {
@@ -546,13 +558,8 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       cmd, args, "--cascade-lambda", [](RenderArgs &a, float lambda) { a.shadow_map.cascade_lambda = lambda; },
       "the cascades' split: lambda logarithmic + (1 - lambda) uniform (PSSM), 0..1 (default 0.5)")
       ->check(CLI::Range(0.0f, 1.0f));
-  cmd->add_flag_function(
-      "--stabilize-cascades",
-      [args](std::int64_t) {
-        args->shadow_map.stabilize_cascades = true;
-        args->shadow_map_option = "--stabilize-cascades";
-      },
-      "make each directional map a square around its slice's bounding sphere, snapped to whole texels");
+  add_shadow_map_flag(cmd, args, "--stabilize-cascades", &ShadowMapSettings::stabilize_cascades,
+                      "make each directional map a square around its slice's bounding sphere, snapped to whole texels");
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-depth-format",
       [](RenderArgs &a, const std::string &text) {
@@ -569,14 +576,9 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
       cmd, args, "--shadow-normal-offset", [](RenderArgs &a, float texels) { a.shadow_map.normal_offset = texels; },
       "move each receiver along its geometric normal by this many map texels before the lookup (default 0)")
       ->check(CLI::Range(0.0f, 64.0f));
-  cmd->add_flag_function(
-      "--shadow-receiver-plane",
-      [args](std::int64_t) {
-        args->shadow_map.receiver_plane_bias = true;
-        args->shadow_map_option = "--shadow-receiver-plane";
-      },
-      "receiver-plane depth bias: each filter tap compares the depth of the receiver's plane at its offset "
-      "(comparison filters)");
+  add_shadow_map_flag(cmd, args, "--shadow-receiver-plane", &ShadowMapSettings::receiver_plane_bias,
+                      "receiver-plane depth bias: each filter tap compares the depth of the receiver's plane at its "
+                      "offset (comparison filters)");
   add_shadow_map_option<std::string>(
       cmd, args, "--shadow-filter",
       [](RenderArgs &a, const std::string &text) { parse_shadow_filter(text, a.shadow_map); },

@@ -31,7 +31,6 @@ class Fields {
 public:
   Fields(const json &object, std::string where) : object_(object), where_(std::move(where)) {}
   const std::string &where() const { return where_; }
-  bool has(const char *key) const { return object_.contains(key); }
   float number(const char *key, float fallback, float low, float high) {
     used_.insert(key);
     if (!object_.contains(key)) return fallback;
@@ -324,9 +323,7 @@ PostResult apply_post_chain(const PostChain &chain, const RgbImage &input, const
     } else if (const auto *b = std::get_if<BloomStage>(&stage)) {
       out = bloom_glow(*b, *current);
       const float weight = b->weight;
-      for (size_t c = 0; c < 3; ++c)
-        for (size_t i = 0; i < n; ++i)
-          out.rgb[c][i] = current->rgb[c][i] + weight * out.rgb[c][i];
+      tbb::parallel_for(size_t(0), n, [&](size_t i) { out.set(i, current->at(i) + weight * out.at(i)); });
     } else {
       for (Plane<float> &p : out.rgb)
         size_plane(p, n);
@@ -356,15 +353,23 @@ PostResult apply_post_chain(const PostChain &chain, const RgbImage &input, const
     result.stages.emplace_back(post_stage_layer(stage), std::move(out));
     current = &result.stages.back().second;
   }
+  // Row by row in parallel, each row's non-finite values counted apart: the same count for any
+  // thread count.
+  for (Plane<uint8_t> &p : result.display)
+    size_plane(p, n);
+  const size_t width = size_t(input.width);
+  std::vector<size_t> row_non_finite(size_t(input.height), 0);
+  tbb::parallel_for(size_t(0), size_t(input.height), [&](size_t y) {
+    for (size_t c = 0; c < 3; ++c)
+      for (size_t i = y * width; i < (y + 1) * width; ++i) {
+        const double code = display_code(current->rgb[c][i], chain.display, kMaxDisplayCode);
+        row_non_finite[y] += !std::isfinite(code);
+        result.display[c][i] = std::isfinite(code) ? uint8_t(code) : 0;
+      }
+  });
   size_t non_finite = 0;
-  for (size_t c = 0; c < 3; ++c) {
-    size_plane(result.display[c], n);
-    for (size_t i = 0; i < n; ++i) {
-      const double code = display_code(current->rgb[c][i], chain.display, kMaxDisplayCode);
-      non_finite += !std::isfinite(code);
-      result.display[c][i] = std::isfinite(code) ? uint8_t(code) : 0;
-    }
-  }
+  for (size_t count : row_non_finite)
+    non_finite += count;
   result.measures.emplace_back("display.non_finite_values", double(non_finite));
   return result;
 }
