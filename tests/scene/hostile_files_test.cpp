@@ -161,7 +161,13 @@ TEST(HostileFiles, UrisThatLeaveTheSceneFolderAreRefused) {
                   m.find("is an absolute path") != std::string::npos)
           << m;
       EXPECT_NE(m.find("--allow-outside-files"), std::string::npos) << m;
-      EXPECT_EQ(m.find("36"), std::string::npos) << m; // nothing about the file's size
+      // Nothing about the file's size; the temporary folder's name holds the process id, so it is
+      // taken out first.
+      std::string without_paths = m;
+      const std::string root = test::temp_dir("hostile").string();
+      for (size_t at; (at = without_paths.find(root)) != std::string::npos;)
+        without_paths.erase(at, root.size());
+      EXPECT_EQ(without_paths.find("36"), std::string::npos) << m;
     }
     LoadOptions allowed;
     allowed.allow_outside_files = true;
