@@ -78,7 +78,7 @@ Rendered render_scene(const Scene &scene, const test::LitSettings &settings) {
 }
 
 // No NaN or infinity in the beauty or in any G-buffer plane (Z is +infinity at sky pixels by
-// docs/design.md §8, and only there).
+// docs/design.md §8, and only there; a layer outside sky_cleared holds unspecified values there).
 void expect_all_finite(const RenderOutput &out) {
   for (int c = 0; c < 4; ++c)
     for (size_t i = 0; i < out.beauty.rgba[size_t(c)].size(); ++i)
@@ -89,7 +89,7 @@ void expect_all_finite(const RenderOutput &out) {
     for (int c = 0; c < layer_info(Layer(l)).channel_count; ++c) {
       const float *plane = gb.plane(Layer(l), c);
       for (size_t i = 0; i < gb.pixel_count(); ++i) {
-        if (Layer(l) == Layer::Z && !gb.covered(i)) continue;
+        if ((Layer(l) == Layer::Z || !gb.sky_cleared.contains(Layer(l))) && !gb.covered(i)) continue;
         ASSERT_TRUE(std::isfinite(plane[i])) << layer_info(Layer(l)).name << " channel " << c << " pixel " << i;
       }
     }
