@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -11,12 +12,36 @@
 
 namespace dsr {
 
-// std::allocator, except that a value-less construct (what resize(n) does) default-initialises:
-// a plane's writer writes every element, so zero-filling it first would touch the memory twice
-// (measured: 10 % of a one-shot 1080p render's CPU time). resize(n, value) and assign still fill.
+// Asks the kernel to back [data, data + bytes) with transparent huge pages where it can (2 MB
+// pages: a 1080p plane then costs 4 page faults instead of 2,000). Only advice: no effect on
+// contents, and none where THP is off.
+void advise_huge_pages(void *data, size_t bytes);
+
+// The size of a transparent huge page on x86-64 and AArch64 with 4 KB base pages, in bytes.
+inline constexpr size_t kHugePageBytes = size_t(2) << 20;
+
+// std::allocator, except that
+// - a value-less construct (what resize(n) does) default-initialises: a plane's writer writes every
+//   element, so zero-filling it first would touch the memory twice (measured: 10 % of a one-shot
+//   1080p render's CPU time). resize(n, value) and assign still fill;
+// - an allocation of a huge page or more is aligned to one and rounded up to whole ones, and advised
+//   as huge pages before first touch: with malloc's alignment only the aligned middle of a plane
+//   could be, and a 1080p float plane's two ragged ends cost ~500 4 KB page faults on average.
 template <typename T> struct PlaneAllocator : std::allocator<T> {
   using std::allocator<T>::allocator;
   template <typename U> struct rebind { using other = PlaneAllocator<U>; };
+  static size_t huge_bytes(size_t n) { return (n * sizeof(T) + kHugePageBytes - 1) & ~(kHugePageBytes - 1); }
+  T *allocate(size_t n) {
+    if (n * sizeof(T) < kHugePageBytes) return std::allocator<T>::allocate(n);
+    if (n > (PTRDIFF_MAX - kHugePageBytes) / sizeof(T)) throw std::bad_array_new_length();
+    void *p = ::operator new(huge_bytes(n), std::align_val_t(kHugePageBytes));
+    advise_huge_pages(p, huge_bytes(n));
+    return static_cast<T *>(p);
+  }
+  void deallocate(T *p, size_t n) noexcept {
+    if (n * sizeof(T) < kHugePageBytes) return std::allocator<T>::deallocate(p, n);
+    ::operator delete(p, huge_bytes(n), std::align_val_t(kHugePageBytes));
+  }
   template <typename U> void construct(U *p) noexcept(std::is_nothrow_default_constructible_v<U>) {
     ::new (static_cast<void *>(p)) U;
 #ifdef DSR_POISON_PLANES // a test build: a reader of an unwritten element reads a non-zero pattern
@@ -31,19 +56,12 @@ template <typename T> struct PlaneAllocator : std::allocator<T> {
 // A plane's elements are unspecified after resize(n) until written.
 template <typename T> using Plane = std::vector<T, PlaneAllocator<T>>;
 
-// Asks the kernel to back [data, data + bytes) with transparent huge pages where it can (2 MB
-// pages: a 1080p plane then costs 4 page faults instead of 2,000). Only advice: no effect on
-// contents, and none where THP is off.
-void advise_huge_pages(void *data, size_t bytes);
-
 // Sizes a full-image plane to n elements, their values unspecified. Growing it allocates anew (the
-// old contents are not kept: a plane's writer writes every element) with the huge-page advice
-// given before first touch.
+// old contents are not kept: a plane's writer writes every element).
 template <typename T> void size_plane(Plane<T> &plane, size_t n) {
   if (plane.capacity() < n) {
     Plane<T>().swap(plane);
     plane.reserve(n);
-    advise_huge_pages(plane.data(), n * sizeof(T));
   }
   plane.resize(n);
 }

@@ -305,8 +305,7 @@ private:
     const int position = attribute("POSITION");
     if (position < 0) throw Error(where, "has no POSITION attribute");
     Primitive out;
-    for (const glm::vec4 &v : read_float_accessor(model_, position, {3}, where + " POSITION", budget_))
-      out.positions.emplace_back(v);
+    out.positions = narrowed<glm::vec3>(read_float_accessor(model_, position, {3}, where + " POSITION", budget_));
     const size_t vertex_count = out.positions.size();
     auto read_attribute = [&](const char *name, std::initializer_list<int> components) {
       std::vector<glm::vec4> values;
@@ -318,12 +317,10 @@ private:
       }
       return values;
     };
-    for (const glm::vec4 &v : read_attribute("NORMAL", {3}))
-      out.normals.emplace_back(v);
+    out.normals = narrowed<glm::vec3>(read_attribute("NORMAL", {3}));
     out.tangents = read_attribute("TANGENT", {4});
     for (int set = 0; set < 2; ++set)
-      for (const glm::vec4 &v : read_attribute(set == 0 ? "TEXCOORD_0" : "TEXCOORD_1", {2}))
-        out.texcoords[size_t(set)].emplace_back(v);
+      out.texcoords[size_t(set)] = narrowed<glm::vec2>(read_attribute(set == 0 ? "TEXCOORD_0" : "TEXCOORD_1", {2}));
     out.colors = read_attribute("COLOR_0", {3, 4});
 
     std::vector<uint32_t> vertices;
@@ -342,7 +339,7 @@ private:
     }
     if (mode != TINYGLTF_MODE_TRIANGLES && vertices.size() > 2)
       budget_.charge(uint64_t(vertices.size() - 2) * 3 * sizeof(uint32_t), where, "the strip or fan's triangle list");
-    out.indices = triangle_list(vertices, mode);
+    out.indices = triangle_list(std::move(vertices), mode);
     drop_nonfinite_triangles(out);
     if (p.material >= 0 && size_t(p.material) >= scene_.materials.size())
       throw Error(where, "material " + std::to_string(p.material) + " does not exist");
@@ -364,11 +361,20 @@ private:
     return out;
   }
 
+  // An accessor's four-component values as vec2 or vec3, in one allocation.
+  template <typename Vec> static std::vector<Vec> narrowed(const std::vector<glm::vec4> &values) {
+    std::vector<Vec> out;
+    out.reserve(values.size());
+    for (const glm::vec4 &v : values)
+      out.emplace_back(v);
+    return out;
+  }
+
   // glTF 2.0 §3.7.2.1: strips p_i = {v_i, v_{i+(1+i%2)}, v_{i+(2-i%2)}}, fans p_i = {v_{i+1}, v_{i+2}, v_0}.
-  static std::vector<uint32_t> triangle_list(const std::vector<uint32_t> &v, int mode) {
+  static std::vector<uint32_t> triangle_list(std::vector<uint32_t> v, int mode) {
     if (mode == TINYGLTF_MODE_TRIANGLES) {
-      std::vector<uint32_t> out(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 3 * 3));
-      return out;
+      v.resize(v.size() / 3 * 3);
+      return v;
     }
     std::vector<uint32_t> out;
     if (v.size() < 3) return out;
