@@ -7,7 +7,7 @@ and the EXR's size; beside them the start-up alone (`dsr --help`) and the steady
 the same image in one process (shading_bench's BM_Frame: Igea, 64 points, 2 threads).
 
   bench/one_shot.py BUILD_DIR [--rounds 3] [--threads 2]
-  bench/one_shot.py BUILD_DIR --compression [--rounds 3]   # write time and size per compression
+  bench/one_shot.py BUILD_DIR --compression [--rounds 3]   # write time and size per compression and zlib level
 
 Wall times swing by 2x on a shared machine: read the CPU columns, and compare builds in one run.
 """
@@ -23,7 +23,8 @@ import time
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 STAGES = ["load", "bvh", "geometry", "culling", "shading", "write"]
-COMPRESSIONS = ["none", "rle", "zips", "zip", "piz", "pxr24", "b44", "dwaa"]
+# name or name:zlib level (the default level is 1)
+COMPRESSIONS = ["none", "rle", "zips", "zips:4", "zip", "zip:4", "zip:9", "piz", "pxr24", "b44", "dwaa"]
 LOSSY = {"pxr24", "b44", "dwaa"}
 
 
@@ -113,10 +114,11 @@ def main():
                 lights = lights_file(dsr, scene, 64, tmp / f"{name}_64.json")
                 for aov in (False, True):
                     for c in COMPRESSIONS:
-                        if aov and c in LOSSY:
+                        kind, _, level = c.partition(":")
+                        if aov and kind in LOSSY:
                             continue
                         r = render(dsr, scene, name, lights, aov, args.threads, tmp, args.rounds,
-                                   ["--compression", c])
+                                   ["--compression", kind, *(["--zip-level", level] if level else [])])
                         print(f"| {name} | {'all' if aov else 'beauty'} | {c} | {r['write']:.0f} | "
                               f"{r['cpu_write']:.0f} | {r['size'] / 1e6:.1f} |", flush=True)
             return

@@ -16,9 +16,15 @@ namespace dsr {
 enum class ExrCompression : uint8_t { None, Rle, Zips, Zip, Piz, Pxr24, B44, Dwaa };
 bool is_lossy(ExrCompression compression);
 
+// zlib's level for zip and zips, 1 (fastest) to 9 (smallest). 1 by measurement: against OpenEXR's
+// default 4 it writes a 1080p image in 0.7-0.8x the CPU time for 1.03-1.08x the bytes
+// (bench/README.md).
+inline constexpr int kDefaultZipLevel = 1;
+
 struct ExrOptions {
   bool half_beauty = false;
   ExrCompression compression = ExrCompression::Zip;
+  int zip_level = kDefaultZipLevel; // with Zip and Zips
   int threads = 0;           // OpenEXR's threads compressing chunks, 0: one per hardware thread (bytes are the same)
   LayerSet layers;           // G-buffer layers to write (those the G-buffer holds)
   std::string scene_file;    // recorded in the header

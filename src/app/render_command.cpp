@@ -218,6 +218,7 @@ void render_to_files(const RenderArgs &args, std::ostream &log, SceneCache *cach
     ExrOptions exr;
     exr.half_beauty = settings.half;
     exr.compression = args.compression;
+    exr.zip_level = args.zip_level.value_or(kDefaultZipLevel);
     exr.threads = settings.threads;
     exr.layers = settings.aovs;
     exr.scene_file = args.scene_file;

@@ -245,6 +245,9 @@ ParsedRender to_settings(const RenderArgs &a) {
     throw Error("--compression", std::string(name_of(kExrCompressions, a.compression)) +
                                      " is lossy: not with the G-buffer layers of --aov (" + a.aov.gbuffer.to_string() +
                                      "; a reference's layers are compared exactly)");
+  if (a.zip_level && a.compression != ExrCompression::Zip && a.compression != ExrCompression::Zips)
+    throw Error("--zip-level", "is zlib's level: only with --compression zip or zips, not " +
+                                   std::string(name_of(kExrCompressions, a.compression)));
   s.lighting.split_layers = a.aov.split;
   s.lighting.lights_layer = a.aov.lights;
   s.lighting.visibility_layer = a.aov.visibility;
@@ -365,6 +368,8 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["aov"] = aov_names(a.aov);
   j["half"] = s.half;
   j["compression"] = name_of(kExrCompressions, a.compression);
+  if (a.compression == ExrCompression::Zip || a.compression == ExrCompression::Zips)
+    j["zip_level"] = a.zip_level.value_or(kDefaultZipLevel);
   j["raster_tile"] = s.raster_tile;
   j["tile_size"] = s.lighting.tile;
   j["brdf"] = name_of(kMaterialMixes, a.brdf);
@@ -471,6 +476,8 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
   add_named_option(cmd, "--compression", &args->compression, kExrCompressions,
                    "EXR compression: none, rle, zips, zip, piz; lossy, for a beauty without G-buffer layers: pxr24, "
                    "b44, dwaa (default zip)");
+  cmd->add_option("--zip-level", args->zip_level, "zlib level of zip and zips, 1 (fastest) to 9 (smallest); default 1")
+      ->check(CLI::Range(1, 9));
   cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
   cmd->add_option("--png", args->png_file,
                   "write an sRGB PNG preview of the beauty (with --post: the chain's display image)");

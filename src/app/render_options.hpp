@@ -80,6 +80,7 @@ struct RenderArgs {
   uint64_t max_memory_mib = MemoryLimits{}.max_memory >> 20, max_expansion = MemoryLimits{}.max_expansion;
   bool half = false;
   ExrCompression compression = ExrCompression::Zip;
+  std::optional<int> zip_level; // with zip and zips; unset: kDefaultZipLevel
   std::string stats_file, png_file;
   PostOptionText post; // --post and --display
   bool quiet = false;  // no progress bar

@@ -95,8 +95,11 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
         throw Error("options.compression", "is lossy: refused for the G-buffer layer " +
                                                std::string(layer_info(Layer(l)).name) +
                                                " (a reference's layers are compared exactly)");
+  if (options.zip_level < 1 || options.zip_level > 9)
+    throw Error("options.zip_level", std::to_string(options.zip_level) + " is not a zlib level (1 to 9)");
   Imf::Header header(w, h);
   header.compression() = to_imf(options.compression);
+  header.zipCompressionLevel() = options.zip_level;
   Imf::addWorldToCamera(header, to_imath(render.camera.world_to_camera));
   // dsr's NDC is Direct3D clip space divided by w (docs/design.md §2), not OpenEXR's screen-window NDC.
   Imf::addWorldToNDC(header, to_imath(render.camera.world_to_clip()));
@@ -204,6 +207,7 @@ void write_exr_channels(const std::filesystem::path &file, int width, int height
                         const std::vector<std::pair<std::string, std::string>> &attributes) {
   Imf::Header header(width, height);
   header.compression() = Imf::ZIP_COMPRESSION;
+  header.zipCompressionLevel() = kDefaultZipLevel;
   header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
   for (const auto &[name, value] : attributes)
     header.insert(name, Imf::StringAttribute(value));
@@ -270,6 +274,7 @@ std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path
       }
       Imf::Header header(map.size, map.size);
       header.compression() = Imf::ZIP_COMPRESSION;
+      header.zipCompressionLevel() = kDefaultZipLevel;
       header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
       Imf::addWorldToCamera(header, to_imath(map.camera.world_to_camera));
       Imf::addWorldToNDC(header, to_imath(map.world_to_clip));

@@ -197,6 +197,41 @@ TEST(Cli, ExrCompressionsKeepThePixelsAndLossyOnesSpareTheGBuffer) {
   EXPECT_EQ(render_to("unknown", "--compression lzma"), 2);
 }
 
+// zlib's level changes the bytes, never the pixels; the default is level 1; a level is refused
+// outside 1 to 9 and with a compression that is not zlib's.
+TEST(Cli, ZipLevelChangesTheSizeNotThePixels) {
+  const auto dir = test::temp_dir("cli_zip_level");
+  const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf --camera 0";
+  const auto render_to = [&](const std::string &name, const std::string &options) {
+    return run("render " + scene + " --width 160 --height 120 --aov all --quiet -o " +
+               (dir / (name + ".exr")).string() + " " + options + " 2> " + (dir / (name + ".txt")).string());
+  };
+  const auto pixels = [&](const std::string &name) {
+    Imf::InputFile in((dir / (name + ".exr")).c_str());
+    std::vector<float> values(160 * 120 * 2);
+    Imf::FrameBuffer fb;
+    fb.insert("R", Imf::Slice(Imf::FLOAT, reinterpret_cast<char *>(values.data()), 4, 4 * 160));
+    fb.insert("N.X", Imf::Slice(Imf::FLOAT, reinterpret_cast<char *>(values.data() + 160 * 120), 4, 4 * 160));
+    in.setFrameBuffer(fb);
+    in.readPixels(0, 119);
+    return values;
+  };
+  for (const char *c : {"zip", "zips"}) {
+    SCOPED_TRACE(c);
+    const std::string z = std::string(" --compression ") + c;
+    ASSERT_EQ(render_to("default", z), 0);
+    ASSERT_EQ(render_to("one", z + " --zip-level 1"), 0);
+    ASSERT_EQ(render_to("nine", z + " --zip-level 9"), 0);
+    EXPECT_EQ(slurp(dir / "default.exr"), slurp(dir / "one.exr"));
+    EXPECT_LT(std::filesystem::file_size(dir / "nine.exr"), std::filesystem::file_size(dir / "one.exr"));
+    EXPECT_EQ(pixels("nine"), pixels("one"));
+  }
+  for (const char *bad : {"--zip-level 0", "--zip-level 10", "--zip-level 5 --compression piz"}) {
+    EXPECT_EQ(render_to("bad", bad), 2) << bad;
+    EXPECT_NE(slurp(dir / "bad.txt").find("--zip-level"), std::string::npos) << slurp(dir / "bad.txt");
+  }
+}
+
 TEST(Cli, ThreadCountDoesNotChangeTheFile) {
   const auto dir = test::temp_dir("cli_threads");
   const std::string scene = test::scene_file("DamagedHelmet").string();
