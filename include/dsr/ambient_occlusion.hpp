@@ -8,6 +8,7 @@
 
 #include <glm/glm.hpp>
 
+#include "dsr/camera.hpp"
 #include "dsr/counters.hpp"
 #include "dsr/gbuffer.hpp"
 #include "dsr/plane.hpp"
@@ -39,5 +40,17 @@ glm::vec3 cosine_hemisphere_direction(glm::vec2 u, const glm::vec3 &n);
 // along the geometric normal), over [offset, settings.radius]. Needs N (or Ng) and Ng, P.
 void ray_traced_ao(const RayScene &rays, const GBuffer &gbuffer, const AoSettings &settings, Plane<float> &ao,
                    AoCounters &counters);
+
+inline constexpr int kMaxGtaoSlices = 64, kMaxGtaoSteps = 64, kMaxGtaoDenoisePasses = 8;
+
+// The GTAO slice's inner integral on one side (Jimenez et al. 2016, eq. 10): the cosine-weighted
+// visible arc from the view vector to the horizon angle h, for the normal's angle n in the slice
+// (cos_n its cosine): (cos_n + 2 h sin n - cos(2 h - n)) / 4.
+float gtao_arc_integral(float h, float n, float cos_n);
+
+// Each pixel's ambient occlusion by XeGTAO (settings.gtao, radius settings.radius) into `ao`, 1 at
+// the sky: its depth MIP chain, main pass and denoise with the GPU's 8-bit storage. Reads the
+// depth buffer and N (or Ng); needs a perspective camera.
+void gtao(const GBuffer &gbuffer, const Camera &camera, const AoSettings &settings, Plane<float> &ao);
 
 } // namespace dsr

@@ -143,13 +143,28 @@ enum class ShadingPrecision : uint8_t { Float, Double };
 
 // Ambient occlusion of the ambient term (docs/design.md §6): none, or Embree rays from each visible
 // sample, cosine-distributed over the hemisphere of its normal, reaching `radius` world units.
-enum class AoMethod : uint8_t { None, RayTraced };
+// Gtao: Intel's XeGTAO over the G-buffer's depth and normals (docs/design.md §6).
+enum class AoMethod : uint8_t { None, RayTraced, Gtao };
 enum class AoNormal : uint8_t { Shading, Geometric };
+
+// XeGTAO's settings, its defaults (XeGTAO.h, XE_GTAO_DEFAULT_*): slices x steps per slice are its
+// quality presets, low 1 x 2, medium 2 x 2, high 3 x 3 (its default), ultra 9 x 3.
+struct GtaoSettings {
+  int slices = 3, steps = 3;
+  float radius_multiplier = 1.457f;        // times AoSettings::radius: the effect radius
+  float falloff_range = 0.615f;            // share of the effect radius over which samples fade out
+  float sample_distribution_power = 2.0f;  // steps crowd toward the centre
+  float final_value_power = 2.2f;          // visibility = pow(visibility, this)
+  float depth_mip_sampling_offset = 3.30f; // log2 pixels below which the full-resolution depth is read
+  int denoise_passes = 1;                  // XeGTAO_Denoise passes; 0: none (DenoiseBlurBeta 1e4)
+};
+
 struct AoSettings {
   AoMethod method = AoMethod::None;
-  float radius = 1.0f; // world units, > 0
+  float radius = 1.0f; // world units, > 0: the rays' reach, and GTAO's radius before its multiplier
   int samples = 16;    // rays a sample, 1..4096
   AoNormal normal = AoNormal::Shading;
+  GtaoSettings gtao;
 };
 
 struct LightingSettings {

@@ -27,7 +27,9 @@ inline constexpr Named<MaterialMix> kMaterialMixes[] = {{"spec", MaterialMix::Sp
 inline constexpr Named<bool> kCullingModes[] = {{"tiled", true}, {"none", false}};
 inline constexpr Named<ShadowMethod> kShadowModes[] = {
     {"raytraced", ShadowMethod::RayTraced}, {"shadowmap", ShadowMethod::ShadowMap}, {"none", ShadowMethod::None}};
-inline constexpr Named<AoMethod> kAoMethods[] = {{"none", AoMethod::None}, {"raytraced", AoMethod::RayTraced}};
+inline constexpr Named<AoMethod> kAoMethods[] = {
+    {"none", AoMethod::None}, {"raytraced", AoMethod::RayTraced}, {"gtao", AoMethod::Gtao}};
+
 inline constexpr Named<AoNormal> kAoNormals[] = {{"shading", AoNormal::Shading}, {"geometric", AoNormal::Geometric}};
 inline constexpr Named<DepthFormat> kDepthFormats[] = {
     {"d16", DepthFormat::Unorm16}, {"d24", DepthFormat::Unorm24}, {"d32f", DepthFormat::Float32}};

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "dsr/ambient_occlusion.hpp"
 #include "dsr/error.hpp"
 #include "dsr/lights.hpp"
 #include "dsr/output.hpp"
@@ -19,6 +20,9 @@
 
 namespace dsr::app {
 namespace {
+
+constexpr Named<GtaoQuality> kGtaoQualities[] = {
+    {"low", {1, 2}}, {"medium", {2, 2}}, {"high", {3, 3}}, {"ultra", {9, 3}}};
 
 glm::vec3 parse_vec3(const std::string &text, const char *option) {
   std::istringstream in(text);
@@ -259,6 +263,14 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.lighting.tile = a.light_tile;
   s.lighting.ambient = a.ambient;
   s.lighting.ao = a.ao;
+  if ((a.gtao_quality || a.gtao_denoise) && a.ao.method != AoMethod::Gtao)
+    throw Error(a.gtao_quality ? "--gtao-quality" : "--gtao-denoise",
+                "is a setting of --ao gtao, not of --ao " + std::string(name_of(kAoMethods, a.ao.method)));
+  if (a.gtao_quality) {
+    s.lighting.ao.gtao.slices = a.gtao_quality->slices;
+    s.lighting.ao.gtao.steps = a.gtao_quality->steps;
+  }
+  if (a.gtao_denoise) s.lighting.ao.gtao.denoise_passes = *a.gtao_denoise;
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;
   s.lighting.shadows = a.shadows;
@@ -411,9 +423,22 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["gbuffer_position"] = name_of(kPositionSources, a.gbuffer_position);
   j["ambient"] = array(a.ambient);
   j["ao"] = name_of(kAoMethods, a.ao.method);
-  if (a.ao.method != AoMethod::None)
+  if (a.ao.method == AoMethod::RayTraced)
     j["ao_settings"] = {
         {"radius", a.ao.radius}, {"samples", a.ao.samples}, {"normal", name_of(kAoNormals, a.ao.normal)}};
+  if (a.ao.method == AoMethod::Gtao) {
+    const GtaoSettings &g = s.lighting.ao.gtao;
+    j["ao_settings"] = {{"radius", a.ao.radius},
+                        {"normal", name_of(kAoNormals, a.ao.normal)},
+                        {"slices", g.slices},
+                        {"steps", g.steps},
+                        {"radius_multiplier", g.radius_multiplier},
+                        {"falloff_range", g.falloff_range},
+                        {"sample_distribution_power", g.sample_distribution_power},
+                        {"final_value_power", g.final_value_power},
+                        {"depth_mip_sampling_offset", g.depth_mip_sampling_offset},
+                        {"denoise_passes", g.denoise_passes}};
+  }
   j["spp"] = s.spp;
   j["filter"] = name_of(kPixelFilters, s.filter);
   j["transparency"] = transparency_name(a);
@@ -517,14 +542,21 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   add_lights_options(cmd, args);
   add_vec3_option(cmd, "--ambient", &args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
   add_named_option(cmd, "--ao", &args->ao.method, kAoMethods,
-                   "ambient occlusion of the ambient term: raytraced (Embree rays, cosine-distributed, the `ao` "
-                   "layer) or none (default none)");
+                   "ambient occlusion of the ambient term, kept as the `ao` layer: raytraced (Embree rays, "
+                   "cosine-distributed), gtao (Intel's XeGTAO over depth and normals) or none (default none)");
   cmd->add_option("--ao-radius", args->ao.radius, "world-space reach of the ambient-occlusion rays (default 1)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--ao-samples", args->ao.samples, "ambient-occlusion rays a sample, 1..4096 (default 16)")
       ->check(CLI::Range(1, 4096));
   add_named_option(cmd, "--ao-normal", &args->ao.normal, kAoNormals,
                    "the hemisphere's normal: shading (N) or geometric (Ng) (default shading)");
+  cmd->add_option_function<std::string>(
+         "--gtao-quality",
+         [args](const std::string &text) { args->gtao_quality = parse_named(kGtaoQualities, text, "--gtao-quality"); },
+         "XeGTAO's preset, slices x steps: low 1x2, medium 2x2, high 3x3, ultra 9x3 (default high)")
+      ->check(CLI::IsMember({"low", "medium", "high", "ultra"}));
+  cmd->add_option("--gtao-denoise", args->gtao_denoise, "XeGTAO's edge-aware denoise passes, 0 (none) to 8 (default 1)")
+      ->check(CLI::Range(0, kMaxGtaoDenoisePasses));
   add_named_option(cmd, "--brdf", &args->brdf, kMaterialMixes,
                    "material mix: spec (glTF specification) or simplified (default spec)");
   cmd->add_option("--min-roughness", args->min_roughness,

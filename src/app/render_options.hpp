@@ -33,6 +33,12 @@ struct OutputLayers {
   bool fragments = false;  // layers: how many transparent fragments each pixel composited
 };
 
+// XeGTAO's quality presets, slices x steps per slice (XeGTAO.h, GTAOSettings::QualityLevel).
+struct GtaoQuality {
+  int slices, steps;
+  bool operator==(const GtaoQuality &) const = default;
+};
+
 struct RenderArgs {
   std::string scene_file;
   std::string output;
@@ -57,6 +63,8 @@ struct RenderArgs {
   bool tiled_culling = true;
   ShadowMethod shadows = ShadowMethod::RayTraced;
   AoSettings ao;
+  std::optional<GtaoQuality> gtao_quality; // with --ao gtao
+  std::optional<int> gtao_denoise;         // with --ao gtao
   ShadowMapSettings shadow_map;
   bool shadow_error = false;     // measure the maps against ray-traced shadows
   std::string shadow_maps_dir;   // write each map as an EXR there

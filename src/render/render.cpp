@@ -84,8 +84,9 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   // The BVH only when a light can cast a shadow on something; kept for the next sample and, in
   // the caller's slot, for the next render of the same scene.
   const bool traced = settings.lighting.shadows == ShadowMethod::RayTraced || settings.lighting.shadow_map_error;
-  const bool ao = settings.lighting.ao.method == AoMethod::RayTraced;
-  if (((traced && !ctx.lights.empty()) || ao) && ctx.scene.triangle_count() > 0) {
+  const bool ao = settings.lighting.ao.method != AoMethod::None;
+  const bool traced_ao = settings.lighting.ao.method == AoMethod::RayTraced;
+  if (((traced && !ctx.lights.empty()) || traced_ao) && ctx.scene.triangle_count() > 0) {
     const bool transmissive = ctx.transparency && settings.transparency.shadows == TransparentShadows::Transmittance;
     if (ctx.rays && ctx.rays->transmissive_blend() != transmissive) ctx.rays.reset(); // built for other settings
     if (ctx.rays) {
@@ -103,7 +104,9 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   if (ao) {
     StageTimer timer(stats, "ao");
     AoCounters ao_counters;
-    if (ctx.rays) {
+    if (!traced_ao) {
+      gtao(gbuffer, ctx.camera, settings.lighting.ao, beauty.ao);
+    } else if (ctx.rays) {
       ray_traced_ao(*ctx.rays, gbuffer, settings.lighting.ao, beauty.ao, ao_counters);
     } else { // nothing to occlude
       size_plane(beauty.ao, gbuffer.pixel_count());

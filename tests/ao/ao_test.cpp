@@ -1,13 +1,17 @@
-// Ray-traced ambient occlusion (include/dsr/ambient_occlusion.hpp): the closed forms of a plane, a
-// 90-degree wedge and a closed box, the error's fall with the sample count, determinism, the
-// sampling functions and bad settings.
+// Ambient occlusion (include/dsr/ambient_occlusion.hpp). Ray-traced: the closed forms of a plane,
+// a 90-degree wedge and a closed box, the error's fall with the sample count, determinism, the
+// sampling functions and bad settings. GTAO: its slice integral against quadrature, the plane and
+// the wedge, its distance from the ray-traced answer on the room and a wrong constant's, determinism
+// and bad settings.
 #include <cmath>
 #include <cstring>
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
 #include "dsr/ambient_occlusion.hpp"
 #include "dsr/error.hpp"
+#include "dsr/load_gltf.hpp"
 #include "dsr/render.hpp"
 #include "test_util.hpp"
 
@@ -72,14 +76,14 @@ struct WedgeError {
   double mean = 0, rmse = 0;
   size_t pixels = 0;
 };
-WedgeError wedge(int samples) {
+WedgeError wedge(const AoSettings &ao, glm::vec3 eye = {0.5f, 3.0f, 4.0f}) {
   test::LitSettings s = test::settings(64, 64);
-  s.camera.eye = {0.5f, 3.0f, 4.0f};
+  s.camera.eye = eye;
   s.camera.target = {0.5f, 0.0f, 0.0f};
   s.lights = std::vector<Light>{};
   s.lights_mode = LightsMode::Replace;
   s.lighting.shadows = ShadowMethod::None;
-  s.lighting.ao = rays(1e5f, samples);
+  s.lighting.ao = ao;
   s.aovs = {Layer::P};
   RenderStats stats;
   const RenderOutput out = test::render(floor_scene(true), s, stats);
@@ -103,7 +107,7 @@ TEST(AmbientOcclusion, TheFootOfAWallSeesHalfItsCosineWeightedHemisphere) {
   // An infinite wall hides the half of the hemisphere facing it: cosine-weighted visibility 1/2
   // (the wall here is 2000 high and 4000 wide: a point within 1 of it sees past its edges along
   // well under 0.1 % of its hemisphere).
-  const WedgeError few = wedge(16), many = wedge(256);
+  const WedgeError few = wedge(rays(1e5f, 16)), many = wedge(rays(1e5f, 256));
   ASSERT_GT(few.pixels, 200u);
   EXPECT_NEAR(many.mean, 0.5, 0.01);
   EXPECT_NEAR(few.mean, 0.5, 0.03);
@@ -208,6 +212,153 @@ TEST(AmbientOcclusion, BadSettingsAreRefusedByName) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
   }
+}
+
+AoSettings xegtao(float radius) {
+  AoSettings a;
+  a.method = AoMethod::Gtao;
+  a.radius = radius;
+  return a;
+}
+
+TEST(Gtao, TheArcIntegralIsTheCosineWeightedVisibleArc) {
+  // Jimenez et al. eq. 10 against the integral it solves, from the view vector to h:
+  // int cos(t - n) |sin t| dt, by the midpoint rule.
+  for (float n : {-1.1f, -0.4f, 0.0f, 0.3f, 1.2f})
+    for (float h : {-1.5f, -0.6f, 0.25f, 0.9f, 1.55f}) {
+      const int steps = 20000;
+      double sum = 0.0;
+      for (int k = 0; k < steps; ++k) {
+        const double t = double(h) * (k + 0.5) / steps;
+        sum += std::cos(t - n) * std::abs(std::sin(t)) * std::abs(double(h)) / steps;
+      }
+      EXPECT_NEAR(gtao_arc_integral(h, n, std::cos(n)), sum, 2e-5) << "n " << n << " h " << h;
+    }
+  // A slice facing the view, unoccluded (horizons -/+ pi/2), integrates the whole cosine lobe: 1.
+  EXPECT_NEAR(gtao_arc_integral(-1.5707963f, 0.0f, 1.0f) + gtao_arc_integral(1.5707963f, 0.0f, 1.0f), 1.0f, 1e-6f);
+}
+
+// The ao layer of the room from its camera, 160 x 90, with `ao`; the ambient light makes the
+// pixels' materials irrelevant.
+Plane<float> room_ao(const AoSettings &ao) {
+  static const Scene room = load_gltf(std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf");
+  test::LitSettings s = test::settings(160, 90);
+  s.camera.gltf_camera = "0";
+  s.lighting.shadows = ShadowMethod::None;
+  s.lighting.ao = ao;
+  RenderStats stats;
+  return test::render(room, s, stats).beauty.ao;
+}
+
+double psnr(const Plane<float> &test, const Plane<float> &ref) {
+  double sq = 0.0;
+  for (size_t i = 0; i < ref.size(); ++i)
+    sq += double(test[i] - ref[i]) * double(test[i] - ref[i]);
+  return 10.0 * std::log10(1.0 / (sq / double(ref.size())));
+}
+
+TEST(Gtao, AnOpenPlaneIsUnoccluded) {
+  // Every horizon lies in the plane: each slice's arc is the whole lobe, up to XeGTAO's fast acos
+  // (1 % off) and its 8-bit storage.
+  RenderStats stats;
+  const Plane<float> ao = ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, xegtao(1.0f), stats);
+  double sum = 0.0;
+  for (float v : ao) {
+    EXPECT_GE(v, 0.8f);
+    EXPECT_LE(v, 1.0f);
+    sum += v;
+  }
+  EXPECT_GE(sum / double(ao.size()), 0.99);
+}
+
+TEST(Gtao, TheFootOfAWallInViewSeesHalfItsHemisphere) {
+  // Seen from where both the floor and the wall's face are on screen, with a radius past the
+  // screen, the horizon integral gives the wedge's 1/2; with a radius of 1 it is near the rays'.
+  const glm::vec3 eye(3.0f, 2.0f, 3.0f);
+  const WedgeError far = wedge(xegtao(1e5f), eye);
+  ASSERT_GT(far.pixels, 200u);
+  EXPECT_NEAR(far.mean, 0.5, 0.05);
+  EXPECT_LT(far.rmse, 0.06);
+  EXPECT_NEAR(wedge(xegtao(1.0f), eye).mean, wedge(rays(1.0f, 256), eye).mean, 0.08);
+}
+
+TEST(Gtao, IsWithinXeGtaosDistanceOfTheRayTracedAnswerAndAWrongConstantIsNot) {
+  // XeGTAO reports about 21.4 dB against a 512-ray reference over its scenes; on the room its
+  // default (high) preset is 20.9 dB here, the ultra preset no worse, and each wrong constant or
+  // preset clearly worse.
+  const Plane<float> ref = room_ao(rays(1.0f, 512));
+  const AoSettings high = xegtao(1.0f);
+  const Plane<float> gtao_high = room_ao(high);
+  for (float v : gtao_high)
+    ASSERT_TRUE(v >= 0.0f && v <= 1.0f) << v;
+  const double db = psnr(gtao_high, ref);
+  EXPECT_GT(db, 20.0);
+  AoSettings ultra = high, low = high, power1 = high, multiplier1 = high, undenoised = high, radius2 = high;
+  ultra.gtao.slices = 9;
+  low.gtao.slices = 1;
+  low.gtao.steps = 2;
+  power1.gtao.final_value_power = 1.0f;
+  multiplier1.gtao.radius_multiplier = 1.0f;
+  undenoised.gtao.denoise_passes = 0;
+  radius2.radius = 2.0f;
+  EXPECT_GT(psnr(room_ao(ultra), ref), db - 0.1);
+  for (const auto &[wrong, name] :
+       {std::pair{low, "low preset"}, std::pair{power1, "final power 1"}, std::pair{multiplier1, "radius multiplier 1"},
+        std::pair{undenoised, "no denoise"}, std::pair{radius2, "radius 2"}})
+    EXPECT_LT(psnr(room_ao(wrong), ref), db - 1.5) << name;
+}
+
+TEST(Gtao, TheLayerIsTheSameForAnyThreadCount) {
+  Plane<float> layers[2];
+  for (int k = 0; k < 2; ++k) {
+    const auto allowed = test::allow_threads(k == 0 ? 1 : 3);
+    test::LitSettings s = test::settings(75, 41); // not a multiple of the prefilter's 16
+    s.threads = k == 0 ? 1 : 3;
+    s.camera.eye = {3.0f, 2.0f, 3.0f};
+    s.camera.target = {0.5f, 0.0f, 0.0f};
+    s.lighting.shadows = ShadowMethod::None;
+    s.lighting.ao = xegtao(1.0f);
+    RenderStats stats;
+    layers[k] = test::render(floor_scene(true), s, stats).beauty.ao;
+  }
+  ASSERT_EQ(layers[0].size(), layers[1].size());
+  EXPECT_EQ(std::memcmp(layers[0].data(), layers[1].data(), layers[0].size() * sizeof(float)), 0);
+}
+
+TEST(Gtao, BadSettingsAreRefusedByName) {
+  RenderStats stats;
+  AoSettings slices = xegtao(1.0f), steps = xegtao(1.0f), passes = xegtao(1.0f);
+  slices.gtao.slices = 0;
+  steps.gtao.steps = 65;
+  passes.gtao.denoise_passes = -1;
+  for (const auto &[ao, name] : {std::pair{xegtao(0.0f), "ao.radius"}, std::pair{slices, "ao.gtao"},
+                                 std::pair{steps, "ao.gtao"}, std::pair{passes, "ao.gtao.denoise_passes"}}) {
+    try {
+      ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, ao, stats);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const Error &e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+  // XeGTAO reconstructs positions from a perspective projection only.
+  test::LitSettings ortho = test::settings(16, 16);
+  ortho.camera.view = glm::lookAt(glm::vec3(0, 5, 3), glm::vec3(0.0f), glm::vec3(0, 1, 0));
+  ortho.camera.projection = glm::orthoRH_ZO(-2.0f, 2.0f, -2.0f, 2.0f, 0.1f, 100.0f);
+  ortho.lighting.ao = xegtao(1.0f);
+  try {
+    test::render(floor_scene(false), ortho, stats);
+    ADD_FAILURE() << "an orthographic camera accepted";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("perspective"), std::string::npos) << e.what();
+  }
+  const std::filesystem::path err = test::temp_dir("gtao") / "err.txt";
+  const std::string room = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf --width 8 --height 8 -o " +
+                           (test::temp_dir("gtao") / "x.exr").string();
+  EXPECT_EQ(test::run_dsr("render " + room + " --gtao-quality ultra", err), 2);
+  EXPECT_NE(test::slurp(err).find("--gtao-quality: is a setting of --ao gtao, not of --ao none"), std::string::npos)
+      << test::slurp(err);
+  EXPECT_EQ(test::run_dsr("render " + room + " --ao gtao --gtao-quality ultra --gtao-denoise 2", err), 0)
+      << test::slurp(err);
 }
 
 } // namespace
