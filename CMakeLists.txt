@@ -107,6 +107,7 @@ add_library(dsr
   src/render/sampling.cpp
   src/transparency/fragments.cpp
   src/transparency/forward_pass.cpp
+  src/ao/ao_error.cpp
   src/ao/gtao.cpp
   src/ao/ray_traced_ao.cpp
   src/post/exposure.cpp

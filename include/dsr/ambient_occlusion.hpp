@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -52,5 +53,20 @@ float gtao_arc_integral(float h, float n, float cos_n);
 // the sky: its depth MIP chain, main pass and denoise with the GPU's 8-bit storage. Reads the
 // depth buffer and N (or Ng); needs a perspective camera.
 void gtao(const GBuffer &gbuffer, const Camera &camera, const AoSettings &settings, Plane<float> &ao);
+
+// Pixels of a depth discontinuity's band: within `radius` pixels (Chebyshev) of a covered pixel
+// next to the sky or to a 3 x 3 neighbour more than 5 % nearer or farther. 1 in the band.
+std::vector<uint8_t> depth_discontinuity_band(const GBuffer &gbuffer, const Camera &camera, int radius);
+
+// The band's width where screen-space methods halo, in pixels (the measure).
+inline constexpr int kAoEdgeBand = 4;
+
+// A screen-space technique's error against ray-traced ambient occlusion over the covered pixels
+// (PSNR with a peak of 1), and over the depth-discontinuity band of kAoEdgeBand pixels.
+struct AoError {
+  double rmse = 0.0, psnr_db = 0.0, edge_rmse = 0.0;
+  uint64_t pixels = 0, edge_pixels = 0;
+};
+AoError ao_error(const Plane<float> &ao, const Plane<float> &reference, const GBuffer &gbuffer, const Camera &camera);
 
 } // namespace dsr

@@ -23,6 +23,8 @@ struct Camera {
 
   glm::mat4 world_to_clip() const { return projection * world_to_camera; }
   glm::vec3 eye() const;
+  // The view depth (distance along the view direction, > 0 in front) of a depth-buffer value.
+  float view_depth(float window_depth) const;
 };
 
 // An OpenGL projection (clip z in [-w, w]) as the Direct3D one (z in [0, w]) of the same camera:

@@ -165,6 +165,9 @@ struct AoSettings {
   int samples = 16;    // rays a sample, 1..4096
   AoNormal normal = AoNormal::Shading;
   GtaoSettings gtao;
+  // With a screen-space method: also trace `samples` rays a pixel and record its error against
+  // them (ao_error.* in the stats).
+  bool measure_error = false;
 };
 
 struct LightingSettings {

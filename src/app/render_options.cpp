@@ -271,6 +271,8 @@ ParsedRender to_settings(const RenderArgs &a) {
     s.lighting.ao.gtao.steps = a.gtao_quality->steps;
   }
   if (a.gtao_denoise) s.lighting.ao.gtao.denoise_passes = *a.gtao_denoise;
+  if (a.ao.measure_error && a.ao.method != AoMethod::Gtao)
+    throw Error("--ao-error", "measures a screen-space technique against the rays: only with --ao gtao");
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;
   s.lighting.shadows = a.shadows;
@@ -437,7 +439,9 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                         {"sample_distribution_power", g.sample_distribution_power},
                         {"final_value_power", g.final_value_power},
                         {"depth_mip_sampling_offset", g.depth_mip_sampling_offset},
-                        {"denoise_passes", g.denoise_passes}};
+                        {"denoise_passes", g.denoise_passes},
+                        {"measure_error", a.ao.measure_error}};
+    if (a.ao.measure_error) j["ao_settings"]["error_samples"] = a.ao.samples;
   }
   j["spp"] = s.spp;
   j["filter"] = name_of(kPixelFilters, s.filter);
@@ -555,6 +559,9 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
          [args](const std::string &text) { args->gtao_quality = parse_named(kGtaoQualities, text, "--gtao-quality"); },
          "XeGTAO's preset, slices x steps: low 1x2, medium 2x2, high 3x3, ultra 9x3 (default high)")
       ->check(CLI::IsMember({"low", "medium", "high", "ultra"}));
+  cmd->add_flag("--ao-error", args->ao.measure_error,
+                "also trace --ao-samples rays a pixel and record the screen-space AO's error against them "
+                "(ao_error.* in --stats: RMSE, PSNR, and RMSE within 4 pixels of a depth discontinuity)");
   cmd->add_option("--gtao-denoise", args->gtao_denoise, "XeGTAO's edge-aware denoise passes, 0 (none) to 8 (default 1)")
       ->check(CLI::Range(0, kMaxGtaoDenoisePasses));
   add_named_option(cmd, "--brdf", &args->brdf, kMaterialMixes,

@@ -12,6 +12,12 @@ namespace dsr {
 
 glm::vec3 Camera::eye() const { return glm::vec3(glm::inverse(world_to_camera)[3]); }
 
+float Camera::view_depth(float d) const {
+  // Window z = (P22 zv + P32) / (P23 zv + P33) solved for the camera-space zv; depth is -zv.
+  const glm::mat4 &p = projection;
+  return -(d * p[3][3] - p[3][2]) / (p[2][2] - d * p[2][3]);
+}
+
 glm::vec3 auto_frame_direction() {
   const float yaw = glm::radians(30.0f), pitch = glm::radians(20.0f);
   return glm::vec3(std::sin(yaw) * std::cos(pitch), std::sin(pitch), std::cos(yaw) * std::cos(pitch));

@@ -26,12 +26,8 @@ PostGBuffer post_gbuffer(const GBuffer &gb, const Camera &camera) {
   g.height = gb.height;
   const size_t n = gb.pixel_count();
   g.view_depth.resize(n);
-  const glm::mat4 &p = camera.projection;
-  for (size_t i = 0; i < n; ++i) {
-    // Window z = (P22 zv + P32) / (P23 zv + P33) solved for the camera-space zv; depth is -zv.
-    const float d = gb.depth[i];
-    g.view_depth[i] = gb.covered(i) ? -(d * p[3][3] - p[3][2]) / (p[2][2] - d * p[2][3]) : INFINITY;
-  }
+  for (size_t i = 0; i < n; ++i)
+    g.view_depth[i] = gb.covered(i) ? camera.view_depth(gb.depth[i]) : INFINITY;
   for (size_t c = 0; c < 3; ++c) {
     const float *plane = gb.plane(Layer::N, int(c));
     g.normal[c] = plane ? std::vector<float>(plane, plane + n) : std::vector<float>(n, 0.0f);

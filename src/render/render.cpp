@@ -85,7 +85,8 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   // the caller's slot, for the next render of the same scene.
   const bool traced = settings.lighting.shadows == ShadowMethod::RayTraced || settings.lighting.shadow_map_error;
   const bool ao = settings.lighting.ao.method != AoMethod::None;
-  const bool traced_ao = settings.lighting.ao.method == AoMethod::RayTraced;
+  const bool traced_ao =
+      settings.lighting.ao.method == AoMethod::RayTraced || (ao && settings.lighting.ao.measure_error);
   if (((traced && !ctx.lights.empty()) || traced_ao) && ctx.scene.triangle_count() > 0) {
     const bool transmissive = ctx.transparency && settings.transparency.shadows == TransparentShadows::Transmittance;
     if (ctx.rays && ctx.rays->transmissive_blend() != transmissive) ctx.rays.reset(); // built for other settings
@@ -104,8 +105,18 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   if (ao) {
     StageTimer timer(stats, "ao");
     AoCounters ao_counters;
-    if (!traced_ao) {
+    if (settings.lighting.ao.method == AoMethod::Gtao) {
       gtao(gbuffer, ctx.camera, settings.lighting.ao, beauty.ao);
+      if (settings.lighting.ao.measure_error) {
+        Plane<float> traced(gbuffer.pixel_count(), 1.0f);
+        if (ctx.rays) ray_traced_ao(*ctx.rays, gbuffer, settings.lighting.ao, traced, ao_counters);
+        const AoError e = ao_error(beauty.ao, traced, gbuffer, ctx.camera);
+        stats.measures["ao_error.rmse"] = e.rmse;
+        if (e.rmse > 0.0) stats.measures["ao_error.psnr_db"] = e.psnr_db; // infinite otherwise
+        stats.measures["ao_error.edge_rmse"] = e.edge_rmse;
+        stats.measures["ao_error.pixels"] = double(e.pixels);
+        stats.measures["ao_error.edge_pixels"] = double(e.edge_pixels);
+      }
     } else if (ctx.rays) {
       ray_traced_ao(*ctx.rays, gbuffer, settings.lighting.ao, beauty.ao, ao_counters);
     } else { // nothing to occlude

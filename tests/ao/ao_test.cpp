@@ -221,6 +221,26 @@ AoSettings xegtao(float radius) {
   return a;
 }
 
+// Every element of the layer is written (a build with DSR_POISON_PLANES shows an unwritten one).
+TEST(AmbientOcclusion, TheSkyIsUnoccludedForEveryMethod) {
+  for (const AoSettings &ao : {rays(1.0f, 8), xegtao(1.0f)}) {
+    test::LitSettings s = test::settings(32, 32);
+    s.camera.eye = {0.0f, 1.0f, 0.0f};
+    s.camera.target = {0.0f, 0.8f, -10.0f}; // the horizon across the middle: sky above
+    s.lighting.shadows = ShadowMethod::None;
+    s.lighting.ao = ao;
+    RenderStats stats;
+    const RenderOutput out = test::render(floor_scene(false), s, stats);
+    size_t sky = 0;
+    for (size_t i = 0; i < out.gbuffer.pixel_count(); ++i)
+      if (!out.gbuffer.covered(i)) {
+        EXPECT_EQ(out.beauty.ao[i], 1.0f) << i;
+        ++sky;
+      }
+    EXPECT_GT(sky, 100u);
+  }
+}
+
 TEST(Gtao, TheArcIntegralIsTheCosineWeightedVisibleArc) {
   // Jimenez et al. eq. 10 against the integral it solves, from the view vector to h:
   // int cos(t - n) |sin t| dt, by the midpoint rule.
@@ -308,6 +328,41 @@ TEST(Gtao, IsWithinXeGtaosDistanceOfTheRayTracedAnswerAndAWrongConstantIsNot) {
     EXPECT_LT(psnr(room_ao(wrong), ref), db - 1.5) << name;
 }
 
+TEST(Gtao, ItsErrorAgainstTheRaysIsInTheStats) {
+  // measure_error traces the same rays `--ao raytraced` would: the stats' RMSE is the layers'.
+  const glm::vec3 eye(3.0f, 2.0f, 3.0f), target(0.5f, 0.0f, 0.0f);
+  AoSettings measured = xegtao(1.0f);
+  measured.measure_error = true;
+  measured.samples = 64;
+  RenderStats stats, ray_stats;
+  const Plane<float> gtao_layer = ao_layer(floor_scene(true), eye, target, measured, stats);
+  const Plane<float> ray_layer = ao_layer(floor_scene(true), eye, target, rays(1.0f, 64), ray_stats);
+  double squared = 0.0;
+  for (size_t i = 0; i < ray_layer.size(); ++i)
+    squared += double(gtao_layer[i] - ray_layer[i]) * double(gtao_layer[i] - ray_layer[i]);
+  const double rmse = std::sqrt(squared / double(ray_layer.size())); // every pixel is covered
+  EXPECT_NEAR(stats.measures.at("ao_error.rmse"), rmse, 1e-9);
+  EXPECT_NEAR(stats.measures.at("ao_error.psnr_db"), -20.0 * std::log10(rmse), 1e-6);
+  EXPECT_EQ(stats.measures.at("ao_error.pixels"), double(ray_layer.size()));
+  // The corner is no depth discontinuity: no band. A horizon against the sky is one.
+  EXPECT_EQ(stats.measures.at("ao_error.edge_pixels"), 0.0);
+  RenderStats horizon;
+  test::LitSettings s = test::settings(32, 32);
+  s.camera.eye = {0.0f, 1.0f, 0.0f};
+  s.camera.target = {0.0f, 0.8f, -10.0f};
+  s.lighting.shadows = ShadowMethod::None;
+  s.lighting.ao = measured;
+  const RenderOutput out = test::render(floor_scene(false), s, horizon);
+  const std::vector<uint8_t> band = depth_discontinuity_band(out.gbuffer, out.camera, kAoEdgeBand);
+  size_t in_band = 0, covered_in_band = 0;
+  for (size_t i = 0; i < band.size(); ++i) {
+    in_band += band[i];
+    covered_in_band += band[i] && out.gbuffer.covered(i);
+  }
+  EXPECT_GE(in_band, 32u * 9u); // at least the 2 x 4 rows about the horizon's row, and it
+  EXPECT_EQ(horizon.measures.at("ao_error.edge_pixels"), double(covered_in_band));
+}
+
 TEST(Gtao, TheLayerIsTheSameForAnyThreadCount) {
   Plane<float> layers[2];
   for (int k = 0; k < 2; ++k) {
@@ -359,6 +414,8 @@ TEST(Gtao, BadSettingsAreRefusedByName) {
       << test::slurp(err);
   EXPECT_EQ(test::run_dsr("render " + room + " --ao gtao --gtao-quality ultra --gtao-denoise 2", err), 0)
       << test::slurp(err);
+  EXPECT_EQ(test::run_dsr("render " + room + " --ao raytraced --ao-error", err), 2);
+  EXPECT_NE(test::slurp(err).find("--ao-error: "), std::string::npos) << test::slurp(err);
 }
 
 } // namespace
