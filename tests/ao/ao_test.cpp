@@ -354,12 +354,23 @@ TEST(Gtao, ItsErrorAgainstTheRaysIsInTheStats) {
   s.lighting.ao = measured;
   const RenderOutput out = test::render(floor_scene(false), s, horizon);
   const std::vector<uint8_t> band = depth_discontinuity_band(out.gbuffer, out.camera, kAoEdgeBand);
-  size_t in_band = 0, covered_in_band = 0;
-  for (size_t i = 0; i < band.size(); ++i) {
-    in_band += band[i];
-    covered_in_band += band[i] && out.gbuffer.covered(i);
-  }
-  EXPECT_GE(in_band, 32u * 9u); // at least the 2 x 4 rows about the horizon's row, and it
+  const std::vector<uint8_t> edges = depth_discontinuity_band(out.gbuffer, out.camera, 0);
+  size_t in_band = 0, covered_in_band = 0, edge_pixels = 0;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const size_t i = size_t(y) * 32 + size_t(x);
+      // In the band exactly when an edge pixel is within 4 (Chebyshev).
+      bool near_edge = false;
+      for (int v = std::max(0, y - kAoEdgeBand); v <= std::min(31, y + kAoEdgeBand); ++v)
+        for (int u = std::max(0, x - kAoEdgeBand); u <= std::min(31, x + kAoEdgeBand); ++u)
+          near_edge = near_edge || edges[size_t(v) * 32 + size_t(u)];
+      EXPECT_EQ(bool(band[i]), near_edge) << x << "," << y;
+      in_band += band[i];
+      edge_pixels += edges[i];
+      covered_in_band += band[i] && out.gbuffer.covered(i);
+    }
+  EXPECT_GT(edge_pixels, 0u);
+  EXPECT_GE(in_band, edge_pixels + 32u * 4u); // the band reaches 4 rows past the horizon's
   EXPECT_EQ(horizon.measures.at("ao_error.edge_pixels"), double(covered_in_band));
 }
 

@@ -1,5 +1,5 @@
 // Pinned images: every scene of the repository rendered small under several setting combinations,
-// each image's pixels (beauty, view depth, ids) reduced to a SHA-256 and compared with the hashes
+// each image's pixels (beauty, view depth, ids, ao) reduced to a SHA-256 and compared with the hashes
 // committed in tests/data/pinned_hashes.json. A change inside every other test's tolerance still
 // changes a hash. tools/bless-hashes rewrites the file (DSR_BLESS_HASHES=FILE); a commit that
 // changes hashes says why in its message.
@@ -62,9 +62,22 @@ const Configuration kConfigurations[] = {
        s.transparency.shadows = TransparentShadows::Transmittance;
      }},
     {"sorted-by-object", true, [](RenderSettings &s) { s.transparency.mode = TransparencyMode::SortedByObject; }},
+    {"ambient-ao-raytraced", false,
+     [](RenderSettings &s) {
+       s.lighting.ambient = glm::vec3(0.25f);
+       s.lighting.ao.method = AoMethod::RayTraced;
+       s.lighting.ao.samples = 4;
+     }},
+    {"ambient-gtao-unshadowed", false,
+     [](RenderSettings &s) {
+       s.lighting.shadows = ShadowMethod::None;
+       s.lighting.ambient = glm::vec3(0.25f);
+       s.lighting.ao.method = AoMethod::Gtao;
+     }},
 };
 
-// SHA-256 (OpenSSL) of the beauty's four float planes, the view depth and the three id planes.
+// SHA-256 (OpenSSL) of the beauty's four float planes, the view depth, the three id planes and
+// the ao layer.
 std::string pixel_hash(const RenderOutput &out) {
   EVP_MD_CTX *ctx = EVP_MD_CTX_new();
   EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr);
@@ -75,6 +88,7 @@ std::string pixel_hash(const RenderOutput &out) {
   EVP_DigestUpdate(ctx, z, out.gbuffer.pixel_count() * sizeof(float));
   for (const auto &plane : out.gbuffer.id)
     add(plane);
+  add(out.beauty.ao); // empty without ambient occlusion
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int size = 0;
   EVP_DigestFinal_ex(ctx, digest, &size);

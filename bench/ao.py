@@ -1,0 +1,65 @@
+#!/usr/bin/env python3
+"""Ambient occlusion, time against error: each technique's `ao` stage CPU time at 1920x1080 on one
+thread (median of the rounds, per pixel), and its error against 512 rays a pixel at 640x360
+(`--ao-error`: RMSE, PSNR, and RMSE within 4 pixels of a depth discontinuity), on the room (radius
+1, its camera 0) and Igea (radius a tenth of its bounds' diagonal, auto-framed).
+
+  bench/ao.py BUILD_DIR [--rounds 3]
+
+The rays' own time is beside it: `--ao raytraced` with 16 rays a pixel.
+"""
+import argparse
+import json
+import pathlib
+import statistics
+import subprocess
+import tempfile
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+PRESETS = ["low", "medium", "high", "ultra"]
+
+
+def render(dsr, scene, extra, width, height, tmp, threads):
+    stats = tmp / "stats.json"
+    subprocess.run([dsr, "render", str(scene), *extra, "--width", str(width), "--height", str(height), "--threads",
+                    str(threads), "--shadows", "none", "--quiet", "-o", str(tmp / "out.exr"), "--stats", str(stats)],
+                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return json.loads(stats.read_text())
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("build", type=pathlib.Path)
+    parser.add_argument("--rounds", type=int, default=3)
+    args = parser.parse_args()
+    dsr = str(args.build / "dsr")
+    igea = REPO / "scenes/scanned/Igea/Igea.gltf"
+    info = json.loads(subprocess.run([dsr, "info", str(igea), "--json"], check=True, capture_output=True,
+                                     text=True).stdout)
+    lo, hi = info["bounds"]["min"], info["bounds"]["max"]
+    igea_radius = sum((h - l) ** 2 for l, h in zip(lo, hi)) ** 0.5 / 10
+    scenes = {"room": (REPO / "scenes/default/room.gltf", ["--camera", "0", "--ao-radius", "1"]),
+              "Igea": (igea, ["--ao-radius", f"{igea_radius:.4g}"])}
+    print("| scene | technique | ao CPU ms (1080p, 1 thread) | ns/pixel | RMSE | PSNR dB | edge RMSE | edge pixels |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        for name, (scene, view) in scenes.items():
+            cases = [(f"gtao {p}", ["--ao", "gtao", "--gtao-quality", p]) for p in PRESETS]
+            cases.append(("raytraced, 16 rays", ["--ao", "raytraced", "--ao-samples", "16"]))
+            for label, ao in cases:
+                cpu = statistics.median(render(dsr, scene, view + ao, 1920, 1080, tmp, 1)["cpu_ms"]["ao"]
+                                        for _ in range(args.rounds))
+                row = f"| {name} | {label} | {cpu:.0f} | {cpu * 1e6 / (1920 * 1080):.0f} |"
+                if ao[1] == "gtao":
+                    c = render(dsr, scene, view + ao + ["--ao-error", "--ao-samples", "512"], 640, 360, tmp,
+                               2)["counters"]
+                    row += (f" {c['ao_error.rmse']:.4f} | {c['ao_error.psnr_db']:.1f} | {c['ao_error.edge_rmse']:.4f} |"
+                            f" {c['ao_error.edge_pixels']:.0f} |")
+                else:
+                    row += " | | | |"
+                print(row, flush=True)
+
+
+if __name__ == "__main__":
+    main()
