@@ -13,23 +13,24 @@ namespace {
 // more than this share of the nearer, is a depth discontinuity.
 constexpr float kDiscontinuityDepthJump = 0.05f;
 
+// Marks each element within `radius` steps of a marked one along its line: `lines` lines of
+// `length` elements, the first of line l at l * line_stride, consecutive ones `step` apart.
+void dilate_lines(const std::vector<uint8_t> &in, std::vector<uint8_t> &out, int lines, int length, size_t line_stride,
+                  size_t step, int radius) {
+  for (int l = 0; l < lines; ++l)
+    for (int k = 0; k < length; ++k) {
+      uint8_t any = 0;
+      for (int j = std::max(0, k - radius); j <= std::min(length - 1, k + radius) && !any; ++j)
+        any = in[size_t(l) * line_stride + size_t(j) * step];
+      out[size_t(l) * line_stride + size_t(k) * step] = any;
+    }
+}
+
 // Marks the pixels within `radius` (Chebyshev distance) of a marked one: a row pass, then a column pass.
 std::vector<uint8_t> dilate(const std::vector<uint8_t> &in, int w, int h, int radius) {
   std::vector<uint8_t> rows(in.size()), out(in.size());
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      uint8_t any = 0;
-      for (int k = std::max(0, x - radius); k <= std::min(w - 1, x + radius) && !any; ++k)
-        any = in[size_t(y) * size_t(w) + size_t(k)];
-      rows[size_t(y) * size_t(w) + size_t(x)] = any;
-    }
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      uint8_t any = 0;
-      for (int k = std::max(0, y - radius); k <= std::min(h - 1, y + radius) && !any; ++k)
-        any = rows[size_t(k) * size_t(w) + size_t(x)];
-      out[size_t(y) * size_t(w) + size_t(x)] = any;
-    }
+  dilate_lines(in, rows, h, w, size_t(w), 1, radius);
+  dilate_lines(rows, out, w, h, 1, size_t(w), radius);
   return out;
 }
 
