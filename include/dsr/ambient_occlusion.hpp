@@ -20,7 +20,8 @@ namespace dsr {
 
 #define DSR_AO_COUNTERS(X)                                                                                             \
   X(rays, "ao_rays_cast", Sum)                                                                                         \
-  X(rays_occluded, "ao_rays_occluded", Sum)
+  X(rays_occluded, "ao_rays_occluded", Sum)                                                                            \
+  X(trace_ns, "ao_trace_thread_ms", NsAsMs) /* thread time inside Embree's occlusion calls */
 
 struct AoCounters {
   DSR_COUNTERS(AoCounters, DSR_AO_COUNTERS)

@@ -1,8 +1,11 @@
 // Ray-traced ambient occlusion: packets of 16 occlusion rays through Embree, each pixel's rays
 // counted, so that its value is a whole number of rays over n whatever the order they are traced.
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <vector>
+
+#include <x86intrin.h>
 
 #include <tbb/parallel_for.h>
 
@@ -64,6 +67,9 @@ void ray_traced_ao(const RayScene &rays, const GBuffer &gb, const AoSettings &s,
   const Layer normal_layer = s.normal == AoNormal::Geometric ? Layer::Ng : Layer::N;
   const uint32_t samples = uint32_t(s.samples);
   std::vector<AoCounters> row_counters(size_t(gb.height));
+  std::vector<uint64_t> row_trace_ticks(size_t(gb.height), 0);
+  const auto start = std::chrono::steady_clock::now();
+  const uint64_t start_ticks = __rdtsc();
   tbb::parallel_for(0, gb.height, [&](int y) {
     std::vector<OcclusionPacket> packets;
     std::vector<uint32_t> owner; // the pixel of each ray
@@ -97,7 +103,7 @@ void ray_traced_ao(const RayScene &rays, const GBuffer &gb, const AoSettings &s,
     std::vector<OcclusionPacket *> pointers;
     for (OcclusionPacket &p : packets)
       pointers.push_back(&p);
-    trace_occlusion(rays, pointers);
+    row_trace_ticks[size_t(y)] = trace_occlusion(rays, pointers);
     std::vector<uint32_t> open_rays(size_t(gb.width), 0);
     for (size_t r = 0; r < owner.size(); ++r) {
       const bool occluded = packets[r / 16].occluded[r % 16] != 0;
@@ -114,6 +120,15 @@ void ray_traced_ao(const RayScene &rays, const GBuffer &gb, const AoSettings &s,
     counters.rays += c.rays;
     counters.rays_occluded += c.rays_occluded;
   }
+  // Time-stamp counter ticks to nanoseconds at the rate the counter ran meanwhile (as the shadow
+  // rays' time is measured: a steady_clock read per row would cost more than it measures).
+  uint64_t trace_ticks = 0;
+  for (uint64_t t : row_trace_ticks)
+    trace_ticks += t;
+  const double ns =
+      double(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
+  const uint64_t ticks = __rdtsc() - start_ticks;
+  if (ticks > 0) counters.trace_ns += uint64_t(double(trace_ticks) * ns / double(ticks));
 }
 
 } // namespace dsr

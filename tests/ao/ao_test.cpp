@@ -1,5 +1,5 @@
 // Ambient occlusion (include/dsr/ambient_occlusion.hpp). Ray-traced: the closed forms of a plane,
-// a 90-degree wedge and a closed box, the error's fall with the sample count, determinism, the
+// a 90-degree wedge, a hemispherical bowl and a closed box, the error's fall with the sample count, determinism, the
 // sampling functions and bad settings. GTAO: its slice integral against quadrature, the plane and
 // the wedge, its distance from the ray-traced answer on the room and a wrong constant's, determinism
 // and bad settings.
@@ -131,6 +131,50 @@ TEST(AmbientOcclusion, InsideAClosedBoxEveryRayIsOccluded) {
   for (float v : ao)
     EXPECT_EQ(v, 0.0f);
   EXPECT_EQ(stats.counters.at("ao_rays_occluded"), stats.counters.at("ao_rays_cast"));
+}
+
+// The lower half of the unit sphere about the origin, `rings` x `segments` quads, faces inward.
+Scene bowl_scene(int rings, int segments) {
+  std::vector<glm::vec3> p;
+  std::vector<uint32_t> idx;
+  const auto at = [](int ring, int segment, int rings_, int segments_) {
+    const float theta = 1.5707963f * float(ring) / float(rings_); // from the bottom
+    const float phi = 6.2831853f * float(segment) / float(segments_);
+    return glm::vec3(std::sin(theta) * std::cos(phi), -std::cos(theta), std::sin(theta) * std::sin(phi));
+  };
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < segments; ++k)
+      add_quad(p, idx, at(r, k, rings, segments), at(r + 1, k, rings, segments), at(r + 1, k + 1, rings, segments),
+               at(r, k + 1, rings, segments));
+  Scene scene = make_scene(p, idx, true);
+  scene.materials[0].metallic_factor = 0.0f;
+  return scene;
+}
+
+TEST(AmbientOcclusion, TheBottomOfAHemisphericalBowlSeesItsOpening) {
+  // From the bottom B of a bowl of radius R, the ray at angle t from the vertical meets the sphere
+  // after 2R cos t, on the bowl when t >= 45 degrees: the opening is a 45-degree cone, cosine-
+  // weighted visibility sin^2(45) = 1/2 (not 0). With a reach r < sqrt(2) R the ray is also open
+  // when 2R cos t > r: visibility 1 - r^2 / (4 R^2).
+  const Scene bowl = bowl_scene(96, 192);
+  for (const auto &[reach, expected] : {std::pair{0.5f, 1.0 - 0.25 / 4.0}, std::pair{1.0f, 0.75},
+                                        std::pair{1.3f, 1.0 - 1.69 / 4.0}, std::pair{3.0f, 0.5}}) {
+    test::LitSettings s = test::settings(17, 17);
+    s.camera.eye = {0.0f, 0.5f, 0.0f};
+    s.camera.target = {0.0f, -1.0f, 0.0f};
+    s.camera.up = {0.0f, 0.0f, -1.0f};
+    s.camera.yfov_degrees = 1.0f; // the pixels about the bottom only
+    s.lights = std::vector<Light>{};
+    s.lights_mode = LightsMode::Replace;
+    s.lighting.shadows = ShadowMethod::None;
+    s.lighting.ao = rays(reach, 2048);
+    RenderStats stats;
+    const RenderOutput out = test::render(bowl, s, stats);
+    double sum = 0.0;
+    for (float v : out.beauty.ao)
+      sum += v;
+    EXPECT_NEAR(sum / double(out.beauty.ao.size()), expected, 0.005) << "reach " << reach;
+  }
 }
 
 TEST(AmbientOcclusion, TheAmbientTermIsMultipliedByIt) {
