@@ -71,8 +71,15 @@ void ray_traced_ao(const RayScene &rays, const GBuffer &gb, const AoSettings &s,
   const auto start = std::chrono::steady_clock::now();
   const uint64_t start_ticks = __rdtsc();
   tbb::parallel_for(0, gb.height, [&](int y) {
-    std::vector<OcclusionPacket> packets;
-    std::vector<uint32_t> owner; // the pixel of each ray
+    // A row's packets, kept per thread: allocated afresh for each row they were a page fault
+    // every 4 KB (at 16 rays a pixel 95 % of the stage's time, the kernel's).
+    thread_local std::vector<OcclusionPacket> packets;
+    thread_local std::vector<uint32_t> owner; // the pixel of each ray
+    thread_local std::vector<OcclusionPacket *> pointers;
+    thread_local std::vector<uint32_t> open_rays;
+    packets.clear();
+    owner.clear();
+    pointers.clear();
     for (int x = 0; x < gb.width; ++x) {
       const size_t i = size_t(y) * size_t(gb.width) + size_t(x);
       ao[i] = 1.0f;
@@ -100,11 +107,10 @@ void ray_traced_ao(const RayScene &rays, const GBuffer &gb, const AoSettings &s,
     if (owner.empty()) return;
     for (size_t lane = owner.size() % 16; lane != 0 && lane < 16; ++lane)
       packets.back().valid[lane] = 0;
-    std::vector<OcclusionPacket *> pointers;
     for (OcclusionPacket &p : packets)
       pointers.push_back(&p);
     row_trace_ticks[size_t(y)] = trace_occlusion(rays, pointers);
-    std::vector<uint32_t> open_rays(size_t(gb.width), 0);
+    open_rays.assign(size_t(gb.width), 0);
     for (size_t r = 0; r < owner.size(); ++r) {
       const bool occluded = packets[r / 16].occluded[r % 16] != 0;
       open_rays[owner[r] - size_t(y) * size_t(gb.width)] += occluded ? 0 : 1;
