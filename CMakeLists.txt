@@ -109,6 +109,7 @@ add_library(dsr
   src/transparency/forward_pass.cpp
   src/ao/ao_error.cpp
   src/ao/gtao.cpp
+  src/ao/hbao.cpp
   src/ao/ray_traced_ao.cpp
   src/post/exposure.cpp
   src/post/tone_map.cpp

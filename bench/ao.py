@@ -46,12 +46,13 @@ def main():
         tmp = pathlib.Path(tmp)
         for name, (scene, view) in scenes.items():
             cases = [(f"gtao {p}", ["--ao", "gtao", "--gtao-quality", p]) for p in PRESETS]
+            cases.append(("hbao", ["--ao", "hbao"]))
             cases.append(("raytraced, 16 rays", ["--ao", "raytraced", "--ao-samples", "16"]))
             for label, ao in cases:
                 cpu = statistics.median(render(dsr, scene, view + ao, 1920, 1080, tmp, 1)["cpu_ms"]["ao"]
                                         for _ in range(args.rounds))
                 row = f"| {name} | {label} | {cpu:.0f} | {cpu * 1e6 / (1920 * 1080):.0f} |"
-                if ao[1] == "gtao":
+                if ao[1] in ("gtao", "hbao"):
                     c = render(dsr, scene, view + ao + ["--ao-error", "--ao-samples", "512"], 640, 360, tmp,
                                2)["counters"]
                     row += (f" {c['ao_error.rmse']:.4f} | {c['ao_error.psnr_db']:.1f} | {c['ao_error.edge_rmse']:.4f} |"

@@ -55,6 +55,10 @@ float gtao_arc_integral(float h, float n, float cos_n);
 // depth buffer and N (or Ng); needs a perspective camera.
 void gtao(const GBuffer &gbuffer, const Camera &camera, const AoSettings &settings, Plane<float> &ao);
 
+// Each pixel's ambient occlusion by gl_ssao's classic HBAO (settings.hbao, radius settings.radius)
+// into `ao`, 1 at the sky: 8 directions x 4 steps over the depth, no blur. Needs a perspective camera.
+void hbao(const GBuffer &gbuffer, const Camera &camera, const AoSettings &settings, Plane<float> &ao);
+
 // Pixels of a depth discontinuity's band: within `radius` pixels (Chebyshev) of a covered pixel
 // next to the sky or to a 3 x 3 neighbour more than 5 % nearer or farther. 1 in the band.
 std::vector<uint8_t> depth_discontinuity_band(const GBuffer &gbuffer, const Camera &camera, int radius);

@@ -143,8 +143,9 @@ enum class ShadingPrecision : uint8_t { Float, Double };
 
 // Ambient occlusion of the ambient term (docs/design.md §6): none, or Embree rays from each visible
 // sample, cosine-distributed over the hemisphere of its normal, reaching `radius` world units.
-// Gtao: Intel's XeGTAO over the G-buffer's depth and normals (docs/design.md §6).
-enum class AoMethod : uint8_t { None, RayTraced, Gtao };
+// Gtao: Intel's XeGTAO over the G-buffer's depth and normals; Hbao: NVIDIA gl_ssao's classic
+// horizon-based AO over the depth (docs/design.md §6).
+enum class AoMethod : uint8_t { None, RayTraced, Gtao, Hbao };
 enum class AoNormal : uint8_t { Shading, Geometric };
 
 // XeGTAO's settings, its defaults (XeGTAO.h, XE_GTAO_DEFAULT_*): slices x steps per slice are its
@@ -159,12 +160,19 @@ struct GtaoSettings {
   int denoise_passes = 1;                  // XeGTAO_Denoise passes; 0: none (DenoiseBlurBeta 1e4)
 };
 
+// gl_ssao's HBAO settings, its defaults (Sample::Tweak); 8 directions x 4 steps are its shader's.
+struct HbaoSettings {
+  float bias = 0.1f;      // NDotVBias, in [0, 1): elevations below it do not occlude
+  float intensity = 1.5f; // PowExponent: ao = pow(ao, this)
+};
+
 struct AoSettings {
   AoMethod method = AoMethod::None;
   float radius = 1.0f; // world units, > 0: the rays' reach, and GTAO's radius before its multiplier
   int samples = 16;    // rays a sample, 1..4096
   AoNormal normal = AoNormal::Shading;
   GtaoSettings gtao;
+  HbaoSettings hbao;
   // With a screen-space method: also trace `samples` rays a pixel and record its error against
   // them (ao_error.* in the stats).
   bool measure_error = false;

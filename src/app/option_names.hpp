@@ -28,7 +28,7 @@ inline constexpr Named<bool> kCullingModes[] = {{"tiled", true}, {"none", false}
 inline constexpr Named<ShadowMethod> kShadowModes[] = {
     {"raytraced", ShadowMethod::RayTraced}, {"shadowmap", ShadowMethod::ShadowMap}, {"none", ShadowMethod::None}};
 inline constexpr Named<AoMethod> kAoMethods[] = {
-    {"none", AoMethod::None}, {"raytraced", AoMethod::RayTraced}, {"gtao", AoMethod::Gtao}};
+    {"none", AoMethod::None}, {"raytraced", AoMethod::RayTraced}, {"gtao", AoMethod::Gtao}, {"hbao", AoMethod::Hbao}};
 
 inline constexpr Named<AoNormal> kAoNormals[] = {{"shading", AoNormal::Shading}, {"geometric", AoNormal::Geometric}};
 inline constexpr Named<DepthFormat> kDepthFormats[] = {

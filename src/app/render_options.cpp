@@ -271,8 +271,8 @@ ParsedRender to_settings(const RenderArgs &a) {
     s.lighting.ao.gtao.steps = a.gtao_quality->steps;
   }
   if (a.gtao_denoise) s.lighting.ao.gtao.denoise_passes = *a.gtao_denoise;
-  if (a.ao.measure_error && a.ao.method != AoMethod::Gtao)
-    throw Error("--ao-error", "measures a screen-space technique against the rays: only with --ao gtao");
+  if (a.ao.measure_error && a.ao.method != AoMethod::Gtao && a.ao.method != AoMethod::Hbao)
+    throw Error("--ao-error", "measures a screen-space technique against the rays: only with --ao gtao or hbao");
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;
   s.lighting.shadows = a.shadows;
@@ -428,6 +428,12 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   if (a.ao.method == AoMethod::RayTraced)
     j["ao_settings"] = {
         {"radius", a.ao.radius}, {"samples", a.ao.samples}, {"normal", name_of(kAoNormals, a.ao.normal)}};
+  if (a.ao.method == AoMethod::Hbao)
+    j["ao_settings"] = {{"radius", a.ao.radius},
+                        {"bias", s.lighting.ao.hbao.bias},
+                        {"intensity", s.lighting.ao.hbao.intensity},
+                        {"measure_error", a.ao.measure_error}};
+  if (a.ao.method == AoMethod::Hbao && a.ao.measure_error) j["ao_settings"]["error_samples"] = a.ao.samples;
   if (a.ao.method == AoMethod::Gtao) {
     const GtaoSettings &g = s.lighting.ao.gtao;
     j["ao_settings"] = {{"radius", a.ao.radius},
@@ -547,7 +553,8 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
   add_vec3_option(cmd, "--ambient", &args->ambient, "uniform ambient radiance R,G,B, times occlusion (default 0,0,0)");
   add_named_option(cmd, "--ao", &args->ao.method, kAoMethods,
                    "ambient occlusion of the ambient term, kept as the `ao` layer: raytraced (Embree rays, "
-                   "cosine-distributed), gtao (Intel's XeGTAO over depth and normals) or none (default none)");
+                   "cosine-distributed), gtao (Intel's XeGTAO over depth and normals), hbao (NVIDIA gl_ssao's "
+                   "classic HBAO over depth) or none (default none)");
   cmd->add_option("--ao-radius", args->ao.radius, "world-space reach of the ambient-occlusion rays (default 1)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--ao-samples", args->ao.samples, "ambient-occlusion rays a sample, 1..4096 (default 16)")
@@ -560,7 +567,7 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
          "XeGTAO's preset, slices x steps: low 1x2, medium 2x2, high 3x3, ultra 9x3 (default high)")
       ->check(CLI::IsMember({"low", "medium", "high", "ultra"}));
   cmd->add_flag("--ao-error", args->ao.measure_error,
-                "also trace --ao-samples rays a pixel and record the screen-space AO's error against them "
+                "with --ao gtao or hbao: also trace --ao-samples rays a pixel and record its error against them "
                 "(ao_error.* in --stats: RMSE, PSNR, and RMSE within 4 pixels of a depth discontinuity)");
   cmd->add_option("--gtao-denoise", args->gtao_denoise, "XeGTAO's edge-aware denoise passes, 0 (none) to 8 (default 1)")
       ->check(CLI::Range(0, kMaxGtaoDenoisePasses));

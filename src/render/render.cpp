@@ -105,8 +105,12 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   if (ao) {
     StageTimer timer(stats, "ao");
     AoCounters ao_counters;
-    if (settings.lighting.ao.method == AoMethod::Gtao) {
-      gtao(gbuffer, ctx.camera, settings.lighting.ao, beauty.ao);
+    const AoMethod method = settings.lighting.ao.method;
+    if (method == AoMethod::Gtao || method == AoMethod::Hbao) { // screen-space
+      if (method == AoMethod::Gtao)
+        gtao(gbuffer, ctx.camera, settings.lighting.ao, beauty.ao);
+      else
+        hbao(gbuffer, ctx.camera, settings.lighting.ao, beauty.ao);
       if (settings.lighting.ao.measure_error) {
         Plane<float> traced(gbuffer.pixel_count(), 1.0f);
         if (ctx.rays) ray_traced_ao(*ctx.rays, gbuffer, settings.lighting.ao, traced, ao_counters);

@@ -418,6 +418,81 @@ TEST(Gtao, ItsErrorAgainstTheRaysIsInTheStats) {
   EXPECT_EQ(horizon.measures.at("ao_error.edge_pixels"), double(covered_in_band));
 }
 
+AoSettings nvidia_hbao(float radius) {
+  AoSettings a;
+  a.method = AoMethod::Hbao;
+  a.radius = radius;
+  return a;
+}
+
+TEST(Hbao, AnOpenPlaneIsUnoccluded) {
+  // On a plane every sample lies in the tangent plane: N.V is 0 up to rounding, under the 0.1 bias.
+  // Seen head-on, so that a sample fetched past the image edge (the edge texel's depth at the
+  // unclamped position) stays on the plane too: on a tilted plane it rises above it and the
+  // border occludes itself, on a GPU as here.
+  RenderStats stats;
+  AoSettings ao = nvidia_hbao(1.0f);
+  test::LitSettings s = test::settings(64, 64);
+  s.camera.eye = {0.0f, 5.0f, 0.0f};
+  s.camera.target = {0.0f, 0.0f, 0.0f};
+  s.camera.up = {0.0f, 0.0f, -1.0f};
+  s.lights = std::vector<Light>{};
+  s.lights_mode = LightsMode::Replace;
+  s.lighting.shadows = ShadowMethod::None;
+  s.lighting.ao = ao;
+  for (float v : test::render(floor_scene(false), s, stats).beauty.ao)
+    EXPECT_EQ(v, 1.0f);
+  // Tilted, the border rows darken.
+  const Plane<float> tilted = ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, ao, stats);
+  double top = 0.0;
+  for (int x = 0; x < 64; ++x)
+    top += tilted[size_t(x)] / 64.0;
+  EXPECT_LT(top, 0.9);
+}
+
+TEST(Hbao, TheFootOfAWallInViewIsNearTheRays) {
+  const glm::vec3 eye(3.0f, 2.0f, 3.0f);
+  const WedgeError far = wedge(nvidia_hbao(1e5f), eye);
+  ASSERT_GT(far.pixels, 200u);
+  EXPECT_NEAR(far.mean, 0.5, 0.1);                                                        // measured 0.42
+  EXPECT_NEAR(wedge(nvidia_hbao(1.0f), eye).mean, wedge(rays(1.0f, 256), eye).mean, 0.1); // 0.90 and 0.82
+  // On the room against 512 rays: 17.5 dB (GTAO's high preset: 20.9).
+  const Plane<float> layer = room_ao(nvidia_hbao(1.0f));
+  for (float v : layer)
+    ASSERT_TRUE(v >= 0.0f && v <= 1.0f) << v;
+  EXPECT_GT(psnr(layer, room_ao(rays(1.0f, 512))), 16.5);
+}
+
+TEST(Hbao, TheLayerIsTheSameForAnyThreadCountAndBadSettingsAreRefused) {
+  Plane<float> layers[2];
+  for (int k = 0; k < 2; ++k) {
+    const auto allowed = test::allow_threads(k == 0 ? 1 : 3);
+    test::LitSettings s = test::settings(75, 41);
+    s.threads = k == 0 ? 1 : 3;
+    s.camera.eye = {3.0f, 2.0f, 3.0f};
+    s.camera.target = {0.5f, 0.0f, 0.0f};
+    s.lighting.shadows = ShadowMethod::None;
+    s.lighting.ao = nvidia_hbao(1.0f);
+    RenderStats stats;
+    layers[k] = test::render(floor_scene(true), s, stats).beauty.ao;
+  }
+  EXPECT_EQ(std::memcmp(layers[0].data(), layers[1].data(), layers[0].size() * sizeof(float)), 0);
+  AoSettings bias = nvidia_hbao(1.0f), intensity = nvidia_hbao(1.0f), geometric = nvidia_hbao(1.0f);
+  bias.hbao.bias = 1.0f;
+  intensity.hbao.intensity = -1.0f;
+  geometric.normal = AoNormal::Geometric;
+  RenderStats stats;
+  for (const auto &[ao, name] : {std::pair{nvidia_hbao(0.0f), "ao.radius"}, std::pair{bias, "ao.hbao.bias"},
+                                 std::pair{intensity, "ao.hbao.intensity"}, std::pair{geometric, "ao.normal"}}) {
+    try {
+      ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, ao, stats);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const Error &e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Gtao, TheLayerIsTheSameForAnyThreadCount) {
   Plane<float> layers[2];
   for (int k = 0; k < 2; ++k) {

@@ -74,6 +74,12 @@ const Configuration kConfigurations[] = {
        s.lighting.ambient = glm::vec3(0.25f);
        s.lighting.ao.method = AoMethod::Gtao;
      }},
+    {"ambient-hbao-unshadowed", false,
+     [](RenderSettings &s) {
+       s.lighting.shadows = ShadowMethod::None;
+       s.lighting.ambient = glm::vec3(0.25f);
+       s.lighting.ao.method = AoMethod::Hbao;
+     }},
 };
 
 // SHA-256 (OpenSSL) of the beauty's four float planes, the view depth, the three id planes and
