@@ -3,6 +3,7 @@
 // sampling functions and bad settings. GTAO: its slice integral against quadrature, the plane and
 // the wedge, its distance from the ray-traced answer on the room and a wrong constant's, determinism
 // and bad settings.
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -53,12 +54,45 @@ Plane<float> ao_layer(const Scene &scene, glm::vec3 eye, glm::vec3 target, AoSet
   return test::render(scene, s, stats).beauty.ao;
 }
 
-AoSettings rays(float radius, int samples) {
+AoSettings ao_settings(AoMethod method, float radius, int samples = 16) {
   AoSettings a;
-  a.method = AoMethod::RayTraced;
+  a.method = method;
   a.radius = radius;
   a.samples = samples;
   return a;
+}
+AoSettings rays(float radius, int samples) { return ao_settings(AoMethod::RayTraced, radius, samples); }
+AoSettings xegtao(float radius) { return ao_settings(AoMethod::Gtao, radius); }
+AoSettings nvidia_hbao(float radius) { return ao_settings(AoMethod::Hbao, radius); }
+
+// Each setting is refused with an error naming its parameter.
+void expect_refused(std::initializer_list<std::pair<AoSettings, const char *>> cases) {
+  RenderStats stats;
+  for (const auto &[ao, name] : cases) {
+    try {
+      ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, ao, stats);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const Error &e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The wedge's ao layer, 75 x 41 (not a multiple of GTAO's prefilter groups), on 1 and 3 threads.
+std::array<Plane<float>, 2> wedge_on_thread_counts(const AoSettings &ao) {
+  std::array<Plane<float>, 2> layers;
+  for (int k = 0; k < 2; ++k) {
+    const auto allowed = test::allow_threads(k == 0 ? 1 : 3);
+    test::LitSettings s = test::settings(75, 41);
+    s.threads = k == 0 ? 1 : 3;
+    s.camera.eye = {3.0f, 2.0f, 3.0f};
+    s.camera.target = {0.5f, 0.0f, 0.0f};
+    s.lighting.shadows = ShadowMethod::None;
+    s.lighting.ao = ao;
+    RenderStats stats;
+    layers[size_t(k)] = test::render(floor_scene(true), s, stats).beauty.ao;
+  }
+  return layers;
 }
 
 TEST(AmbientOcclusion, APointOnAnOpenPlaneIsUnoccluded) {
@@ -201,18 +235,7 @@ TEST(AmbientOcclusion, TheAmbientTermIsMultipliedByIt) {
 }
 
 TEST(AmbientOcclusion, TheLayerIsTheSameForAnyThreadCount) {
-  Plane<float> layers[2];
-  for (int k = 0; k < 2; ++k) {
-    const auto allowed = test::allow_threads(k == 0 ? 1 : 3);
-    test::LitSettings s = test::settings(48, 48);
-    s.threads = k == 0 ? 1 : 3;
-    s.camera.eye = {0.5f, 3.0f, 4.0f};
-    s.camera.target = {0.5f, 0.0f, 0.0f};
-    s.lighting.shadows = ShadowMethod::None;
-    s.lighting.ao = rays(5.0f, 24);
-    RenderStats stats;
-    layers[k] = test::render(floor_scene(true), s, stats).beauty.ao;
-  }
+  const auto layers = wedge_on_thread_counts(rays(5.0f, 24));
   ASSERT_EQ(layers[0].size(), layers[1].size());
   EXPECT_EQ(std::memcmp(layers[0].data(), layers[1].data(), layers[0].size() * sizeof(float)), 0);
 }
@@ -246,28 +269,13 @@ TEST(AmbientOcclusion, SamplesAreStratifiedAndDirectionsCosineDistributed) {
 }
 
 TEST(AmbientOcclusion, BadSettingsAreRefusedByName) {
-  RenderStats stats;
-  for (const auto &[ao, name] : {std::pair{rays(0.0f, 16), "ao.radius"}, std::pair{rays(-1.0f, 16), "ao.radius"},
-                                 std::pair{rays(1.0f, 0), "ao.samples"}, std::pair{rays(1.0f, 5000), "ao.samples"}}) {
-    try {
-      ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, ao, stats);
-      ADD_FAILURE() << name << " accepted";
-    } catch (const Error &e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
-  }
-}
-
-AoSettings xegtao(float radius) {
-  AoSettings a;
-  a.method = AoMethod::Gtao;
-  a.radius = radius;
-  return a;
+  expect_refused({std::pair{rays(0.0f, 16), "ao.radius"}, std::pair{rays(-1.0f, 16), "ao.radius"},
+                  std::pair{rays(1.0f, 0), "ao.samples"}, std::pair{rays(1.0f, 5000), "ao.samples"}});
 }
 
 // Every element of the layer is written (a build with DSR_POISON_PLANES shows an unwritten one).
 TEST(AmbientOcclusion, TheSkyIsUnoccludedForEveryMethod) {
-  for (const AoSettings &ao : {rays(1.0f, 8), xegtao(1.0f)}) {
+  for (const AoSettings &ao : {rays(1.0f, 8), xegtao(1.0f), nvidia_hbao(1.0f)}) {
     test::LitSettings s = test::settings(32, 32);
     s.camera.eye = {0.0f, 1.0f, 0.0f};
     s.camera.target = {0.0f, 0.8f, -10.0f}; // the horizon across the middle: sky above
@@ -418,13 +426,6 @@ TEST(Gtao, ItsErrorAgainstTheRaysIsInTheStats) {
   EXPECT_EQ(horizon.measures.at("ao_error.edge_pixels"), double(covered_in_band));
 }
 
-AoSettings nvidia_hbao(float radius) {
-  AoSettings a;
-  a.method = AoMethod::Hbao;
-  a.radius = radius;
-  return a;
-}
-
 TEST(Hbao, AnOpenPlaneIsUnoccluded) {
   // On a plane every sample lies in the tangent plane: N.V is 0 up to rounding, under the 0.1 bias.
   // Seen head-on, so that a sample fetched past the image edge (the edge texel's depth at the
@@ -464,48 +465,19 @@ TEST(Hbao, TheFootOfAWallInViewIsNearTheRays) {
 }
 
 TEST(Hbao, TheLayerIsTheSameForAnyThreadCountAndBadSettingsAreRefused) {
-  Plane<float> layers[2];
-  for (int k = 0; k < 2; ++k) {
-    const auto allowed = test::allow_threads(k == 0 ? 1 : 3);
-    test::LitSettings s = test::settings(75, 41);
-    s.threads = k == 0 ? 1 : 3;
-    s.camera.eye = {3.0f, 2.0f, 3.0f};
-    s.camera.target = {0.5f, 0.0f, 0.0f};
-    s.lighting.shadows = ShadowMethod::None;
-    s.lighting.ao = nvidia_hbao(1.0f);
-    RenderStats stats;
-    layers[k] = test::render(floor_scene(true), s, stats).beauty.ao;
-  }
+  const auto layers = wedge_on_thread_counts(nvidia_hbao(1.0f));
+  ASSERT_EQ(layers[0].size(), layers[1].size());
   EXPECT_EQ(std::memcmp(layers[0].data(), layers[1].data(), layers[0].size() * sizeof(float)), 0);
   AoSettings bias = nvidia_hbao(1.0f), intensity = nvidia_hbao(1.0f), geometric = nvidia_hbao(1.0f);
   bias.hbao.bias = 1.0f;
   intensity.hbao.intensity = -1.0f;
   geometric.normal = AoNormal::Geometric;
-  RenderStats stats;
-  for (const auto &[ao, name] : {std::pair{nvidia_hbao(0.0f), "ao.radius"}, std::pair{bias, "ao.hbao.bias"},
-                                 std::pair{intensity, "ao.hbao.intensity"}, std::pair{geometric, "ao.normal"}}) {
-    try {
-      ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, ao, stats);
-      ADD_FAILURE() << name << " accepted";
-    } catch (const Error &e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
-  }
+  expect_refused({std::pair{nvidia_hbao(0.0f), "ao.radius"}, std::pair{bias, "ao.hbao.bias"},
+                  std::pair{intensity, "ao.hbao.intensity"}, std::pair{geometric, "ao.normal"}});
 }
 
 TEST(Gtao, TheLayerIsTheSameForAnyThreadCount) {
-  Plane<float> layers[2];
-  for (int k = 0; k < 2; ++k) {
-    const auto allowed = test::allow_threads(k == 0 ? 1 : 3);
-    test::LitSettings s = test::settings(75, 41); // not a multiple of the prefilter's 16
-    s.threads = k == 0 ? 1 : 3;
-    s.camera.eye = {3.0f, 2.0f, 3.0f};
-    s.camera.target = {0.5f, 0.0f, 0.0f};
-    s.lighting.shadows = ShadowMethod::None;
-    s.lighting.ao = xegtao(1.0f);
-    RenderStats stats;
-    layers[k] = test::render(floor_scene(true), s, stats).beauty.ao;
-  }
+  const auto layers = wedge_on_thread_counts(xegtao(1.0f));
   ASSERT_EQ(layers[0].size(), layers[1].size());
   EXPECT_EQ(std::memcmp(layers[0].data(), layers[1].data(), layers[0].size() * sizeof(float)), 0);
 }
@@ -516,15 +488,8 @@ TEST(Gtao, BadSettingsAreRefusedByName) {
   slices.gtao.slices = 0;
   steps.gtao.steps = 65;
   passes.gtao.denoise_passes = -1;
-  for (const auto &[ao, name] : {std::pair{xegtao(0.0f), "ao.radius"}, std::pair{slices, "ao.gtao"},
-                                 std::pair{steps, "ao.gtao"}, std::pair{passes, "ao.gtao.denoise_passes"}}) {
-    try {
-      ao_layer(floor_scene(false), {0, 5, 3}, {0, 0, 0}, ao, stats);
-      ADD_FAILURE() << name << " accepted";
-    } catch (const Error &e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
-  }
+  expect_refused({std::pair{xegtao(0.0f), "ao.radius"}, std::pair{slices, "ao.gtao"}, std::pair{steps, "ao.gtao"},
+                  std::pair{passes, "ao.gtao.denoise_passes"}});
   // XeGTAO reconstructs positions from a perspective projection only.
   test::LitSettings ortho = test::settings(16, 16);
   ortho.camera.view = glm::lookAt(glm::vec3(0, 5, 3), glm::vec3(0.0f), glm::vec3(0, 1, 0));
