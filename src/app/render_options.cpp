@@ -263,6 +263,19 @@ ParsedRender to_settings(const RenderArgs &a) {
   s.lighting.tile = a.light_tile;
   s.lighting.ambient = a.ambient;
   s.lighting.ao = a.ao;
+  // An AO option the chosen method does not read is refused, not ignored.
+  const AoMethod ao_method = a.ao.method;
+  const char *ao_name = name_of(kAoMethods, ao_method);
+  if (a.ao_samples && ao_method != AoMethod::RayTraced && !a.ao.measure_error)
+    throw Error("--ao-samples",
+                std::string("counts rays: only with --ao raytraced or --ao-error, not --ao ") + ao_name);
+  if (a.ao_radius && ao_method == AoMethod::None) throw Error("--ao-radius", "needs --ao raytraced, gtao or hbao");
+  if (a.ao_normal && (ao_method == AoMethod::None || ao_method == AoMethod::Hbao))
+    throw Error("--ao-normal", std::string("needs --ao raytraced or gtao, not --ao ") + ao_name +
+                                   (ao_method == AoMethod::Hbao ? " (its normal comes from depth)" : ""));
+  if (a.ao_samples) s.lighting.ao.samples = *a.ao_samples;
+  if (a.ao_radius) s.lighting.ao.radius = *a.ao_radius;
+  if (a.ao_normal) s.lighting.ao.normal = *a.ao_normal;
   if ((a.gtao_quality || a.gtao_denoise) && a.ao.method != AoMethod::Gtao)
     throw Error(a.gtao_quality ? "--gtao-quality" : "--gtao-denoise",
                 "is a setting of --ao gtao, not of --ao " + std::string(name_of(kAoMethods, a.ao.method)));
@@ -426,18 +439,19 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
   j["ambient"] = array(a.ambient);
   j["ao"] = name_of(kAoMethods, a.ao.method);
   if (a.ao.method == AoMethod::RayTraced)
-    j["ao_settings"] = {
-        {"radius", a.ao.radius}, {"samples", a.ao.samples}, {"normal", name_of(kAoNormals, a.ao.normal)}};
+    j["ao_settings"] = {{"radius", s.lighting.ao.radius},
+                        {"samples", s.lighting.ao.samples},
+                        {"normal", name_of(kAoNormals, s.lighting.ao.normal)}};
   if (a.ao.method == AoMethod::Hbao)
-    j["ao_settings"] = {{"radius", a.ao.radius},
+    j["ao_settings"] = {{"radius", s.lighting.ao.radius},
                         {"bias", s.lighting.ao.hbao.bias},
                         {"intensity", s.lighting.ao.hbao.intensity},
                         {"measure_error", a.ao.measure_error}};
-  if (a.ao.method == AoMethod::Hbao && a.ao.measure_error) j["ao_settings"]["error_samples"] = a.ao.samples;
+  if (a.ao.method == AoMethod::Hbao && a.ao.measure_error) j["ao_settings"]["error_samples"] = s.lighting.ao.samples;
   if (a.ao.method == AoMethod::Gtao) {
     const GtaoSettings &g = s.lighting.ao.gtao;
-    j["ao_settings"] = {{"radius", a.ao.radius},
-                        {"normal", name_of(kAoNormals, a.ao.normal)},
+    j["ao_settings"] = {{"radius", s.lighting.ao.radius},
+                        {"normal", name_of(kAoNormals, s.lighting.ao.normal)},
                         {"slices", g.slices},
                         {"steps", g.steps},
                         {"radius_multiplier", g.radius_multiplier},
@@ -447,7 +461,7 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                         {"depth_mip_sampling_offset", g.depth_mip_sampling_offset},
                         {"denoise_passes", g.denoise_passes},
                         {"measure_error", a.ao.measure_error}};
-    if (a.ao.measure_error) j["ao_settings"]["error_samples"] = a.ao.samples;
+    if (a.ao.measure_error) j["ao_settings"]["error_samples"] = s.lighting.ao.samples;
   }
   j["spp"] = s.spp;
   j["filter"] = name_of(kPixelFilters, s.filter);
@@ -555,12 +569,15 @@ void add_lighting_options(CLI::App *cmd, RenderArgs *args) {
                    "ambient occlusion of the ambient term, kept as the `ao` layer: raytraced (Embree rays, "
                    "cosine-distributed), gtao (Intel's XeGTAO over depth and normals), hbao (NVIDIA gl_ssao's "
                    "classic HBAO over depth) or none (default none)");
-  cmd->add_option("--ao-radius", args->ao.radius, "world-space reach of the ambient-occlusion rays (default 1)")
+  cmd->add_option("--ao-radius", args->ao_radius, "world-space reach of the ambient-occlusion rays (default 1)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--ao-samples", args->ao.samples, "ambient-occlusion rays a sample, 1..4096 (default 16)")
+  cmd->add_option("--ao-samples", args->ao_samples, "ambient-occlusion rays a sample, 1..4096 (default 16)")
       ->check(CLI::Range(1, 4096));
-  add_named_option(cmd, "--ao-normal", &args->ao.normal, kAoNormals,
-                   "the hemisphere's normal: shading (N) or geometric (Ng) (default shading)");
+  cmd->add_option_function<std::string>(
+         "--ao-normal",
+         [args](const std::string &text) { args->ao_normal = parse_named(kAoNormals, text, "--ao-normal"); },
+         "the hemisphere's normal: shading (N) or geometric (Ng) (default shading)")
+      ->check(CLI::IsMember({"shading", "geometric"}));
   cmd->add_option_function<std::string>(
          "--gtao-quality",
          [args](const std::string &text) { args->gtao_quality = parse_named(kGtaoQualities, text, "--gtao-quality"); },

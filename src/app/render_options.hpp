@@ -62,7 +62,10 @@ struct RenderArgs {
   MaterialMix brdf = MaterialMix::Specification;
   bool tiled_culling = true;
   ShadowMethod shadows = ShadowMethod::RayTraced;
-  AoSettings ao;
+  AoSettings ao;                           // but samples, radius and normal:
+  std::optional<int> ao_samples;           // with --ao raytraced or --ao-error
+  std::optional<float> ao_radius;          // with any --ao method
+  std::optional<AoNormal> ao_normal;       // with --ao raytraced or gtao
   std::optional<GtaoQuality> gtao_quality; // with --ao gtao
   std::optional<int> gtao_denoise;         // with --ao gtao
   ShadowMapSettings shadow_map;

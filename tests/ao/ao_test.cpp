@@ -511,6 +511,15 @@ TEST(Gtao, BadSettingsAreRefusedByName) {
       << test::slurp(err);
   EXPECT_EQ(test::run_dsr("render " + room + " --ao raytraced --ao-error", err), 2);
   EXPECT_NE(test::slurp(err).find("--ao-error: "), std::string::npos) << test::slurp(err);
+  // An AO option the method does not read is refused, not ignored.
+  for (const auto &[options, flag] :
+       {std::pair{" --ao gtao --ao-samples 8", "--ao-samples: "}, std::pair{" --ao-radius 2", "--ao-radius: "},
+        std::pair{" --ao hbao --ao-normal shading", "--ao-normal: "}}) {
+    EXPECT_EQ(test::run_dsr("render " + room + options, err), 2) << options;
+    EXPECT_NE(test::slurp(err).find(flag), std::string::npos) << test::slurp(err);
+  }
+  EXPECT_EQ(test::run_dsr("render " + room + " --ao gtao --ao-samples 8 --ao-error --ao-normal geometric", err), 0)
+      << test::slurp(err);
 }
 
 } // namespace
