@@ -107,8 +107,8 @@ struct ShadedImage {
   // reaches the pixel (the factor shading multiplies it by), 0 where it does not, at sky and at
   // unlit pixels.
   std::vector<Plane<float>> visibility;
-  // With AoMethod::RayTraced: the ambient occlusion of each pixel's sample (include/dsr/
-  // ambient_occlusion.hpp), 1 at the sky.
+  // With an AoMethod other than None: the ambient occlusion of each pixel's sample, by rays, GTAO
+  // or HBAO (include/dsr/ambient_occlusion.hpp), 1 at the sky.
   Plane<float> ao;
 };
 

@@ -16,6 +16,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "ao/shader_functions.hpp"
 #include "dsr/ambient_occlusion.hpp"
 #include "dsr/error.hpp"
 
@@ -41,13 +42,7 @@ constexpr float kR2x = 0.75487766624669276005f, kR2y = 0.5698402909980532659114f
 constexpr float kR1 = 0.6180339887498948482f;                                     // R1: the golden ratio's fraction
 constexpr uint32_t kHilbertWidth = 64;                                            // XE_HILBERT_WIDTH
 
-// HLSL's saturate, min and max: a NaN saturates to 0, and min/max return the other operand (as
-// std::fmax and std::fmin do).
-float saturate(float x) { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
-float hlsl_clamp(float x, float lo, float hi) { return std::fmin(std::fmax(x, lo), hi); }
-float lerp(float a, float b, float t) { return a + t * (b - a); }
-float frac(float x) { return x - std::floor(x); }
-float sign(float x) { return float((x > 0.0f) - (x < 0.0f)); }
+using shader::frac, shader::lerp, shader::saturate, shader::sign;
 
 // [Drobot2014a] via XeGTAO_FastSqrt: the float's bits halved plus a magic constant.
 float fast_sqrt(float x) { return std::bit_cast<float>(0x1fbd1df5 + (std::bit_cast<int32_t>(x) >> 1)); }
@@ -131,7 +126,7 @@ std::array<DepthLevel, kDepthMipLevels> depth_chain(const GBuffer &gb, const Vie
     for (int x = 0; x < base.stride; ++x) {
       const float d = gb.depth[row + size_t(std::min(x, v.width - 1))];
       base.z[size_t(y) * size_t(base.stride) + size_t(x)] =
-          hlsl_clamp(v.depth_mul / (v.depth_add - d), 0.0f, 3.402823466e+38f); // XeGTAO_ClampDepth
+          shader::clamp(v.depth_mul / (v.depth_add - d), 0.0f, 3.402823466e+38f); // XeGTAO_ClampDepth
     }
   });
   for (int l = 1; l < kDepthMipLevels; ++l) {
@@ -236,7 +231,7 @@ std::pair<uint8_t, uint8_t> main_pass(const std::array<DepthLevel, kDepthMipLeve
       s = std::pow(s, k.sample_distribution_power);
       s += min_s;
       glm::vec2 offset = s * omega;
-      const float lod = hlsl_clamp(std::log2(glm::length(offset)) - k.mip_offset, 0.0f, float(kDepthMipLevels));
+      const float lod = shader::clamp(std::log2(glm::length(offset)) - k.mip_offset, 0.0f, float(kDepthMipLevels));
       offset = glm::vec2(std::nearbyint(offset.x), std::nearbyint(offset.y)) * v.pixel_size; // to pixel centres
 
       const glm::vec2 uv0 = uv + offset, uv1 = uv - offset;
@@ -342,7 +337,7 @@ void gtao(const GBuffer &gb, const Camera &camera, const AoSettings &s, Plane<fl
   k.slices = float(g.slices);
   k.steps = float(g.steps);
 
-  const auto chain = depth_chain(gb, v, s.radius * g.radius_multiplier, g.falloff_range);
+  const auto chain = depth_chain(gb, v, k.effect_radius, g.falloff_range);
   const int w = gb.width, h = gb.height;
   const size_t n = gb.pixel_count();
   std::vector<uint8_t> working(n), edges(n), denoised(n);

@@ -15,6 +15,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "ao/shader_functions.hpp"
 #include "dsr/ambient_occlusion.hpp"
 #include "dsr/error.hpp"
 
@@ -27,7 +28,7 @@ constexpr int kRandomSize = 4;              // HBAO_RANDOM_SIZE: the jitter text
 constexpr float kPi = 3.14159265f;          // M_PI as hbao.frag.glsl defines it
 constexpr float kNvPi = 3.141592653589793f; // nv_pi, the jitter's angle on the C++ side
 
-float saturate(float x) { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
+using shader::saturate;
 
 // Sample::initMisc: layer 0 of the jitter texture, (cos a, sin a, r, 0) with a in [0, 2 pi / 8),
 // stored as RGBA16_SNORM by (short)(32768 x) and read back as max(s / 32767, -1).

@@ -276,15 +276,15 @@ ParsedRender to_settings(const RenderArgs &a) {
   if (a.ao_samples) s.lighting.ao.samples = *a.ao_samples;
   if (a.ao_radius) s.lighting.ao.radius = *a.ao_radius;
   if (a.ao_normal) s.lighting.ao.normal = *a.ao_normal;
-  if ((a.gtao_quality || a.gtao_denoise) && a.ao.method != AoMethod::Gtao)
+  if ((a.gtao_quality || a.gtao_denoise) && ao_method != AoMethod::Gtao)
     throw Error(a.gtao_quality ? "--gtao-quality" : "--gtao-denoise",
-                "is a setting of --ao gtao, not of --ao " + std::string(name_of(kAoMethods, a.ao.method)));
+                std::string("is a setting of --ao gtao, not of --ao ") + ao_name);
   if (a.gtao_quality) {
     s.lighting.ao.gtao.slices = a.gtao_quality->slices;
     s.lighting.ao.gtao.steps = a.gtao_quality->steps;
   }
   if (a.gtao_denoise) s.lighting.ao.gtao.denoise_passes = *a.gtao_denoise;
-  if (a.ao.measure_error && a.ao.method != AoMethod::Gtao && a.ao.method != AoMethod::Hbao)
+  if (a.ao.measure_error && ao_method != AoMethod::Gtao && ao_method != AoMethod::Hbao)
     throw Error("--ao-error", "measures a screen-space technique against the rays: only with --ao gtao or hbao");
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;
@@ -447,7 +447,6 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                         {"bias", s.lighting.ao.hbao.bias},
                         {"intensity", s.lighting.ao.hbao.intensity},
                         {"measure_error", a.ao.measure_error}};
-  if (a.ao.method == AoMethod::Hbao && a.ao.measure_error) j["ao_settings"]["error_samples"] = s.lighting.ao.samples;
   if (a.ao.method == AoMethod::Gtao) {
     const GtaoSettings &g = s.lighting.ao.gtao;
     j["ao_settings"] = {{"radius", s.lighting.ao.radius},
@@ -461,8 +460,8 @@ std::string settings_json(const RenderArgs &a, const RenderSettings &s) {
                         {"depth_mip_sampling_offset", g.depth_mip_sampling_offset},
                         {"denoise_passes", g.denoise_passes},
                         {"measure_error", a.ao.measure_error}};
-    if (a.ao.measure_error) j["ao_settings"]["error_samples"] = s.lighting.ao.samples;
   }
+  if (a.ao.measure_error) j["ao_settings"]["error_samples"] = s.lighting.ao.samples;
   j["spp"] = s.spp;
   j["filter"] = name_of(kPixelFilters, s.filter);
   j["transparency"] = transparency_name(a);
