@@ -1,5 +1,5 @@
-// The benchmark scenes: the repository's third-party scenes by name (tests/scene_files.hpp) and
-// the generated atrium, written to the temp folder on first use.
+// The benchmark scenes: the repository's third-party scenes by name (tests/scene_files.hpp), the
+// default scene's room, and the generated atrium, written to the temp folder on first use.
 #pragma once
 
 #include <filesystem>
@@ -26,6 +26,7 @@ inline std::optional<std::filesystem::path> scene_file(const std::string &name) 
     if (!std::filesystem::exists(file)) gen::write_atrium(file, 1, 1.0);
     return file;
   }
+  if (name == "room") return std::filesystem::path(DSR_SOURCE_DIR) / "scenes/default/room.gltf";
   return test::find_scene(name);
 }
 

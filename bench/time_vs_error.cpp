@@ -5,11 +5,15 @@
 // and the share of silhouette pixels (id.inst changes in the ground truth's 3 x 3) over one code.
 // The post-AA settings run FXAA in that chain on the spp 1 image; their time includes the whole
 // display chain (exposure, tone map, FXAA, encoding), the others' none of it.
+// Ambient occlusion on its own scenes: each technique's `ao` layer and its stage's time against
+// 512 rays a pixel of the same radius (ao_error: RMSE, PSNR, RMSE near depth discontinuities).
 //
 //   time_vs_error OUT_DIR [--quick] [--runs 5] [--width W --height H] [--scenes a,b,...]
+//                 [--ao-scenes a,b,...]
 //
-// Writes OUT_DIR/time_vs_error.csv, .md (a table per scene, Pareto front marked) and .png (time
-// against RMSE per scene, log-log, the front in red). bench/README.md explains the results.
+// Writes OUT_DIR/time_vs_error.csv, time_vs_error_ao.csv, time_vs_error.md (a table per scene,
+// Pareto front marked), and time_vs_error.png and time_vs_error_ao.png (time against RMSE per
+// scene, log-log, the front in red). docs/accuracy.md explains the results.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +29,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include "bench_scenes.hpp"
+#include "dsr/ambient_occlusion.hpp"
 #include "dsr/compare.hpp"
 #include "dsr/output.hpp"
 #include "dsr/post.hpp"
@@ -57,6 +62,14 @@ struct Point {
   double wall_ms = 0, cpu_ms = 0; // medians
   double rmse = 0, mean_abs = 0, max_rel = 0, share_over = 0;
   double display_rmse = 0, edge_over = 0; // display codes; share of silhouette pixels over one code
+  bool pareto = false;
+};
+
+// An ambient occlusion setting: its `ao` stage's time and its layer's error against the rays.
+struct AoPoint {
+  std::string scene, setting;
+  double wall_ms = 0, cpu_ms = 0; // the ao stage's, medians
+  dsr::AoError error;
   bool pareto = false;
 };
 
@@ -119,12 +132,62 @@ std::vector<Setting> settings_grid(bool quick) {
   return out;
 }
 
+struct AoCase {
+  std::string name;
+  dsr::AoSettings ao; // its radius is the scene's (ao_radius)
+};
+
+// Every technique at its defaults, XeGTAO's four presets, the blur and half resolution, and the
+// rays themselves with fewer samples than the reference's 512.
+std::vector<AoCase> ao_grid() {
+  using dsr::AoMethod;
+  std::vector<AoCase> out;
+  auto add = [&](const std::string &name, AoMethod method, auto change) {
+    AoCase c{name, {}};
+    c.ao.method = method;
+    change(c.ao);
+    out.push_back(c);
+  };
+  const auto defaults = [](dsr::AoSettings &) {};
+  for (int rays : {4, 16, 64})
+    add("raytraced, " + std::to_string(rays) + " rays", AoMethod::RayTraced,
+        [rays](dsr::AoSettings &a) { a.samples = rays; });
+  const struct {
+    const char *name;
+    int slices, steps;
+  } presets[] = {{"low", 1, 2}, {"medium", 2, 2}, {"high", 3, 3}, {"ultra", 9, 3}}; // XeGTAO's
+  for (const auto &p : presets)
+    add(std::string("gtao ") + p.name, AoMethod::Gtao, [p](dsr::AoSettings &a) {
+      a.gtao.slices = p.slices;
+      a.gtao.steps = p.steps;
+    });
+  const struct {
+    const char *name;
+    AoMethod method;
+  } others[] = {{"hbao", AoMethod::Hbao}, {"hbao 2008", AoMethod::Hbao2008}, {"ssao (Crytek)", AoMethod::Ssao}};
+  for (const auto &o : others) {
+    add(o.name, o.method, defaults);
+    add(std::string(o.name) + ", bilateral blur", o.method,
+        [](dsr::AoSettings &a) { a.blur.method = dsr::AoBlur::Bilateral; });
+  }
+  add("gtao high, half resolution", AoMethod::Gtao, [](dsr::AoSettings &a) { a.resolution = dsr::AoResolution::Half; });
+  for (const auto &o : others)
+    add(std::string(o.name) + ", half resolution", o.method,
+        [](dsr::AoSettings &a) { a.resolution = dsr::AoResolution::Half; });
+  return out;
+}
+
 dsr::RenderSettings render_settings(const std::string &scene, int width, int height) {
   dsr::RenderSettings r;
   r.width = width;
   r.height = height;
-  if (scene == "atrium") r.camera.gltf_camera = "0";
+  if (scene == "atrium" || scene == "room") r.camera.gltf_camera = "0";
   return r;
+}
+
+// The AO radius: the room's 1 m, elsewhere a tenth of the scene's diagonal.
+float ao_radius(const std::string &name, const dsr::Scene &scene) {
+  return name == "room" ? 1.0f : glm::length(scene.bounds.max - scene.bounds.min) / 10.0f;
 }
 
 // 64 point lights without range around the scene (its bounds grown by half on every side), each
@@ -212,16 +275,21 @@ void display_error(const dsr::PostResult &test, const dsr::PostResult &truth, co
   p.edge_over = edges ? double(over) / double(edges) : 0.0;
 }
 
+double rmse_of(const Point &p) { return p.rmse; }
+double rmse_of(const AoPoint &p) { return p.error.rmse; }
+const std::string &name_of(const Point &p) { return p.setting.name; }
+const std::string &name_of(const AoPoint &p) { return p.setting; }
+
 // On the front: no other setting of the scene is as fast and as accurate, one of the two strictly.
 // RMSEs within 1% count as equal (settings that do the same work differ by rounding only), so a
 // setting is not on the front for being slower by the last digits of its error.
-void mark_pareto(std::vector<Point> &points) {
+template <typename P> void mark_pareto(std::vector<P> &points) {
   constexpr double kSameError = 0.01;
-  for (Point &p : points) {
+  for (P &p : points) {
     p.pareto = true;
-    for (const Point &q : points)
-      if (q.scene == p.scene && &q != &p && q.wall_ms <= p.wall_ms && q.rmse <= p.rmse * (1.0 + kSameError) &&
-          (q.wall_ms < p.wall_ms || q.rmse < p.rmse * (1.0 - kSameError)))
+    for (const P &q : points)
+      if (q.scene == p.scene && &q != &p && q.wall_ms <= p.wall_ms && rmse_of(q) <= rmse_of(p) * (1.0 + kSameError) &&
+          (q.wall_ms < p.wall_ms || rmse_of(q) < rmse_of(p) * (1.0 - kSameError)))
         p.pareto = false;
   }
 }
@@ -243,7 +311,17 @@ void write_csv(const std::filesystem::path &file, const std::vector<Point> &poin
   }
 }
 
-void write_markdown(const std::filesystem::path &file, std::vector<Point> points, int width, int height, int runs) {
+void write_ao_csv(const std::filesystem::path &file, const std::vector<AoPoint> &points, int runs) {
+  std::ofstream out(file);
+  out << "scene,setting,runs,ao_wall_ms_median,ao_cpu_ms_median,rmse,psnr_db,edge_rmse,pixels,edge_pixels,pareto\n";
+  for (const AoPoint &p : points)
+    out << p.scene << ",\"" << p.setting << "\"," << runs << ',' << p.wall_ms << ',' << p.cpu_ms << ',' << p.error.rmse
+        << ',' << p.error.psnr_db << ',' << p.error.edge_rmse << ',' << p.error.pixels << ',' << p.error.edge_pixels
+        << ',' << (p.pareto ? 1 : 0) << '\n';
+}
+
+void write_markdown(const std::filesystem::path &file, std::vector<Point> points, std::vector<AoPoint> ao_points,
+                    int width, int height, int runs) {
   std::ofstream out(file);
   out << "# Run time against error\n\n"
       << width << "x" << height << ", " << runs
@@ -269,11 +347,35 @@ void write_markdown(const std::filesystem::path &file, std::vector<Point> points
                   100.0 * p.share_over, p.display_rmse, 100.0 * p.edge_over);
     out << line;
   }
+  if (ao_points.empty()) return;
+  out << "\n# Ambient occlusion\n\n"
+      << width << "x" << height << ", " << runs
+      << " timed runs per setting (median), all hardware threads; the `ao` stage's wall and CPU time; error of the "
+         "`ao` layer over the covered pixels against 512 rays a pixel of the same radius, and within "
+      << dsr::kAoEdgeBand << " pixels of a depth discontinuity. `*`: on the Pareto front of the stage's wall time "
+      << "and RMSE.\n";
+  std::stable_sort(ao_points.begin(), ao_points.end(), [](const AoPoint &a, const AoPoint &b) {
+    return a.scene != b.scene ? a.scene < b.scene : a.wall_ms < b.wall_ms;
+  });
+  scene.clear();
+  for (const AoPoint &p : ao_points) {
+    if (p.scene != scene) {
+      scene = p.scene;
+      out << "\n## " << scene
+          << " (ambient occlusion)\n\n| | setting | ao wall ms | ao CPU ms | RMSE | PSNR dB | edge RMSE |\n"
+          << "|---|---|---:|---:|---:|---:|---:|\n";
+    }
+    char line[256];
+    std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.2f | %.4f | %.1f | %.4f |\n", p.pareto ? "*" : "",
+                  p.setting.c_str(), p.wall_ms, p.cpu_ms, p.error.rmse, p.error.psnr_db, p.error.edge_rmse);
+    out << line;
+  }
 }
 
 // One panel per scene: wall time (x) against RMSE (y), both log10, decades marked.
-void write_plot(const std::filesystem::path &file, const std::vector<Point> &points,
-                const std::vector<std::string> &scenes) {
+template <typename P>
+void write_plot(const std::filesystem::path &file, const std::vector<P> &points, const std::vector<std::string> &scenes,
+                const std::string &time_label, const std::string &error_label) {
   const int pw = 560, ph = 420, cols = 2, rows = int(scenes.size() + 1) / 2;
   const int left = 70, right = 20, top = 40, bottom = 50;
   OIIO::ImageBuf img(OIIO::ImageSpec(pw * cols, ph * rows, 3, OIIO::TypeDesc::FLOAT));
@@ -283,14 +385,14 @@ void write_plot(const std::filesystem::path &file, const std::vector<Point> &poi
               red[3] = {0.85f, 0.1f, 0.1f};
   for (size_t k = 0; k < scenes.size(); ++k) {
     const int ox = int(k % 2) * pw, oy = int(k / 2) * ph;
-    std::vector<const Point *> ps;
-    for (const Point &p : points)
+    std::vector<const P *> ps;
+    for (const P &p : points)
       if (p.scene == scenes[k]) ps.push_back(&p);
     if (ps.empty()) continue;
     double t0 = 1e30, t1 = 0, e0 = 1e30, e1 = 0;
-    for (const Point *p : ps) {
+    for (const P *p : ps) {
       t0 = std::min(t0, p->wall_ms), t1 = std::max(t1, p->wall_ms);
-      e0 = std::min(e0, std::max(p->rmse, 1e-7)), e1 = std::max(e1, std::max(p->rmse, 1e-7));
+      e0 = std::min(e0, std::max(rmse_of(*p), 1e-7)), e1 = std::max(e1, std::max(rmse_of(*p), 1e-7));
     }
     const double lt0 = std::floor(std::log10(t0)), lt1 = std::ceil(std::log10(t1) + 1e-9);
     const double le0 = std::floor(std::log10(e0)), le1 = std::ceil(std::log10(e1) + 1e-9);
@@ -311,30 +413,71 @@ void write_plot(const std::filesystem::path &file, const std::vector<Point> &poi
     }
     OIIO::ImageBufAlgo::render_box(img, x0, y0, x1, y1, black);
     OIIO::ImageBufAlgo::render_text(img, x0, oy + 24, scenes[k], 18, font, black);
-    OIIO::ImageBufAlgo::render_text(img, x0 + 120, y1 + 40, "wall time per frame, ms (median)", 14, font, black);
-    OIIO::ImageBufAlgo::render_text(img, x1 - 200, oy + 24, "RMSE vs ground truth", 14, font, black);
-    std::vector<const Point *> front;
-    for (const Point *p : ps) {
-      const int x = px(p->wall_ms), y = py(p->rmse);
+    OIIO::ImageBufAlgo::render_text(img, x0 + 120, y1 + 40, time_label, 14, font, black);
+    OIIO::ImageBufAlgo::render_text(img, x1 - 200, oy + 24, error_label, 14, font, black);
+    std::vector<const P *> front;
+    for (const P *p : ps) {
+      const int x = px(p->wall_ms), y = py(rmse_of(*p));
       OIIO::ImageBufAlgo::render_box(img, x - 3, y - 3, x + 3, y + 3, p->pareto ? red : grey, true);
       if (p->pareto) front.push_back(p);
     }
-    std::sort(front.begin(), front.end(), [](const Point *a, const Point *b) { return a->wall_ms < b->wall_ms; });
+    std::sort(front.begin(), front.end(), [](const P *a, const P *b) { return a->wall_ms < b->wall_ms; });
     for (size_t i = 0; i < front.size(); ++i) {
-      const int x = px(front[i]->wall_ms), y = py(front[i]->rmse);
+      const int x = px(front[i]->wall_ms), y = py(rmse_of(*front[i]));
       if (i + 1 < front.size())
-        OIIO::ImageBufAlgo::render_line(img, x, y, px(front[i + 1]->wall_ms), py(front[i + 1]->rmse), red);
-      OIIO::ImageBufAlgo::render_text(img, x + 6, y - 4, front[i]->setting.name, 11, font, red);
+        OIIO::ImageBufAlgo::render_line(img, x, y, px(front[i + 1]->wall_ms), py(rmse_of(*front[i + 1])), red);
+      OIIO::ImageBufAlgo::render_text(img, x + 6, y - 4, name_of(*front[i]), 11, font, red);
     }
   }
   if (!img.write(file.string())) throw std::runtime_error(file.string() + ": " + img.geterror());
+}
+
+// Each AO setting of `name`'s scene against 512 rays a pixel: no shadows, a unit ambient light.
+std::vector<AoPoint> measure_ao(const std::string &name, int width, int height, int runs) {
+  const auto file = dsr::bench::scene_file(name);
+  if (!file) {
+    std::cerr << "time_vs_error: " << name << " not found; skipped\n";
+    return {};
+  }
+  const dsr::Scene scene = dsr::load_gltf(*file);
+  std::unique_ptr<dsr::RayScene> bvh;
+  dsr::RenderSettings base = render_settings(name, width, height);
+  base.lighting.shadows = dsr::ShadowMethod::None;
+  base.lighting.ambient = glm::vec3(1.0f);
+  dsr::RenderSettings reference = base;
+  reference.lighting.ao.method = dsr::AoMethod::RayTraced;
+  reference.lighting.ao.samples = 512;
+  reference.lighting.ao.radius = ao_radius(name, scene);
+  dsr::RenderStats stats;
+  const dsr::RenderOutput truth = dsr::render(scene, reference, stats, {nullptr, &bvh});
+  std::vector<AoPoint> points;
+  for (const AoCase &c : ao_grid()) {
+    dsr::RenderSettings r = base;
+    r.lighting.ao = c.ao;
+    r.lighting.ao.radius = reference.lighting.ao.radius;
+    const dsr::RenderOutput test = dsr::render(scene, r, stats, {nullptr, &bvh}); // also the warm-up run
+    AoPoint p{name, c.name, 0.0, 0.0, {}};
+    p.error = dsr::ao_error(test.beauty.ao, truth.beauty.ao, test.gbuffer, test.camera);
+    std::vector<double> wall, cpu;
+    for (int i = 0; i < runs; ++i) {
+      dsr::RenderStats run_stats;
+      dsr::render(scene, r, run_stats, {nullptr, &bvh});
+      wall.push_back(run_stats.stages.at("ao").wall_ms);
+      cpu.push_back(run_stats.stages.at("ao").cpu_ms);
+    }
+    p.wall_ms = median(wall);
+    p.cpu_ms = median(cpu);
+    points.push_back(p);
+  }
+  return points;
 }
 
 } // namespace
 
 int main(int argc, char **argv) {
   CLI::App app("dsr run time against error: fast settings measured against --ground-truth");
-  std::string out_dir, scene_list = "atrium,Igea,DamagedHelmet,MetalRoughSpheresNoTextures";
+  std::string out_dir, scene_list = "atrium,Igea,DamagedHelmet,MetalRoughSpheresNoTextures",
+                       ao_scene_list = "room,Igea";
   bool quick = false;
   int runs = 5, width = 0, height = 0;
   app.add_option("out", out_dir, "folder for time_vs_error.csv, .md and .png")->required();
@@ -343,20 +486,27 @@ int main(int argc, char **argv) {
       ->check(CLI::Range(1, 100));
   app.add_option("--width", width, "image width (default 320, 128 with --quick)");
   app.add_option("--height", height, "image height (default 180, 72 with --quick)");
-  app.add_option("--scenes", scene_list, "comma-separated benchmark scenes");
+  app.add_option("--scenes", scene_list, "comma-separated benchmark scenes (empty: none)");
+  app.add_option("--ao-scenes", ao_scene_list,
+                 "comma-separated scenes of the ambient occlusion settings (empty: none)");
   CLI11_PARSE(app, argc, argv);
   if (width == 0) width = quick ? 128 : 320;
   if (height == 0) height = quick ? 72 : 180;
-  std::vector<std::string> scenes;
-  std::istringstream list(scene_list);
-  for (std::string s; std::getline(list, s, ',');)
-    if (!s.empty()) scenes.push_back(s);
+  auto split = [](const std::string &text) {
+    std::vector<std::string> names;
+    std::istringstream list(text);
+    for (std::string s; std::getline(list, s, ',');)
+      if (!s.empty()) names.push_back(s);
+    return names;
+  };
+  const std::vector<std::string> scenes = split(scene_list), ao_scenes = split(ao_scene_list);
 
   const std::filesystem::path out = out_dir, images = out / "images";
   std::filesystem::create_directories(images);
   const std::vector<Setting> grid = settings_grid(quick);
   std::vector<Point> points;
-  std::vector<std::string> rendered;
+  std::vector<AoPoint> ao_points;
+  std::vector<std::string> rendered, ao_rendered;
   const auto start = Clock::now();
   try {
     for (const std::string &name : scenes) {
@@ -431,15 +581,26 @@ int main(int argc, char **argv) {
       }
       rendered.push_back(name);
     }
+    for (const std::string &name : ao_scenes) {
+      std::vector<AoPoint> scene_points = measure_ao(name, width, height, runs);
+      if (!scene_points.empty()) ao_rendered.push_back(name);
+      ao_points.insert(ao_points.end(), scene_points.begin(), scene_points.end());
+      std::cerr << name << ": ambient occlusion done " << std::chrono::duration<double>(Clock::now() - start).count()
+                << " s since start\n";
+    }
   } catch (const std::exception &e) {
     std::cerr << "time_vs_error: " << e.what() << '\n';
     return 2;
   }
   mark_pareto(points);
+  mark_pareto(ao_points);
   write_csv(out / "time_vs_error.csv", points, runs);
-  write_markdown(out / "time_vs_error.md", points, width, height, runs);
-  write_plot(out / "time_vs_error.png", points, rendered);
-  std::cerr << "time_vs_error: " << points.size() << " points in "
+  write_ao_csv(out / "time_vs_error_ao.csv", ao_points, runs);
+  write_markdown(out / "time_vs_error.md", points, ao_points, width, height, runs);
+  write_plot(out / "time_vs_error.png", points, rendered, "wall time per frame, ms (median)", "RMSE vs ground truth");
+  write_plot(out / "time_vs_error_ao.png", ao_points, ao_rendered, "ao stage wall time, ms (median)",
+             "AO RMSE vs 512 rays");
+  std::cerr << "time_vs_error: " << points.size() + ao_points.size() << " points in "
             << std::chrono::duration<double>(Clock::now() - start).count() << " s; wrote " << out / "time_vs_error.*"
             << '\n';
   return 0;
