@@ -36,10 +36,6 @@ float radical_inverse2(uint32_t i) {
 
 float wrap(float x) { return x - std::floor(x); }
 
-glm::vec3 read3(const GBuffer &gb, Layer layer, size_t i) {
-  return {gb.plane(layer, 0)[i], gb.plane(layer, 1)[i], gb.plane(layer, 2)[i]};
-}
-
 // The Hammersley point i of n before its rotation.
 glm::vec2 hammersley(uint32_t i, uint32_t n) { return {(float(i) + 0.5f) / float(n), radical_inverse2(i)}; }
 
@@ -78,17 +74,32 @@ HemisphereBasis hemisphere_basis(const glm::vec3 &n) {
   return {glm::vec3(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x), glm::vec3(b, sign + n.y * n.y * a, -n.y), n};
 }
 
+// The sample points as every pixel's directions start from them: u.x, and the sine and cosine
+// of the azimuth 2 pi u.y.
+struct AzimuthPoints {
+  std::vector<float> u0, sin, cos;
+};
+
+// A pixel's Cranley-Patterson shift in the same form: shift.x, and the sine and cosine of 2 pi shift.y.
+struct AzimuthShift {
+  float u0, sin, cos;
+};
+
 // The directions of the n points, each shifted modulo 1 by `shift`, into x, y and z: Malley's
 // method, the unit disc's uniform point (sqrt(u.x), 2 pi u.y) lifted to the hemisphere of the
-// basis. One loop over the points, so that it vectorizes; cloned for AVX-512 where the machine
-// has it, which computes the same IEEE operations (no contraction) and so the same directions.
-[[gnu::target_clones("avx512f", "default")]] void cosine_directions(const glm::vec2 *points, uint32_t n,
-                                                                    glm::vec2 shift, const HemisphereBasis &basis,
-                                                                    float *x, float *y, float *z) {
+// basis; the shifted azimuth's sine and cosine by angle addition (2 pi u.y is periodic: the
+// shift needs no wrapping), four products a ray instead of a polynomial. One loop over the
+// points, so that it vectorizes (restrict: too many pointers for GCC to check at run time);
+// cloned for AVX-512 where the machine has it, which computes the
+// same IEEE operations (no contraction) and so the same directions.
+[[gnu::target_clones("avx512f", "default")]] void
+cosine_directions(const float *__restrict point_u0, const float *__restrict point_sin,
+                  const float *__restrict point_cos, uint32_t n, AzimuthShift shift, const HemisphereBasis &basis,
+                  float *__restrict x, float *__restrict y, float *__restrict z) {
   for (uint32_t k = 0; k < n; ++k) {
-    const float u0 = wrap(points[k].x + shift.x), u1 = wrap(points[k].y + shift.y);
-    float s, c;
-    sin_cos_2pi(u1, s, c);
+    const float u0 = wrap(point_u0[k] + shift.u0);
+    const float s = point_sin[k] * shift.cos + point_cos[k] * shift.sin;
+    const float c = point_cos[k] * shift.cos - point_sin[k] * shift.sin;
     const float r = std::sqrt(u0), dx = r * c, dy = r * s, dz = std::sqrt(std::max(0.0f, 1.0f - u0));
     x[k] = dx * basis.t.x + dy * basis.b.x + dz * basis.n.x;
     y[k] = dx * basis.t.y + dy * basis.b.y + dz * basis.n.y;
@@ -100,6 +111,43 @@ HemisphereBasis hemisphere_basis(const glm::vec3 &n) {
 // core's L2 from their writing to their counting.
 constexpr int kChunkPixels = 32;
 
+// What a chunk's pixels' rays share: origin, tnear, hemisphere basis and Cranley-Patterson shift,
+// one array per component.
+struct ChunkFrames {
+  float origin[3][kChunkPixels], tnear[kChunkPixels];
+  float t[3][kChunkPixels], b[3][kChunkPixels], n[3][kChunkPixels];
+  float shift_u0[kChunkPixels], shift_sin[kChunkPixels], shift_cos[kChunkPixels];
+};
+
+// The frames of pixels first .. first + count - 1 of one row (covered or not: the sky's are
+// computed and never read), in one loop over the pixels so that it vectorizes; the same IEEE
+// operations as glm::normalize, hemisphere_basis, offset_ray_origin, glm::length and pixel_shift,
+// so the same values.
+[[gnu::target_clones("avx512f", "default")]] void chunk_frames(const GBuffer &gb, Layer normal_layer, size_t first,
+                                                               int count, ChunkFrames &f) {
+  const float *px = gb.plane(Layer::P, 0) + first, *py = gb.plane(Layer::P, 1) + first,
+              *pz = gb.plane(Layer::P, 2) + first;
+  const float *gx = gb.plane(Layer::Ng, 0) + first, *gy = gb.plane(Layer::Ng, 1) + first,
+              *gz = gb.plane(Layer::Ng, 2) + first;
+  const float *nx = gb.plane(normal_layer, 0) + first, *ny = gb.plane(normal_layer, 1) + first,
+              *nz = gb.plane(normal_layer, 2) + first;
+  for (int k = 0; k < count; ++k) {
+    const glm::vec3 p(px[k], py[k], pz[k]), ng(gx[k], gy[k], gz[k]), shading(nx[k], ny[k], nz[k]);
+    const HemisphereBasis basis = hemisphere_basis(glm::normalize(shading));
+    const glm::vec3 origin = offset_ray_origin(p, ng);
+    const glm::vec2 shift = pixel_shift(uint32_t(first) + uint32_t(k));
+    for (int c = 0; c < 3; ++c) {
+      f.origin[c][k] = origin[c];
+      f.t[c][k] = basis.t[c];
+      f.b[c][k] = basis.b[c];
+      f.n[c][k] = basis.n[c];
+    }
+    f.tnear[k] = glm::length(origin - p);
+    f.shift_u0[k] = shift.x;
+    sin_cos_2pi(shift.y, f.shift_sin[k], f.shift_cos[k]);
+  }
+}
+
 } // namespace
 
 glm::vec2 ao_sample_point(uint32_t i, uint32_t n, uint32_t pixel) {
@@ -109,7 +157,10 @@ glm::vec2 ao_sample_point(uint32_t i, uint32_t n, uint32_t pixel) {
 
 glm::vec3 cosine_hemisphere_direction(glm::vec2 u, const glm::vec3 &n) {
   glm::vec3 d;
-  cosine_directions(&u, 1, glm::vec2(0.0f), hemisphere_basis(n), &d.x, &d.y, &d.z); // u + 0 is u
+  float s, c;
+  sin_cos_2pi(u.y, s, c);
+  // No shift: u.x + 0 is u.x, s 1 + c 0 is s and c 1 - s 0 is c.
+  cosine_directions(&u.x, &s, &c, 1, AzimuthShift{0.0f, 0.0f, 1.0f}, hemisphere_basis(n), &d.x, &d.y, &d.z);
   return d;
 }
 
@@ -126,44 +177,50 @@ void ray_traced_ao(const RayScene &rays, const GBuffer &gb, const AoSettings &s,
   std::vector<uint64_t> row_trace_ticks(size_t(gb.height), 0);
   const auto start = std::chrono::steady_clock::now();
   const uint64_t start_ticks = __rdtsc();
-  std::vector<glm::vec2> points(samples); // the same at every pixel but for its shift
-  for (uint32_t k = 0; k < samples; ++k)
-    points[k] = hammersley(k, samples);
+  AzimuthPoints points; // the same at every pixel but for its shift
+  points.u0.resize(samples);
+  points.sin.resize(samples);
+  points.cos.resize(samples);
+  for (uint32_t k = 0; k < samples; ++k) {
+    const glm::vec2 u = hammersley(k, samples);
+    points.u0[k] = u.x;
+    sin_cos_2pi(u.y, points.sin[k], points.cos[k]);
+  }
   tbb::parallel_for(0, gb.height, [&](int y) {
     // A chunk's packets, kept per thread: allocated afresh they
     // were a page fault every 4 KB (at 16 rays a pixel 95 % of the stage's time, the kernel's).
     thread_local std::vector<OcclusionPacket> packets;
     thread_local std::vector<OcclusionPacket *> pointers;
     std::array<uint32_t, kChunkPixels> traced; // the chunk's covered pixels; pixel k's rays are k n .. k n + n - 1
+    ChunkFrames frames;
     const size_t row = size_t(y) * size_t(gb.width);
     for (int x0 = 0; x0 < gb.width; x0 += kChunkPixels) {
       const int x1 = std::min(x0 + kChunkPixels, gb.width);
       // Reused: Embree writes tfar alone, so the members packets are made with stay as made.
       packets.resize(std::max(packets.size(), (size_t(x1 - x0) * samples + 15) / 16));
+      chunk_frames(gb, normal_layer, row + size_t(x0), x1 - x0, frames);
       size_t pixels = 0, ray = 0;
       for (int x = x0; x < x1; ++x) {
         const size_t i = row + size_t(x);
         ao[i] = 1.0f;
         if (!gb.covered(i)) continue;
         traced[pixels++] = uint32_t(i);
-        const glm::vec3 p = read3(gb, Layer::P, i), ng = read3(gb, Layer::Ng, i);
-        const HemisphereBasis basis = hemisphere_basis(glm::normalize(read3(gb, normal_layer, i)));
-        const glm::vec3 origin = offset_ray_origin(p, ng);
-        const float tnear = glm::length(origin - p);
-        const glm::vec2 shift = pixel_shift(uint32_t(i));
+        const int f = x - x0;
+        const HemisphereBasis basis{{frames.t[0][f], frames.t[1][f], frames.t[2][f]},
+                                    {frames.b[0][f], frames.b[1][f], frames.b[2][f]},
+                                    {frames.n[0][f], frames.n[1][f], frames.n[2][f]}};
+        const AzimuthShift shift{frames.shift_u0[f], frames.shift_sin[f], frames.shift_cos[f]};
         for (uint32_t k = 0; k < samples;) { // straight into the packets, a run of lanes at a time
           const size_t lane = ray % 16;
           OcclusionPacket &packet = packets[ray / 16];
           const size_t run = std::min<size_t>(16 - lane, samples - k);
-          cosine_directions(points.data() + k, uint32_t(run), shift, basis, &packet.direction[0][lane],
-                            &packet.direction[1][lane], &packet.direction[2][lane]);
-          for (size_t r = 0; r < run; ++r) {
-            for (int c = 0; c < 3; ++c)
-              packet.origin[c][lane + r] = origin[c];
-            packet.tnear[lane + r] = tnear;
-            packet.tfar[lane + r] = s.radius;
-            packet.valid[lane + r] = -1;
-          }
+          cosine_directions(&points.u0[k], &points.sin[k], &points.cos[k], uint32_t(run), shift, basis,
+                            &packet.direction[0][lane], &packet.direction[1][lane], &packet.direction[2][lane]);
+          for (int c = 0; c < 3; ++c)
+            std::fill_n(&packet.origin[c][lane], run, frames.origin[c][f]);
+          std::fill_n(&packet.tnear[lane], run, frames.tnear[f]);
+          std::fill_n(&packet.tfar[lane], run, s.radius);
+          std::fill_n(&packet.valid[lane], run, -1);
           k += uint32_t(run);
           ray += run;
         }

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cstddef>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <string>
@@ -152,8 +154,11 @@ private:
   unsigned saved_;
 };
 
-// Embree sets tfar to -inf for an occluded ray.
-uint8_t occluded_mark(float tfar) { return tfar == -std::numeric_limits<float>::infinity() ? 1 : 0; }
+// Embree sets tfar to -inf for an occluded ray. Compared as bits (-inf has one pattern), which
+// GCC vectorizes over a packet's lanes where it keeps the float comparison scalar.
+int32_t occluded_mark(float tfar) {
+  return std::bit_cast<uint32_t>(tfar) == std::bit_cast<uint32_t>(-std::numeric_limits<float>::infinity());
+}
 
 } // namespace
 
@@ -331,13 +336,20 @@ uint64_t trace_occlusion(const RayScene &rays, std::span<OcclusionPacket *const>
   for (size_t k = 0; k < packets.size(); ++k) {
     OcclusionPacket &p = *packets[k];
     OcclusionContext &context = contexts[k];
-    // Branch-free: one vector pass over the lanes.
+    // Branch-free: vector passes over the lanes, the first into a local array (stores through
+    // the packet's uint8_t could alias every other member). Not unrolled: GCC 12 unrolls these
+    // 16-lane loops completely before its loop vectorizer sees them, and leaves them scalar.
     int crossed = 0;
+    int32_t occluded[16];
+#pragma GCC unroll 1
     for (int i = 0; i < 16; ++i) {
-      p.occluded[i] = uint8_t((p.valid[i] != 0) & occluded_mark(p.tfar[i]));
-      p.transmittance[i] = 1.0f;
+      occluded[i] = int32_t(p.valid[i] != 0) & occluded_mark(p.tfar[i]);
       crossed |= context.count[size_t(i)];
     }
+#pragma GCC unroll 1
+    for (int i = 0; i < 16; ++i)
+      p.occluded[i] = uint8_t(occluded[i]);
+    std::fill_n(p.transmittance, 16, 1.0f);
     for (int i = 0; crossed && i < 16; ++i)
       if (!p.occluded[i] && context.count[size_t(i)] > 0) p.transmittance[i] = transmittance_of(context, i);
   }
