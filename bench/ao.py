@@ -1,12 +1,10 @@
 #!/usr/bin/env python3
-"""Ambient occlusion, time against error: each technique's `ao` stage CPU time at 1920x1080 on one
-thread (median of the rounds, per pixel), and its error against 512 rays a pixel at 640x360
-(`--ao-error`: RMSE, PSNR, and RMSE within 4 pixels of a depth discontinuity), on the room (radius
-1, its camera 0) and Igea (radius a tenth of its bounds' diagonal, auto-framed).
+"""Ambient occlusion at 1080p: each technique's `ao` stage CPU time at 1920x1080 on one thread
+(median of the rounds, per pixel), and for the rays the part of it inside Embree's occlusion calls
+(`ao_trace_thread_ms`), on the room (radius 1, its camera 0) and Igea (radius a tenth of its
+bounds' diagonal, auto-framed). Their error against 512 rays is bench/time_vs_error's.
 
   bench/ao.py BUILD_DIR [--rounds 3]
-
-The rays' own time is beside it: `--ao raytraced` with 16 rays a pixel.
 """
 import argparse
 import json
@@ -40,8 +38,8 @@ def main():
     igea_radius = sum((h - l) ** 2 for l, h in zip(lo, hi)) ** 0.5 / 10
     scenes = {"room": (REPO / "scenes/default/room.gltf", ["--camera", "0"], ["--ao-radius", "1"]),
               "Igea": (igea, [], ["--ao-radius", f"{igea_radius:.4g}"])}
-    print("| scene | technique | ao CPU ms (1080p, 1 thread) | ns/pixel | RMSE | PSNR dB | edge RMSE | edge pixels |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    print("| scene | technique | ao CPU ms (1080p, 1 thread) | ns/pixel | of which Embree ms |")
+    print("|---|---|---:|---:|---:|")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         for name, (scene, view, radius) in scenes.items():
@@ -57,19 +55,14 @@ def main():
                 cases.append((f"{label}, half resolution", ["--ao", method, "--ao-resolution", "half"]))
             cases.append(("raytraced, 16 rays", ["--ao", "raytraced", "--ao-samples", "16"]))
             for label, ao in cases:
-                # Crytek's kernel is in texture coordinates: the radius is only the reference rays'.
+                # Crytek's kernel is in texture coordinates: it takes no radius.
                 timed = view + ao + ([] if ao[1] == "ssao" else radius)
-                cpu = statistics.median(render(dsr, scene, timed, 1920, 1080, tmp, 1)["cpu_ms"]["ao"]
-                                        for _ in range(args.rounds))
+                runs = [render(dsr, scene, timed, 1920, 1080, tmp, 1) for _ in range(args.rounds)]
+                cpu = statistics.median(r["cpu_ms"]["ao"] for r in runs)
                 row = f"| {name} | {label} | {cpu:.0f} | {cpu * 1e6 / (1920 * 1080):.0f} |"
-                if ao[1] != "raytraced":
-                    c = render(dsr, scene, view + radius + ao + ["--ao-error", "--ao-samples", "512"], 640, 360, tmp,
-                               2)["counters"]
-                    row += (f" {c['ao_error.rmse']:.4f} | {c['ao_error.psnr_db']:.1f} | {c['ao_error.edge_rmse']:.4f} |"
-                            f" {c['ao_error.edge_pixels']:.0f} |")
-                else:
-                    row += " | | | |"
-                print(row, flush=True)
+                if ao[1] == "raytraced":
+                    row += f" {statistics.median(r['counters']['ao_trace_thread_ms'] for r in runs):.0f}"
+                print(row + " |", flush=True)
 
 
 if __name__ == "__main__":
