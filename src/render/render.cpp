@@ -86,13 +86,6 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   // the caller's slot, for the next render of the same scene.
   const bool traced = settings.lighting.shadows == ShadowMethod::RayTraced || settings.lighting.shadow_map_error;
   const bool ao = settings.lighting.ao.method != AoMethod::None;
-  if (settings.lighting.ao.blur.method != AoBlur::None && settings.lighting.ao.method != AoMethod::Ssao &&
-      settings.lighting.ao.method != AoMethod::Hbao && settings.lighting.ao.method != AoMethod::Hbao2008)
-    throw Error("ao.blur.method", "blurs the ao of method ssao, hbao or hbao-2008 (gtao has its own denoiser)");
-  if (settings.lighting.ao.multibounce && !ao) throw Error("ao.multibounce", "needs an ao.method");
-  if (settings.lighting.ao.resolution == AoResolution::Half &&
-      (settings.lighting.ao.method == AoMethod::None || settings.lighting.ao.method == AoMethod::RayTraced))
-    throw Error("ao.resolution", "half is for the screen-space methods (gtao, hbao, hbao-2008, ssao)");
   const bool traced_ao =
       settings.lighting.ao.method == AoMethod::RayTraced || (ao && settings.lighting.ao.measure_error);
   if (((traced && !ctx.lights.empty()) || traced_ao) && ctx.scene.triangle_count() > 0) {
@@ -159,6 +152,17 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
   add_counters(stats, counters);
 }
 
+// The AO settings that combine two fields, checked once a render (each stage checks its own).
+void check_ao_combination(const AoSettings &ao) {
+  const bool screen_space = ao.method != AoMethod::None && ao.method != AoMethod::RayTraced;
+  if (ao.blur.method != AoBlur::None && ao.method != AoMethod::Ssao && ao.method != AoMethod::Hbao &&
+      ao.method != AoMethod::Hbao2008)
+    throw Error("ao.blur.method", "blurs the ao of method ssao, hbao or hbao-2008 (gtao has its own denoiser)");
+  if (ao.multibounce && ao.method == AoMethod::None) throw Error("ao.multibounce", "needs an ao.method");
+  if (ao.resolution == AoResolution::Half && !screen_space)
+    throw Error("ao.resolution", "half is for the screen-space methods (gtao, hbao, hbao-2008, ssao)");
+}
+
 } // namespace
 
 // The G-buffer's planes, the shaded image and its optional layers, the multi-sample accumulator,
@@ -198,6 +202,7 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, Lay
 
 RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderStats &stats,
                     const RenderResources &resources) {
+  check_ao_combination(settings.lighting.ao);
   std::unique_ptr<RayScene> *bvh = resources.bvh;
   RenderProgress *progress = resources.progress;
   const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
