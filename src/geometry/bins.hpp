@@ -11,6 +11,7 @@
 #include <glm/glm.hpp>
 
 #include "dsr/geometry_pass.hpp"
+#include "dsr/plane.hpp"
 #include "dsr/scene.hpp"
 #include "limits/memory_budget.hpp"
 
@@ -18,7 +19,6 @@ namespace dsr {
 
 constexpr int kSubpixelBits = 8; // window coordinates snap to 1/256 pixel (§3)
 constexpr int64_t kSubpixel = int64_t(1) << kSubpixelBits;
-constexpr uint32_t kTrianglesPerChunk = 8192; // setup's unit of work: fixed, so that results do not depend on threads
 constexpr uint32_t kNoRecord = 0xFFFFFFFFu;   // a sample no triangle covers
 
 enum RecordFlags : uint8_t {
@@ -41,6 +41,11 @@ struct TriangleRecord {
   uint8_t flags;
   int16_t px0, py0, px1, py1; // inclusive pixel bounds of the sample positions it may cover
 };
+
+// Setup's unit of work: fixed, so that results do not depend on threads; as many triangles as
+// one huge page holds records of (26,214), so that a chunk's records and its binned copies
+// take a huge page each where allocations are given them (the dsr program's are).
+constexpr uint32_t kTrianglesPerChunk = uint32_t(kHugePageBytes / sizeof(TriangleRecord));
 
 // A run of one instance's triangles, set up by one task: its records binned by tile.
 struct Chunk {
