@@ -1,9 +1,7 @@
-// The dsr program's global allocation functions: an allocation of 1 MB or more is aligned to a
-// transparent huge page, rounded up to whole ones and advised as huge pages before its first
-// touch, as the library's planes are (include/dsr/plane.hpp). On the paravirtualised machines
-// dsr runs on, the first touch of a 4 KB page costs about 9 us and of a 2 MB page about 110 us:
-// a 1080p render's scene arrays, file buffers and EXR buffers were a third of its CPU time in
-// page faults. The library leaves its users' allocator alone; this is the executable's.
+// The dsr program's global allocation functions: an allocation of kHugeAllocationBytes or more is
+// given transparent huge pages by the rule the library's planes follow (include/dsr/plane.hpp):
+// a one-shot 1080p render's file buffers, scene arrays and EXR buffers were a third of its CPU
+// time in 4 KB page faults. The library leaves its users' allocator alone; this is the program's.
 #include <cstdlib>
 #include <new>
 
@@ -11,11 +9,9 @@
 
 namespace {
 
-constexpr size_t kHugeFrom = size_t(1) << 20; // bytes: from here an allocation is rounded to huge pages
-
 void *allocate(size_t n, size_t alignment) {
-  if (n >= kHugeFrom) {
-    const size_t bytes = (n + dsr::kHugePageBytes - 1) & ~(dsr::kHugePageBytes - 1);
+  if (n >= dsr::kHugeAllocationBytes) {
+    const size_t bytes = dsr::allocation_bytes(n);
     void *p = std::aligned_alloc(std::max(alignment, dsr::kHugePageBytes), bytes);
     if (p) dsr::advise_huge_pages(p, bytes);
     return p;

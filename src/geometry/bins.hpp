@@ -19,7 +19,7 @@ namespace dsr {
 
 constexpr int kSubpixelBits = 8; // window coordinates snap to 1/256 pixel (§3)
 constexpr int64_t kSubpixel = int64_t(1) << kSubpixelBits;
-constexpr uint32_t kNoRecord = 0xFFFFFFFFu;   // a sample no triangle covers
+constexpr uint32_t kNoRecord = 0xFFFFFFFFu; // a sample no triangle covers
 
 enum RecordFlags : uint8_t {
   kBackFace = 1 << 0,  // a back face of a double-sided material: normals are flipped
@@ -44,19 +44,19 @@ struct TriangleRecord {
 
 // Setup's unit of work: fixed, so that results do not depend on threads; as many triangles as
 // one huge page holds records of (26,214), so that a chunk's records and its binned copies
-// take a huge page each where allocations are given them (the dsr program's are).
+// take a huge page each (Plane).
 constexpr uint32_t kTrianglesPerChunk = uint32_t(kHugePageBytes / sizeof(TriangleRecord));
 
 // A run of one instance's triangles, set up by one task: its records binned by tile.
 struct Chunk {
   uint32_t instance = 0;
   uint32_t first_triangle = 0, triangle_end = 0;
-  std::vector<TriangleRecord> records;
+  Plane<TriangleRecord> records;
   std::vector<glm::mat3> clip_bary;   // columns: original barycentrics of each record vertex
   std::vector<uint32_t> tile_offsets; // CSR over tiles
   // Copies of the records in tile order (CSR by tile_offsets): a tile reads its triangles
   // sequentially instead of gathering them from all over `records`.
-  std::vector<TriangleRecord> binned;
+  Plane<TriangleRecord> binned; // resized unfilled: the counting sort writes every element
   GeometryCounters counters;
 };
 
@@ -111,11 +111,12 @@ struct Bins {
 
 // The geometry pass's working memory, kept between renders (include/dsr/geometry_pass.hpp).
 struct GeometryWorkspace::Buffers {
-  std::vector<glm::vec4> clip;      // clip-space position of every visible instance's vertices
-  std::vector<uint16_t> codes;      // their outcodes
-  std::vector<WindowVertex> window; // their window positions, where no clipping is needed
-  std::vector<Chunk> chunks;        // triangle records and tile bins, in submission order; a render
-                                    // uses a prefix, the rest keep their memory for later renders
+  // Resized unfilled: transform_vertices writes clip and codes whole, window where it is read.
+  Plane<glm::vec4> clip;      // clip-space position of every visible instance's vertices
+  Plane<uint16_t> codes;      // their outcodes
+  Plane<WindowVertex> window; // their window positions, where no clipping is needed
+  std::vector<Chunk> chunks;  // triangle records and tile bins, in submission order; a render
+                              // uses a prefix, the rest keep their memory for later renders
 };
 
 // The pass's counters: setup's, plus those of `tiles` (one per tile), with triangles_culled the

@@ -244,8 +244,8 @@ struct Setup {
     }
     // Counting sort by tile (emit() counted): each tile's list keeps submission order.
     std::partial_sum(chunk.tile_offsets.begin(), chunk.tile_offsets.end(), chunk.tile_offsets.begin());
-    // At least the records' room (a huge page: kTrianglesPerChunk), which the dsr program gives
-    // huge pages (src/app/huge_page_new.cpp); smaller, the copies would take 4 KB page faults.
+    // At least the records' room (a huge page: kTrianglesPerChunk); smaller, the copies would
+    // take 4 KB page faults.
     chunk.binned.reserve(std::max<size_t>(chunk.tile_offsets.back(), chunk.records.capacity()));
     chunk.binned.resize(chunk.tile_offsets.back());
     std::vector<uint32_t> cursor(chunk.tile_offsets.begin(), chunk.tile_offsets.end() - 1);

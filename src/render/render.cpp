@@ -12,6 +12,7 @@
 #include "dsr/error.hpp"
 #include "dsr/forward_pass.hpp"
 #include "dsr/geometry_pass.hpp"
+#include "dsr/plane.hpp"
 #include "dsr/sampling.hpp"
 #include "dsr/scene_info.hpp"
 #include "dsr/shadow_maps.hpp"
@@ -187,13 +188,13 @@ void check_render_memory(const Scene &scene, const RenderSettings &settings, Lay
   const uint64_t per_triangle =
       kBytesPerInstancedTriangle * (settings.lighting.shadows == ShadowMethod::RayTraced ? 2 : 1);
   const uint64_t map_texels = uint64_t(settings.lighting.shadow_map.size) * uint64_t(settings.lighting.shadow_map.size);
-  // Depth, and a moment map's channels (float) with the prefilter's intermediate plane.
+  // Depth, and a moment map's channels (float) with the prefilter's intermediate plane: planes,
+  // each rounded up to whole huge pages from a megabyte (a 512^2 map takes 2 MB).
   const int moments = moment_count(settings.lighting.shadow_map.filter);
-  const uint64_t bytes_per_map_texel = 4 + (moments ? 4 * uint64_t(moments + 1) : 0);
+  const uint64_t bytes_per_map = allocation_bytes(size_t(map_texels) * 4) * (1 + (moments ? uint64_t(moments + 1) : 0));
   const uint64_t pixels = uint64_t(std::max(settings.width, 0)) * uint64_t(std::max(settings.height, 0));
   MemoryBudget(settings.max_memory, "settings.max_memory " + format_bytes(settings.max_memory))
-      .charge(pixels * (per_pixel + extra_per_pixel) + triangles * per_triangle +
-                  shadow_map_views * map_texels * bytes_per_map_texel,
+      .charge(pixels * (per_pixel + extra_per_pixel) + triangles * per_triangle + shadow_map_views * bytes_per_map,
               scene.file,
               "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " image of " +
                   std::to_string(triangles) + " triangles" +
