@@ -155,7 +155,12 @@ add_dependencies(dsr dsr_image_io)
 
 add_executable(dsr_cli src/app/main.cpp src/app/info_command.cpp src/app/render_command.cpp
   src/app/render_options.cpp src/app/validate_command.cpp src/app/compare_command.cpp
-  src/app/batch_command.cpp src/app/post_command.cpp src/app/post_options.cpp src/app/huge_page_new.cpp)
+  src/app/batch_command.cpp src/app/post_command.cpp src/app/post_options.cpp)
+# The program's allocation functions (huge pages for large allocations); a sanitized build keeps
+# the sanitizer's own, which check that each delete matches its new.
+if(NOT DSR_SANITIZE)
+  target_sources(dsr_cli PRIVATE src/app/huge_page_new.cpp)
+endif()
 set_target_properties(dsr_cli PROPERTIES OUTPUT_NAME dsr)
 target_include_directories(dsr_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(dsr_cli PRIVATE dsr dsr_build_options nlohmann_json::nlohmann_json)

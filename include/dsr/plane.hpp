@@ -36,8 +36,8 @@ constexpr size_t allocation_bytes(size_t bytes) {
 //   1080p render's CPU time). resize(n, value) and assign still fill;
 // - an allocation of kHugeAllocationBytes or more is given huge pages (allocation_bytes): with
 //   malloc's alignment only the aligned middle of a plane could be, and a 1080p float plane's two
-//   ragged ends cost ~500 4 KB page faults on average. (The dsr program's operator new does the
-//   same for its every allocation, src/app/huge_page_new.cpp; a library user's program keeps its own.)
+//   ragged ends cost ~500 4 KB page faults on average. (The dsr program's operator new applies the
+//   same rule to all its allocations, src/app/huge_page_new.cpp; a library user's keeps its own.)
 template <typename T> struct PlaneAllocator : std::allocator<T> {
   using std::allocator<T>::allocator;
   template <typename U> struct rebind { using other = PlaneAllocator<U>; };

@@ -90,8 +90,8 @@ struct AzimuthShift {
 // basis; the shifted azimuth's sine and cosine by angle addition (2 pi u.y is periodic: the
 // shift needs no wrapping), four products a ray instead of a polynomial. One loop over the
 // points, so that it vectorizes (restrict: too many pointers for GCC to check at run time);
-// cloned for AVX-512 where the machine has it, which computes the
-// same IEEE operations (no contraction) and so the same directions.
+// cloned for AVX-512 where the machine has it, which computes the same IEEE operations (no
+// contraction) and so the same directions.
 [[gnu::target_clones("avx512f", "default")]] void
 cosine_directions(const float *__restrict point_u0, const float *__restrict point_sin,
                   const float *__restrict point_cos, uint32_t n, AzimuthShift shift, const HemisphereBasis &basis,

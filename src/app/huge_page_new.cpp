@@ -2,6 +2,7 @@
 // given transparent huge pages by the rule the library's planes follow (include/dsr/plane.hpp):
 // a one-shot 1080p render's file buffers, scene arrays and EXR buffers were a third of its CPU
 // time in 4 KB page faults. The library leaves its users' allocator alone; this is the program's.
+#include <algorithm>
 #include <cstdlib>
 #include <new>
 

@@ -5,7 +5,6 @@
 #include <bit>
 #include <chrono>
 #include <cstddef>
-#include <cstring>
 #include <limits>
 #include <mutex>
 #include <string>
