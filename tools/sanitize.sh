@@ -13,4 +13,7 @@ cmake --build build-sanitize
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tools/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+# AddressSanitizer intercepts dlopen, which then searches the library path of its own runtime, not
+# the RUNPATH of the program: name the image module (OpenImageIO's) by its path.
+export DSR_IMAGE_IO_MODULE=${DSR_IMAGE_IO_MODULE:-$PWD/build-sanitize/lib/libdsr_image_io.so}
 ctest --test-dir build-sanitize -j2 --output-on-failure "$@"
