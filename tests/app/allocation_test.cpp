@@ -42,15 +42,21 @@ bool huge_pages_on() {
   return !modes.empty() && modes.find("[never]") == std::string::npos;
 }
 
-TEST(Allocation, LargeAllocationsAreAlignedToHugePagesAndGetThem) {
+TEST(Allocation, LargeAllocationsAreAlignedToHugePages) {
   for (size_t bytes : {size_t(1) << 20, (size_t(3) << 20) + 5, size_t(8) << 20}) {
     void *p = ::operator new(bytes);
     EXPECT_TRUE(aligned_to(p, kHugePageBytes)) << bytes;
     ::operator delete(p);
   }
-  std::vector<float> plane(size_t(4) << 20, 1.0f); // 16 MB, touched by its fill
+  const std::vector<float> plane(size_t(4) << 20, 1.0f); // 16 MB through std::allocator
   EXPECT_TRUE(aligned_to(plane.data(), kHugePageBytes));
-  if (!huge_pages_on()) GTEST_SKIP() << "transparent huge pages are off on this machine";
+}
+
+// Where the kernel gives transparent huge pages (enabled: madvise or always; a container may not
+// show the setting), the advice gets them.
+TEST(Allocation, LargeAllocationsGetHugePagesWhereTheMachineGivesThem) {
+  if (!huge_pages_on()) GTEST_SKIP() << "transparent huge pages are off or not shown on this machine";
+  const std::vector<float> plane(size_t(4) << 20, 1.0f); // 16 MB, touched by its fill
   EXPECT_GE(anon_huge_kb(plane.data()), 2048) << "no huge page behind a 16 MB vector";
 }
 
