@@ -8,14 +8,17 @@ the same image in one process (shading_bench's BM_Frame: Igea, 64 points, 2 thre
 
   bench/one_shot.py BUILD_DIR [--rounds 3] [--threads 2]
   bench/one_shot.py BUILD_DIR --compression [--rounds 3]   # write time and size per compression and zlib level
+  bench/one_shot.py BUILD_DIR --batch [--rounds 3]         # `dsr batch` of 32 cameras of Igea at 1080p
 
 Wall times swing by 2x on a shared machine: read the CPU columns, and compare builds in one run.
 """
 import argparse
 import json
+import math
 import os
 import pathlib
 import resource
+import shutil
 import statistics
 import subprocess
 import tempfile
@@ -83,6 +86,37 @@ def render(dsr, scene, name, lights, aov, threads, tmp, rounds, extra=()):
     return {k: statistics.median(r[k] for r in rows) for k in rows[0]}
 
 
+def batch(dsr, tmp, rounds):
+    """`dsr batch` of 32 cameras around Igea (at 1.2 diagonals from its centre, 40 degrees), 1080p,
+    its 64 point lights and the directional, beauty, each round into an empty folder: wall and
+    user + system seconds (medians) for --jobs 1 and 2, unshadowed and with ray-traced shadows."""
+    scene = REPO / "scenes/scanned/Igea/Igea.gltf"
+    info = json.loads(subprocess.run([dsr, "info", str(scene), "--json"], check=True, capture_output=True,
+                                     text=True).stdout)
+    lo, hi = info["bounds"]["min"], info["bounds"]["max"]
+    centre = [(a + b) / 2 for a, b in zip(lo, hi)]
+    diagonal = sum((h - l) ** 2 for l, h in zip(lo, hi)) ** 0.5
+    cameras = [{"name": f"c{k:02d}", "target": centre, "yfov_deg": 40,
+                "position": [centre[0] + 1.2 * diagonal * math.sin(2 * math.pi * k / 32), centre[1] + 0.2 * diagonal,
+                             centre[2] + 1.2 * diagonal * math.cos(2 * math.pi * k / 32)]} for k in range(32)]
+    lights = lights_file(dsr, scene, 64, tmp / "batch_lights.json")
+    print("| `--jobs` | shadows | wall s | user+sys s | images/s |")
+    print("|---:|---|---:|---:|---:|")
+    for shadows in ("none", "raytraced"):
+        manifest = tmp / f"batch_{shadows}.json"
+        manifest.write_text(json.dumps({"jobs": [{
+            "scene": str(scene), "output": str(tmp / "batch_out/igea_{camera}.exr"), "cameras": cameras,
+            "sizes": ["1920x1080"], "lights": str(lights), "lights-mode": "replace", "shadows": shadows}]}))
+        for jobs in (1, 2):
+            runs = []
+            for _ in range(rounds):
+                shutil.rmtree(tmp / "batch_out", ignore_errors=True)
+                runs.append(timed([dsr, "batch", str(manifest), "--jobs", str(jobs)]))
+            wall = statistics.median(w for w, _ in runs)
+            cpu = statistics.median(c for _, c in runs)
+            print(f"| {jobs} | {shadows} | {wall:.2f} | {cpu:.1f} | {32 / wall:.1f} |", flush=True)
+
+
 def steady_frame(build):
     bench = build / "bench/shading_bench"
     if not bench.exists():
@@ -102,10 +136,14 @@ def main():
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--compression", action="store_true")
+    parser.add_argument("--batch", action="store_true")
     args = parser.parse_args()
     dsr = str(args.build / "dsr")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
+        if args.batch:
+            batch(dsr, tmp, args.rounds)
+            return
         found = scenes(args.build, tmp)
         if args.compression:
             print("| scene | layers | compression | write wall ms | write CPU ms | MB |")
