@@ -147,6 +147,13 @@ enum class ShadingPrecision : uint8_t { Float, Double };
 // horizon-based AO over the depth; Ssao: Crytek's SSAO over the depth (docs/design.md §6).
 // Hbao2008: Bavoil and Sainz's 2008 HBAO, its tangent-angle bias, as NVIDIA's DirectX 10 SDK shader.
 enum class AoMethod : uint8_t { None, RayTraced, Gtao, Hbao, Ssao, Hbao2008 };
+
+// The methods over the G-buffer: all but none and the rays.
+constexpr bool is_screen_space(AoMethod m) { return m != AoMethod::None && m != AoMethod::RayTraced; }
+// The methods AoBlur::Bilateral blurs (GTAO has XeGTAO's denoiser instead).
+constexpr bool takes_ao_blur(AoMethod m) {
+  return m == AoMethod::Ssao || m == AoMethod::Hbao || m == AoMethod::Hbao2008;
+}
 enum class AoNormal : uint8_t { Shading, Geometric };
 
 // XeGTAO's settings, its defaults (XeGTAO.h, XE_GTAO_DEFAULT_*): slices x steps per slice are its

@@ -294,8 +294,7 @@ ParsedRender to_settings(const RenderArgs &a) {
     throw Error("--ssao-samples", "must be a multiple of 8 (each ring is a cube's 8 corners)");
   if (a.ssao_samples) s.lighting.ao.ssao.samples = *a.ssao_samples;
   if (a.ssao_offset_scale) s.lighting.ao.ssao.offset_scale = *a.ssao_offset_scale;
-  if (a.ao.blur.method != AoBlur::None && ao_method != AoMethod::Ssao && ao_method != AoMethod::Hbao &&
-      ao_method != AoMethod::Hbao2008)
+  if (a.ao.blur.method != AoBlur::None && !takes_ao_blur(ao_method))
     throw Error("--ao-blur", std::string("blurs --ao ssao, hbao or hbao-2008, not --ao ") + ao_name +
                                  (ao_method == AoMethod::Gtao ? " (it has its own denoiser: --gtao-denoise)" : ""));
   if ((a.ao_blur_radius || a.ao_blur_sharpness) && a.ao.blur.method == AoBlur::None)
@@ -303,7 +302,7 @@ ParsedRender to_settings(const RenderArgs &a) {
   if (a.ao_blur_radius) s.lighting.ao.blur.radius = *a.ao_blur_radius;
   if (a.ao_blur_sharpness) s.lighting.ao.blur.sharpness = *a.ao_blur_sharpness;
   if (a.ao.multibounce && ao_method == AoMethod::None) throw Error("--ao-multibounce", "needs an --ao method");
-  if (a.ao.resolution == AoResolution::Half && (ao_method == AoMethod::None || ao_method == AoMethod::RayTraced))
+  if (a.ao.resolution == AoResolution::Half && !is_screen_space(ao_method))
     throw Error("--ao-resolution", std::string("half is for the screen-space methods, not --ao ") + ao_name);
   if (a.ao_samples) s.lighting.ao.samples = *a.ao_samples;
   if (a.ao_radius) s.lighting.ao.radius = *a.ao_radius;
@@ -316,7 +315,7 @@ ParsedRender to_settings(const RenderArgs &a) {
     s.lighting.ao.gtao.steps = a.gtao_quality->steps;
   }
   if (a.gtao_denoise) s.lighting.ao.gtao.denoise_passes = *a.gtao_denoise;
-  if (a.ao.measure_error && (ao_method == AoMethod::None || ao_method == AoMethod::RayTraced))
+  if (a.ao.measure_error && !is_screen_space(ao_method))
     throw Error("--ao-error", "measures a screen-space technique against the rays: only with --ao gtao, hbao or ssao");
   s.lighting.mix = a.brdf;
   s.lighting.tiled_culling = a.tiled_culling;

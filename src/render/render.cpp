@@ -108,7 +108,7 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
     StageTimer timer(stats, "ao");
     AoCounters ao_counters;
     const AoMethod method = settings.lighting.ao.method;
-    if (method != AoMethod::RayTraced) { // screen-space
+    if (is_screen_space(method)) {
       screen_space_ao(gbuffer, ctx.camera, settings.lighting.ao, beauty.ao);
       if (settings.lighting.ao.measure_error) {
         Plane<float> traced(gbuffer.pixel_count(), 1.0f);
@@ -155,12 +155,10 @@ void render_sample(const RenderContext &ctx, SamplePosition sample, GBuffer &gbu
 
 // The AO settings that combine two fields, checked once a render (each stage checks its own).
 void check_ao_combination(const AoSettings &ao) {
-  const bool screen_space = ao.method != AoMethod::None && ao.method != AoMethod::RayTraced;
-  if (ao.blur.method != AoBlur::None && ao.method != AoMethod::Ssao && ao.method != AoMethod::Hbao &&
-      ao.method != AoMethod::Hbao2008)
+  if (ao.blur.method != AoBlur::None && !takes_ao_blur(ao.method))
     throw Error("ao.blur.method", "blurs the ao of method ssao, hbao or hbao-2008 (gtao has its own denoiser)");
   if (ao.multibounce && ao.method == AoMethod::None) throw Error("ao.multibounce", "needs an ao.method");
-  if (ao.resolution == AoResolution::Half && !screen_space)
+  if (ao.resolution == AoResolution::Half && !is_screen_space(ao.method))
     throw Error("ao.resolution", "half is for the screen-space methods (gtao, hbao, hbao-2008, ssao)");
 }
 

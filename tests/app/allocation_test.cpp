@@ -52,6 +52,17 @@ TEST(Allocation, LargeAllocationsAreAlignedToHugePages) {
   EXPECT_TRUE(aligned_to(plane.data(), kHugePageBytes));
 }
 
+// The rule the program and the library's planes share: whole huge pages from a megabyte.
+TEST(Allocation, PlanesAndTheProgramShareOneRule) {
+  EXPECT_EQ(allocation_bytes(kHugeAllocationBytes - 1), kHugeAllocationBytes - 1);
+  EXPECT_EQ(allocation_bytes(kHugeAllocationBytes), kHugePageBytes);
+  EXPECT_EQ(allocation_bytes(kHugePageBytes), kHugePageBytes);
+  EXPECT_EQ(allocation_bytes(kHugePageBytes + 1), 2 * kHugePageBytes);
+  Plane<float> plane;
+  size_plane(plane, kHugeAllocationBytes / sizeof(float)); // a 512^2 map
+  EXPECT_TRUE(aligned_to(plane.data(), kHugePageBytes));
+}
+
 // Where the kernel gives transparent huge pages (enabled: madvise or always; a container may not
 // show the setting), the advice gets them.
 TEST(Allocation, LargeAllocationsGetHugePagesWhereTheMachineGivesThem) {

@@ -48,6 +48,21 @@ Plane<float> depth_of(const Scene &scene, DepthFormat format, DepthBias bias, in
   return depth;
 }
 
+// A map's planes are charged as the whole huge pages they take (allocation_bytes): 100 maps of
+// 512^2 floats are 200 MB, not 100 MB.
+TEST(ShadowMap, MapsAreChargedAsTheHugePagesTheirPlanesTake) {
+  const Scene scene = make_scene({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {0, 1, 2}, true);
+  RenderSettings s = test::settings(1, 1);
+  s.lighting.shadows = ShadowMethod::ShadowMap;
+  s.lighting.shadow_map.size = 512;
+  s.lighting.shadow_map.filter = ShadowFilter::Hard;
+  const uint64_t mb = uint64_t(1) << 20;
+  s.max_memory = 150 * mb;
+  EXPECT_THROW(check_render_memory(scene, s, LayerSet{}, 0, 100), Error);
+  s.max_memory = 210 * mb;
+  EXPECT_NO_THROW(check_render_memory(scene, s, LayerSet{}, 0, 100));
+}
+
 TEST(ShadowMap, UnormDepthBiasAddsWholeStepsOfTheFormat) {
   const Scene scene = sloped_triangle(0.25f);
   for (auto [format, steps] : {std::pair{DepthFormat::Unorm16, 65535.0}, std::pair{DepthFormat::Unorm24, 16777215.0}}) {
