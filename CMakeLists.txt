@@ -84,6 +84,8 @@ add_library(dsr
   src/geometry/geometry_pass.cpp
   src/surface/surface_writer.cpp
   src/output/exr_writer.cpp
+  src/output/exr_image.cpp
+  src/output/exr_chunks.cpp
   src/output/png_preview.cpp
   src/output/display.cpp
   src/output/stats.cpp
@@ -143,8 +145,8 @@ if(DSR_SANITIZE)
 endif()
 target_link_libraries(dsr
   PUBLIC glm::glm
-  PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy embree OpenEXR::OpenEXR
-          TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  PRIVATE $<BUILD_INTERFACE:dsr_build_options> TBB::tbb hwy::hwy embree OpenEXR::OpenEXR OpenEXR::OpenEXRCore
+          PkgConfig::libdeflate TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 target_link_options(dsr INTERFACE "$<INSTALL_INTERFACE:LINKER:-rpath,$<INSTALL_PREFIX>/${DSR_INSTALL_MODULE_DIR}>")
 
 add_library(dsr_image_io MODULE src/image_io/oiio_module.cpp src/compare/image_planes.cpp src/limits/limits.cpp)

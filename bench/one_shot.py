@@ -7,7 +7,7 @@ and the EXR's size; beside them the start-up alone (`dsr --help`) and the steady
 the same image in one process (shading_bench's BM_Frame: Igea, 64 points, 2 threads).
 
   bench/one_shot.py BUILD_DIR [--rounds 3] [--threads 2]
-  bench/one_shot.py BUILD_DIR --compression [--rounds 3]   # write time and size per compression and zlib level
+  bench/one_shot.py BUILD_DIR --compression [--rounds 3]   # write time and size per compression and deflate level
   bench/one_shot.py BUILD_DIR --batch [--rounds 3]         # `dsr batch` of 32 cameras of Igea at 1080p
 
 Wall times swing by 2x on a shared machine: read the CPU columns, and compare builds in one run.
@@ -26,8 +26,9 @@ import time
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 STAGES = ["load", "bvh", "geometry", "culling", "shading", "write"]
-# name or name:zlib level (the default level is 1)
-COMPRESSIONS = ["none", "rle", "zips", "zips:4", "zip", "zip:4", "zip:9", "piz", "pxr24", "b44", "dwaa"]
+# name or name:deflate level (the default level is 2)
+COMPRESSIONS = ["none", "rle", "zips", "zips:1", "zips:4", "zip", "zip:1", "zip:4", "zip:9", "piz", "pxr24", "b44",
+                "dwaa"]
 LOSSY = {"pxr24", "b44", "dwaa"}
 
 

@@ -2,6 +2,7 @@
 // atrium and of Igea, with 1, 16, 64, 256 and 4096 point lights (range = scene diagonal / 20), tiled
 // culling versus none, 1 and 2 threads. For scale, BM_BareKernel runs a branch-free Cook-Torrance
 // loop over structure-of-arrays inputs (what the compiler auto-vectorizes) in the same run.
+// BM_Frame is the whole unshadowed 1080p Igea frame; BM_WriteExr its EXR write.
 //
 //   build/bench/shading_bench [--benchmark_filter=Igea] [--benchmark_repetitions=3]
 //
@@ -19,6 +20,8 @@
 #include "dsr/geometry_pass.hpp"
 #include "dsr/lighting_pass.hpp"
 #include "dsr/load_gltf.hpp"
+#include "dsr/output.hpp"
+#include "dsr/render.hpp"
 #include "dsr/scene_info.hpp"
 #include "dsr/stats.hpp"
 #include "util/clock.hpp"
@@ -198,6 +201,46 @@ void BM_Frame(benchmark::State &state) {
   state.counters["cpu_ms"] = cpu_ms / double(state.iterations());
 }
 
+// The EXR write of BM_Frame's image (64 lights, unshadowed) in steady state: the beauty alone or
+// every layer (--aov all), with no compression or zip at the default level, on 1 or 2 threads.
+// What a batch adds to each frame; bench/one_shot.py times the same write in a whole process.
+void BM_WriteExr(benchmark::State &state) {
+  const Frame *f = frame("Igea");
+  if (!f) {
+    state.SkipWithError("scene not found");
+    return;
+  }
+  const std::vector<dsr::Light> lights = point_lights(f->scene, 64);
+  dsr::RenderSettings s;
+  s.width = 1920;
+  s.height = 1080;
+  s.threads = 2;
+  s.lighting.shadows = dsr::ShadowMethod::None;
+  s.lights_mode = dsr::LightsMode::Replace;
+  const bool all_layers = state.range(0) != 0;
+  if (all_layers) {
+    s.aovs = dsr::LayerSet::all();
+    s.lighting.split_layers = s.lighting.lights_layer = true;
+  }
+  dsr::RenderStats stats;
+  const dsr::RenderOutput out = dsr::render(f->scene, s, stats, {.lights = &lights});
+  dsr::ExrOptions options;
+  options.compression = state.range(1) != 0 ? dsr::ExrCompression::Zip : dsr::ExrCompression::None;
+  options.threads = int(state.range(2));
+  options.layers = out.gbuffer.layers & s.aovs;
+  const std::filesystem::path file = std::filesystem::temp_directory_path() / "dsr_write_bench.exr";
+  dsr::write_exr(file, out, options); // the first write's memory and page cache
+  double cpu_ms = 0.0;
+  for (auto _ : state) {
+    const double cpu0 = dsr::process_cpu_ms();
+    dsr::write_exr(file, out, options);
+    cpu_ms += dsr::process_cpu_ms() - cpu0;
+  }
+  state.counters["cpu_ms"] = cpu_ms / double(state.iterations());
+  state.counters["MB"] = double(std::filesystem::file_size(file)) / 1e6;
+  std::filesystem::remove(file);
+}
+
 } // namespace
 
 BENCHMARK_CAPTURE(BM_BareKernel, avx2, false)->Unit(benchmark::kMillisecond);
@@ -217,5 +260,11 @@ BENCHMARK_CAPTURE(BM_Shading, IgeaUnbounded, std::string("Igea"), true)
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_Frame)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+// layers (0 beauty, 1 all), compression (0 none, 1 zip), threads
+BENCHMARK(BM_WriteExr)
+    ->ArgsProduct({{0, 1}, {0, 1}, {1, 2}})
+    ->ArgNames({"all", "zip", "threads"})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -10,3 +10,5 @@ find_package(embree 3 REQUIRED)
 # /usr/include/opencv4 even without OpenCV; its pkg-config file needs neither.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# libdeflate (zip chunks, src/output/exr_chunks.cpp) ships no CMake config in Debian 12.
+pkg_check_modules(libdeflate REQUIRED IMPORTED_TARGET libdeflate)

@@ -16,21 +16,21 @@ namespace dsr {
 enum class ExrCompression : uint8_t { None, Rle, Zips, Zip, Piz, Pxr24, B44, Dwaa };
 bool is_lossy(ExrCompression compression);
 
-// zlib's level for zip and zips, 1 (fastest) to 9 (smallest). 1 by measurement: against OpenEXR's
-// default 4 it writes a 1080p image in 0.7-0.8x the CPU time for 1.03-1.08x the bytes
-// (bench/README.md).
-inline constexpr int kDefaultZipLevel = 1;
+// The deflate level of zip and zips (libdeflate's, as OpenEXR 3.2's), 1 (fastest) to 9 (smallest).
+// 2 by measurement: on 1080p images the fastest of the nine, or within 3 % of level 1 where that
+// is faster, and smaller than level 1 (bench/README.md).
+inline constexpr int kDefaultZipLevel = 2;
 
 struct ExrOptions {
   bool half_beauty = false;
   ExrCompression compression = ExrCompression::Zip;
   int zip_level = kDefaultZipLevel; // with Zip and Zips
-  int threads = 0;           // OpenEXR's threads compressing chunks, 0: one per hardware thread (bytes are the same)
-  LayerSet layers;           // G-buffer layers to write (those the G-buffer holds)
-  std::string scene_file;    // recorded in the header
-  std::string settings_json; // recorded in the header
-  std::string beauty_note;   // what the beauty holds (header dsr:beauty)
-  std::string inputs_hash;   // fingerprint of the scene files and settings (header dsr:inputs)
+  int threads = 0;                  // threads compressing chunks, 0: one per hardware thread (the bytes are the same)
+  LayerSet layers;                  // G-buffer layers to write (those the G-buffer holds)
+  std::string scene_file;           // recorded in the header
+  std::string settings_json;        // recorded in the header
+  std::string beauty_note;          // what the beauty holds (header dsr:beauty)
+  std::string inputs_hash;          // fingerprint of the scene files and settings (header dsr:inputs)
   std::vector<std::string> ignored_extensions; // extensionsUsed dsr does not implement (dsr:ignoredExtensions)
   // More float channels of the image's size (the post chain's layers), and the chain (dsr:post).
   std::vector<std::pair<std::string, const float *>> extra_channels;

@@ -250,7 +250,7 @@ ParsedRender to_settings(const RenderArgs &a) {
                                      " is lossy: not with the G-buffer layers of --aov (" + a.aov.gbuffer.to_string() +
                                      "; a reference's layers are compared exactly)");
   if (a.zip_level && a.compression != ExrCompression::Zip && a.compression != ExrCompression::Zips)
-    throw Error("--zip-level", "is zlib's level: only with --compression zip or zips, not " +
+    throw Error("--zip-level", "is the deflate level: only with --compression zip or zips, not " +
                                    std::string(name_of(kExrCompressions, a.compression)));
   s.lighting.split_layers = a.aov.split;
   s.lighting.lights_layer = a.aov.lights;
@@ -578,7 +578,7 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
   add_named_option(cmd, "--compression", &args->compression, kExrCompressions,
                    "EXR compression: none, rle, zips, zip, piz; lossy, for a beauty without G-buffer layers: pxr24, "
                    "b44, dwaa (default zip)");
-  cmd->add_option("--zip-level", args->zip_level, "zlib level of zip and zips, 1 (fastest) to 9 (smallest); default 1")
+  cmd->add_option("--zip-level", args->zip_level, "deflate level of zip and zips, 1 (fastest) to 9 (smallest); default 2")
       ->check(CLI::Range(1, 9));
   cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
   cmd->add_option("--png", args->png_file,

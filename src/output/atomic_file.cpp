@@ -112,33 +112,43 @@ void write_text_atomically(const std::filesystem::path &file, const std::string 
   write_atomically(file, [&](const std::filesystem::path &tmp) { write_file_bytes(tmp, text + "\n", file); });
 }
 
-void write_file_bytes(const std::filesystem::path &path, std::string_view bytes, const std::filesystem::path &named) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC | O_NOFOLLOW);
-  if (fd < 0) {
-    const int e = errno;
-    throw Error(named.string(), "cannot write: " + std::string(std::strerror(e)));
-  }
+FileWriter::FileWriter(const std::filesystem::path &path, const std::filesystem::path &named) : named_(named) {
+  fd_ = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC | O_NOFOLLOW);
+  if (fd_ < 0) fail(errno);
+}
+
+FileWriter::~FileWriter() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+int FileWriter::write_at(const void *data, size_t size, uint64_t offset) noexcept {
+  const char *bytes = static_cast<const char *>(data);
   size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+  while (done < size) {
+    const ssize_t n = ::pwrite(fd_, bytes + done, size - done, off_t(offset + done));
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int e = errno;
-      ::close(fd);
-      throw Error(named.string(), "cannot write: " + std::string(std::strerror(e)));
-    }
+    if (n < 0) return errno;
     done += size_t(n);
   }
+  return 0;
+}
+
+void FileWriter::close() {
   // A full disk may only say so when the data reach it.
-  if (::fsync(fd) != 0 && errno != EINVAL) {
-    const int e = errno;
-    ::close(fd);
-    throw Error(named.string(), "cannot write: " + std::string(std::strerror(e)));
-  }
-  if (::close(fd) != 0) {
-    const int e = errno;
-    throw Error(named.string(), "cannot write: " + std::string(std::strerror(e)));
-  }
+  const int synced = ::fsync(fd_) != 0 && errno != EINVAL ? errno : 0;
+  const int closed = ::close(fd_) != 0 ? errno : 0;
+  fd_ = -1;
+  if (synced || closed) fail(synced ? synced : closed);
+}
+
+void FileWriter::fail(int error) const {
+  throw Error(named_.string(), "cannot write: " + std::string(std::strerror(error)));
+}
+
+void write_file_bytes(const std::filesystem::path &path, std::string_view bytes, const std::filesystem::path &named) {
+  FileWriter out(path, named);
+  if (const int error = out.write_at(bytes.data(), bytes.size(), 0)) out.fail(error);
+  out.close();
 }
 
 } // namespace dsr

@@ -2,6 +2,7 @@
 // so that an interrupted run never leaves a half-written file under the final name.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -17,6 +18,24 @@ void write_atomically(const std::filesystem::path &file,
 
 // `text` and a newline, written atomically (JSON reports and stats).
 void write_text_atomically(const std::filesystem::path &file, const std::string &text);
+
+// A temporary opened for writing (no symlink followed), every error a full disk can give checked
+// (write, fsync, close) and named by `named`, the file the user asked for.
+class FileWriter {
+public:
+  FileWriter(const std::filesystem::path &path, const std::filesystem::path &named);
+  FileWriter(const FileWriter &) = delete;
+  FileWriter &operator=(const FileWriter &) = delete;
+  ~FileWriter();
+  // `size` bytes at `offset`; the error (errno) or 0. Throws nothing: C libraries call it.
+  int write_at(const void *data, size_t size, uint64_t offset) noexcept;
+  void close();                            // syncs and closes; throws Error
+  [[noreturn]] void fail(int error) const; // throws Error: "cannot write: " and the error's text
+
+private:
+  int fd_ = -1;
+  std::filesystem::path named_;
+};
 
 // Writes `bytes` to `path` (an existing temporary; no symlink followed), checking every error
 // a full disk can give (write, fsync, close); errors name `named`, the file the user asked for.

@@ -1,24 +1,12 @@
-#include <algorithm>
-#include <cstring>
-#include <memory>
 #include <span>
 #include <stdexcept>
-#include <thread>
 
 #include <Imath/half.h>
-#include <OpenEXR/ImfChannelList.h>
-#include <OpenEXR/ImfFrameBuffer.h>
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/ImfMatrixAttribute.h>
-#include <OpenEXR/ImfOutputFile.h>
-#include <OpenEXR/ImfStandardAttributes.h>
-#include <OpenEXR/ImfStringAttribute.h>
-#include <OpenEXR/ImfThreading.h>
 #include <nlohmann/json.hpp>
 
 #include "dsr/error.hpp"
 #include "dsr/output.hpp"
-#include "output/atomic_file.hpp"
+#include "output/exr_image.hpp"
 
 namespace dsr {
 
@@ -26,53 +14,23 @@ std::string dsr_version() { return DSR_VERSION; }
 
 namespace {
 
-// GLM (column vectors, m[column][row]) and Imath (row vectors, x[row][column]) store the same
-// transform with the same memory layout.
-Imath::M44f to_imath(const glm::mat4 &m) {
-  Imath::M44f out;
-  std::memcpy(&out.x[0][0], &m[0][0], sizeof(float) * 16);
-  return out;
-}
-
 std::string channel_name(const LayerInfo &info, int channel) {
   if (info.channel_count == 1) return std::string(info.name);
   return std::string(info.name) + "." + std::string(info.channels[size_t(channel)]);
 }
 
-Imf::Compression to_imf(ExrCompression c) {
-  switch (c) {
-  case ExrCompression::None: return Imf::NO_COMPRESSION;
-  case ExrCompression::Rle: return Imf::RLE_COMPRESSION;
-  case ExrCompression::Zips: return Imf::ZIPS_COMPRESSION;
-  case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
-  case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
-  case ExrCompression::Pxr24: return Imf::PXR24_COMPRESSION;
-  case ExrCompression::B44: return Imf::B44_COMPRESSION;
-  case ExrCompression::Dwaa: return Imf::DWAA_COMPRESSION;
-  }
-  return Imf::ZIP_COMPRESSION;
+// A camera's transforms as OpenEXR's standard attributes worldToCamera and worldToNDC (dsr's NDC
+// is Direct3D clip space divided by w, docs/design.md §2, not OpenEXR's screen-window NDC) and
+// dsr:projection.
+void add_camera(std::vector<ExrAttribute> &attributes, const glm::mat4 &world_to_camera, const glm::mat4 &world_to_clip,
+                const glm::mat4 &projection) {
+  attributes.push_back({"worldToCamera", world_to_camera});
+  attributes.push_back({"worldToNDC", world_to_clip});
+  attributes.push_back({"dsr:projection", projection});
 }
 
-// OpenEXR compresses the chunks of one file in parallel on its global thread pool; each chunk is
-// compressed alone and written in order, so the bytes do not depend on the thread count.
-void use_threads(int threads) {
-  const int wanted = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
-  if (Imf::globalThreadCount() != wanted) Imf::setGlobalThreadCount(wanted);
-}
-
-void write_header_and_pixels(const std::filesystem::path &file, const Imf::Header &header, const Imf::FrameBuffer &fb,
-                             int height, int threads) {
-  use_threads(threads);
-  write_atomically(file, [&](const std::filesystem::path &tmp) {
-    try {
-      Imf::OutputFile out(tmp.c_str(), header);
-      out.setFrameBuffer(fb);
-      out.writePixels(height);
-    } catch (const std::exception &e) {
-      throw Error(file.string(), std::string("cannot write EXR: ") + e.what());
-    }
-  });
-}
+// A float plane of the image as a channel.
+ExrChannel float_channel(std::string name, const float *data) { return {std::move(name), ExrPixel::Float, data}; }
 
 } // namespace
 
@@ -96,49 +54,40 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
                                                std::string(layer_info(Layer(l)).name) +
                                                " (a reference's layers are compared exactly)");
   if (options.zip_level < 1 || options.zip_level > 9)
-    throw Error("options.zip_level", std::to_string(options.zip_level) + " is not a zlib level (1 to 9)");
-  Imf::Header header(w, h);
-  header.compression() = to_imf(options.compression);
-  header.zipCompressionLevel() = options.zip_level;
-  Imf::addWorldToCamera(header, to_imath(render.camera.world_to_camera));
-  // dsr's NDC is Direct3D clip space divided by w (docs/design.md §2), not OpenEXR's screen-window NDC.
-  Imf::addWorldToNDC(header, to_imath(render.camera.world_to_clip()));
-  header.insert("dsr:projection", Imf::M44fAttribute(to_imath(render.camera.projection)));
-  header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
-  header.insert("dsr:scene", Imf::StringAttribute(options.scene_file));
-  header.insert("dsr:camera", Imf::StringAttribute(render.camera.source));
-  header.insert("dsr:settings", Imf::StringAttribute(options.settings_json));
-  header.insert("dsr:beauty", Imf::StringAttribute(options.beauty_note));
-  header.insert("dsr:inputs", Imf::StringAttribute(options.inputs_hash));
+    throw Error("options.zip_level", std::to_string(options.zip_level) + " is not a deflate level (1 to 9)");
+  ExrImage image{w, h, {}, {}};
+  std::vector<ExrAttribute> &attributes = image.attributes;
+  add_camera(attributes, render.camera.world_to_camera, render.camera.world_to_clip(), render.camera.projection);
+  attributes.push_back({"dsr:version", dsr_version()});
+  attributes.push_back({"dsr:scene", options.scene_file});
+  attributes.push_back({"dsr:camera", render.camera.source});
+  attributes.push_back({"dsr:settings", options.settings_json});
+  attributes.push_back({"dsr:beauty", options.beauty_note});
+  attributes.push_back({"dsr:inputs", options.inputs_hash});
   if (!options.ignored_extensions.empty()) {
     std::string list;
     for (const std::string &ext : options.ignored_extensions)
       list += (list.empty() ? "" : ",") + ext;
-    header.insert("dsr:ignoredExtensions", Imf::StringAttribute(list));
+    attributes.push_back({"dsr:ignoredExtensions", list});
   }
-  header.insert("dsr:sampling", Imf::StringAttribute(render.sampling));
+  attributes.push_back({"dsr:sampling", render.sampling});
   if (render.sample_count > 1)
-    header.insert("dsr:gbuffer", Imf::StringAttribute("G-buffer layers, lights and layers are those of the first "
-                                                      "sample (at " +
-                                                      render.first_sample + " in the pixel), not a resolve"));
+    attributes.push_back({"dsr:gbuffer", "G-buffer layers, lights and layers are those of the first sample (at " +
+                                             render.first_sample + " in the pixel), not a resolve"});
+  if (!options.post_chain.empty()) attributes.push_back({"dsr:post", options.post_chain});
 
-  Imf::FrameBuffer fb;
+  std::vector<ExrChannel> &channels = image.channels;
   const size_t n = size_t(w) * size_t(h);
-  std::array<std::vector<Imath::half>, 4> half_beauty;
+  std::array<Plane<Imath::half>, 4> half_beauty;
   const char *beauty_names[4] = {"R", "G", "B", "A"};
   for (size_t c = 0; c < 4; ++c) {
     if (options.half_beauty) {
-      half_beauty[c].resize(n);
+      size_plane(half_beauty[c], n);
       for (size_t i = 0; i < n; ++i)
         half_beauty[c][i] = Imath::half(beauty.rgba[c][i]);
-      header.channels().insert(beauty_names[c], Imf::Channel(Imf::HALF));
-      fb.insert(beauty_names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char *>(half_beauty[c].data()),
-                                            sizeof(Imath::half), sizeof(Imath::half) * size_t(w)));
+      channels.push_back({beauty_names[c], ExrPixel::Half, half_beauty[c].data()});
     } else {
-      header.channels().insert(beauty_names[c], Imf::Channel(Imf::FLOAT));
-      fb.insert(beauty_names[c],
-                Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.rgba[c].data())),
-                           sizeof(float), sizeof(float) * size_t(w)));
+      channels.push_back(float_channel(beauty_names[c], beauty.rgba[c].data()));
     }
   }
   for (size_t l = 0; l < kLayerCount; ++l) {
@@ -146,78 +95,42 @@ void write_exr(const std::filesystem::path &file, const RenderOutput &render, co
     if (!options.layers.contains(layer) || !gb.layers.contains(layer)) continue;
     const LayerInfo &info = layer_info(layer);
     for (int c = 0; c < info.channel_count; ++c) {
-      const std::string name = channel_name(info, c);
-      const char *data = nullptr;
-      if (layer == Layer::Id)
-        data = reinterpret_cast<const char *>(gb.id[size_t(c)].data());
-      else if (layer == Layer::Coverage)
-        data = reinterpret_cast<const char *>(gb.coverage.data());
-      else
-        data = reinterpret_cast<const char *>(gb.plane(layer, c));
-      const Imf::PixelType type = info.is_uint ? Imf::UINT : Imf::FLOAT;
-      header.channels().insert(name, Imf::Channel(type));
-      fb.insert(name, Imf::Slice(type, const_cast<char *>(data), 4, 4 * size_t(w)));
+      const void *data = layer == Layer::Id         ? static_cast<const void *>(gb.id[size_t(c)].data())
+                         : layer == Layer::Coverage ? static_cast<const void *>(gb.coverage.data())
+                                                    : static_cast<const void *>(gb.plane(layer, c));
+      channels.push_back({channel_name(info, c), info.is_uint ? ExrPixel::Uint : ExrPixel::Float, data});
     }
   }
   // Shading layers: the two halves of the beauty, and the lights evaluated per pixel.
   const char *halves[2] = {"diffuse", "specular"};
   const char *rgb[3] = {"R", "G", "B"};
-  for (int h = 0; h < 2; ++h) {
-    const auto &planes = h == 0 ? beauty.diffuse : beauty.specular;
+  for (int half = 0; half < 2; ++half) {
+    const auto &planes = half == 0 ? beauty.diffuse : beauty.specular;
     if (planes[0].empty()) continue;
-    for (int c = 0; c < 3; ++c) {
-      const std::string name = std::string(halves[h]) + "." + rgb[c];
-      header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-      fb.insert(name,
-                Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(planes[size_t(c)].data())), 4,
-                           4 * size_t(w)));
-    }
+    for (size_t c = 0; c < 3; ++c)
+      channels.push_back(float_channel(std::string(halves[half]) + "." + rgb[c], planes[c].data()));
   }
-  auto insert_counts = [&](const char *name, std::span<const uint32_t> counts) {
-    if (counts.empty()) return;
-    header.channels().insert(name, Imf::Channel(Imf::UINT));
-    fb.insert(name, Imf::Slice(Imf::UINT, const_cast<char *>(reinterpret_cast<const char *>(counts.data())), 4,
-                               4 * size_t(w)));
-  };
   // Each light's visibility, `visibility.<light index>`.
-  for (size_t l = 0; l < beauty.visibility.size(); ++l) {
-    const std::string name = "visibility." + std::to_string(l);
-    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-    fb.insert(name,
-              Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.visibility[l].data())), 4,
-                         4 * size_t(w)));
-  }
-  if (!beauty.ao.empty()) {
-    header.channels().insert("ao", Imf::Channel(Imf::FLOAT));
-    fb.insert("ao", Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(beauty.ao.data())), 4,
-                               4 * size_t(w)));
-  }
-  for (const auto &[name, data] : options.extra_channels) {
-    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-    fb.insert(name, Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(w)));
-  }
-  if (!options.post_chain.empty()) header.insert("dsr:post", Imf::StringAttribute(options.post_chain));
-  insert_counts("lights", beauty.lights);
-  insert_counts("layers", render.transparent_layers);
-  write_header_and_pixels(file, header, fb, h, options.threads);
+  for (size_t l = 0; l < beauty.visibility.size(); ++l)
+    channels.push_back(float_channel("visibility." + std::to_string(l), beauty.visibility[l].data()));
+  if (!beauty.ao.empty()) channels.push_back(float_channel("ao", beauty.ao.data()));
+  for (const auto &[name, data] : options.extra_channels)
+    channels.push_back(float_channel(name, data));
+  for (const auto &[name, counts] : {std::pair{"lights", std::span<const uint32_t>(beauty.lights)},
+                                     std::pair{"layers", std::span<const uint32_t>(render.transparent_layers)}})
+    if (!counts.empty()) channels.push_back({name, ExrPixel::Uint, counts.data()});
+  write_exr_image(file, image, {options.compression, options.zip_level, options.threads});
 }
 
 void write_exr_channels(const std::filesystem::path &file, int width, int height,
                         const std::vector<std::pair<std::string, const float *>> &channels,
                         const std::vector<std::pair<std::string, std::string>> &attributes) {
-  Imf::Header header(width, height);
-  header.compression() = Imf::ZIP_COMPRESSION;
-  header.zipCompressionLevel() = kDefaultZipLevel;
-  header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
+  ExrImage image{width, height, {}, {{"dsr:version", dsr_version()}}};
   for (const auto &[name, value] : attributes)
-    header.insert(name, Imf::StringAttribute(value));
-  Imf::FrameBuffer fb;
-  for (const auto &[name, data] : channels) {
-    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-    fb.insert(name,
-              Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(data)), 4, 4 * size_t(width)));
-  }
-  write_header_and_pixels(file, header, fb, height, 0);
+    image.attributes.push_back({name, value});
+  for (const auto &[name, data] : channels)
+    image.channels.push_back(float_channel(name, data));
+  write_exr_image(file, image, {});
 }
 
 std::vector<std::pair<std::string, const float *>> post_channels(const PostResult &post, int width, int height,
@@ -272,25 +185,13 @@ std::vector<std::filesystem::path> write_shadow_maps(const std::filesystem::path
                         {"prefilter_sigma", s.moments.prefilter_sigma},
                         {"evsm_exponents", {c.x, c.y}}};
       }
-      Imf::Header header(map.size, map.size);
-      header.compression() = Imf::ZIP_COMPRESSION;
-      header.zipCompressionLevel() = kDefaultZipLevel;
-      header.insert("dsr:version", Imf::StringAttribute(dsr_version()));
-      Imf::addWorldToCamera(header, to_imath(map.camera.world_to_camera));
-      Imf::addWorldToNDC(header, to_imath(map.world_to_clip));
-      header.insert("dsr:projection", Imf::M44fAttribute(to_imath(map.camera.projection)));
-      header.insert("dsr:shadowMap", Imf::StringAttribute(j.dump()));
-      Imf::FrameBuffer fb;
-      const auto add = [&](const char *name, const Plane<float> &plane) {
-        header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-        fb.insert(name, Imf::Slice(Imf::FLOAT, const_cast<char *>(reinterpret_cast<const char *>(plane.data())), 4,
-                                   4 * size_t(map.size)));
-      };
-      add("Z", map.depth);
+      ExrImage image{map.size, map.size, {float_channel("Z", map.depth.data())}, {{"dsr:version", dsr_version()}}};
+      add_camera(image.attributes, map.camera.world_to_camera, map.world_to_clip, map.camera.projection);
+      image.attributes.push_back({"dsr:shadowMap", j.dump()});
       static constexpr const char *kMomentChannels[4] = {"R", "G", "B", "A"};
       for (size_t c = 0; c < map.moments.size(); ++c)
-        add(kMomentChannels[c], map.moments[c]);
-      write_header_and_pixels(file, header, fb, map.size, 0);
+        image.channels.push_back(float_channel(kMomentChannels[c], map.moments[c].data()));
+      write_exr_image(file, image, {});
       files.push_back(file);
     }
   }

@@ -197,8 +197,8 @@ TEST(Cli, ExrCompressionsKeepThePixelsAndLossyOnesSpareTheGBuffer) {
   EXPECT_EQ(render_to("unknown", "--compression lzma"), 2);
 }
 
-// zlib's level changes the bytes, never the pixels; the default is level 1; a level is refused
-// outside 1 to 9 and with a compression that is not zlib's.
+// The deflate level changes the bytes, never the pixels; the default is level 2; a level is
+// refused outside 1 to 9 and with a compression that does not deflate.
 TEST(Cli, ZipLevelChangesTheSizeNotThePixels) {
   const auto dir = test::temp_dir("cli_zip_level");
   const std::string scene = std::string(DSR_SOURCE_DIR) + "/scenes/default/room.gltf --camera 0";
@@ -221,8 +221,9 @@ TEST(Cli, ZipLevelChangesTheSizeNotThePixels) {
     const std::string z = std::string(" --compression ") + c;
     ASSERT_EQ(render_to("default", z), 0);
     ASSERT_EQ(render_to("one", z + " --zip-level 1"), 0);
+    ASSERT_EQ(render_to("two", z + " --zip-level 2"), 0);
     ASSERT_EQ(render_to("nine", z + " --zip-level 9"), 0);
-    EXPECT_EQ(slurp(dir / "default.exr"), slurp(dir / "one.exr"));
+    EXPECT_EQ(slurp(dir / "default.exr"), slurp(dir / "two.exr"));
     EXPECT_LT(std::filesystem::file_size(dir / "nine.exr"), std::filesystem::file_size(dir / "one.exr"));
     EXPECT_EQ(pixels("nine"), pixels("one"));
   }
