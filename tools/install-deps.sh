@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libglm-dev libtbb-dev libopenexr-dev libdeflate-dev libopenimageio-dev
-  libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libhwy-dev libembree-dev fonts-dejavu-core
+  libtinygltf-dev libxxhash-dev nlohmann-json3-dev libstb-dev libcli11-dev libhwy-dev libembree-dev fonts-dejavu-core
   libgtest-dev libbenchmark-dev libssl-dev parallel chromium
 )
 missing=()

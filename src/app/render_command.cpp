@@ -10,6 +10,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/task_arena.h>
+#define XXH_INLINE_ALL // the header alone: no library to load at start-up
+#include <xxhash.h>
 
 #include "app/commands.hpp"
 #include "app/progress.hpp"
@@ -30,24 +32,23 @@ namespace dsr::app {
 
 namespace {
 
-// FNV-1a, 64 bits: a stable fingerprint of bytes (not a cryptographic one; it detects changed
-// inputs, it does not defend against crafted ones).
-uint64_t fnv1a(const void *data, size_t size, uint64_t h = 14695981039346656037ull) {
-  const auto *p = static_cast<const unsigned char *>(data);
-  for (size_t i = 0; i < size; ++i)
-    h = (h ^ p[i]) * 1099511628211ull;
-  return h;
-}
+// XXH3, 64 bits, each input seeded with the hash of those before it: a stable fingerprint of
+// bytes (not a cryptographic one: it detects changed inputs, it does not defend against crafted
+// ones). FNV-1a, before, took 9 ms of a one-shot render for Igea's 6.4 MB of buffers.
+uint64_t hash_bytes(const void *data, size_t size, uint64_t h) { return XXH3_64bits_withSeed(data, size, h); }
 
 uint64_t hash_file(const std::filesystem::path &file, uint64_t h) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw Error(file.string(), "cannot read");
+  const std::unique_ptr<XXH3_state_t, XXH_errorcode (*)(XXH3_state_t *)> state(XXH3_createState(), XXH3_freeState);
+  if (!state) throw std::bad_alloc();
+  XXH3_64bits_reset_withSeed(state.get(), h);
   std::vector<char> buffer(1 << 16);
   while (in) {
     in.read(buffer.data(), std::streamsize(buffer.size()));
-    h = fnv1a(buffer.data(), size_t(in.gcount()), h);
+    XXH3_64bits_update(state.get(), buffer.data(), size_t(in.gcount()));
   }
-  return h;
+  return XXH3_64bits_digest(state.get());
 }
 
 } // namespace
@@ -113,7 +114,7 @@ std::vector<std::filesystem::path> scene_uri_files(const std::filesystem::path &
 }
 
 uint64_t scene_files_hash(const std::filesystem::path &scene, const LoadOptions &load) {
-  uint64_t h = hash_file(scene, 14695981039346656037ull);
+  uint64_t h = hash_file(scene, 0);
   for (const std::filesystem::path &file : scene_uri_files(scene, load))
     h = hash_file(file, h);
   return h;
@@ -138,7 +139,7 @@ std::string inputs_hash(const RenderArgs &args, const RenderSettings &settings, 
   for (const std::string &file : {args.lights_file, args.setup_file})
     if (!file.empty()) h = hash_file(file, h);
   const std::string text = settings_json(args, settings) + dsr_version();
-  h = fnv1a(text.data(), text.size(), h);
+  h = hash_bytes(text.data(), text.size(), h);
   std::ostringstream hex;
   hex << std::hex << std::setw(16) << std::setfill('0') << h;
   return hex.str();
