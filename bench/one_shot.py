@@ -4,7 +4,8 @@ directional) and 64 (points, plus the directional), beauty only and `--aov all`,
 fresh process. Prints, per case, the medians over the rounds of the process's wall and CPU time
 (user + system, from the kernel's accounting of the child), each stage as `--stats` records it,
 and the EXR's size; beside them the start-up alone (`dsr --help`) and the steady-state frame of
-the same image in one process (shading_bench's BM_Frame: Igea, 64 points, 2 threads).
+the same image in one process and its zip write (shading_bench's BM_Frame and BM_WriteExr: Igea,
+2 threads).
 
   bench/one_shot.py BUILD_DIR [--rounds 3] [--threads 2]
   bench/one_shot.py BUILD_DIR --compression [--rounds 3]   # write time and size per compression and deflate level
@@ -118,11 +119,12 @@ def batch(dsr, tmp, rounds):
             print(f"| {jobs} | {shadows} | {wall:.2f} | {cpu:.1f} | {32 / wall:.1f} |", flush=True)
 
 
-def steady_frame(build):
+def steady(build, name):
+    """shading_bench's benchmark `name` (2 threads) in steady state: median wall and CPU ms."""
     bench = build / "bench/shading_bench"
     if not bench.exists():
         return None
-    out = subprocess.run([bench, "--benchmark_filter=BM_Frame/2/", "--benchmark_format=json",
+    out = subprocess.run([bench, f"--benchmark_filter=^{name}$", "--benchmark_format=json",
                           "--benchmark_repetitions=3", "--benchmark_report_aggregates_only=true"],
                          check=True, capture_output=True, text=True).stdout
     for b in json.loads(out)["benchmarks"]:
@@ -164,10 +166,12 @@ def main():
         help_runs = [timed([dsr, "--help"]) for _ in range(args.rounds)]
         print(f"start-up (`dsr --help`): wall {statistics.median(w for w, _ in help_runs) * 1e3:.0f} ms, "
               f"CPU {statistics.median(c for _, c in help_runs) * 1e3:.0f} ms")
-        steady = steady_frame(args.build)
-        if steady:
-            print(f"steady-state frame (BM_Frame/2, Igea, 64 points): wall {steady[0]:.1f} ms, "
-                  f"CPU {steady[1]:.1f} ms" if steady[1] else f"steady-state frame: wall {steady[0]:.1f} ms")
+        for label, name in (("steady-state frame (BM_Frame/2, Igea, 64 points)", "BM_Frame/2/real_time"),
+                            ("steady-state zip write of its beauty (BM_WriteExr, 64 points + directional)",
+                             "BM_WriteExr/all:0/zip:1/threads:2/real_time")):
+            found_steady = steady(args.build, name)
+            if found_steady:
+                print(f"{label}: wall {found_steady[0]:.1f} ms, CPU {found_steady[1]:.1f} ms")
         print()
         print("| scene | lights | layers | wall s | CPU s | " + " | ".join(f"{s} ms" for s in STAGES) + " | MB |")
         print("|---|---:|---|---:|---:|" + "---:|" * len(STAGES) + "---:|")

@@ -201,16 +201,22 @@ void BM_Frame(benchmark::State &state) {
   state.counters["cpu_ms"] = cpu_ms / double(state.iterations());
 }
 
-// The EXR write of BM_Frame's image (64 lights, unshadowed) in steady state: the beauty alone or
-// every layer (--aov all), with no compression or zip at the default level, on 1 or 2 threads.
-// What a batch adds to each frame; bench/one_shot.py times the same write in a whole process.
+// The EXR write of Igea's unshadowed 1080p image under bench/one_shot.py's lights (64 points and
+// a directional light) in steady state: the beauty alone or every layer (--aov all), with no
+// compression or zip at the default level, on 1 or 2 threads. What a batch adds to each frame;
+// bench/one_shot.py times the same write in a whole process.
 void BM_WriteExr(benchmark::State &state) {
   const Frame *f = frame("Igea");
   if (!f) {
     state.SkipWithError("scene not found");
     return;
   }
-  const std::vector<dsr::Light> lights = point_lights(f->scene, 64);
+  std::vector<dsr::Light> lights = point_lights(f->scene, 64);
+  dsr::Light sun;
+  sun.type = dsr::LightType::Directional;
+  sun.direction = glm::normalize(glm::vec3(-0.4f, -1.0f, -0.6f));
+  sun.intensity = 3.0f;
+  lights.push_back(sun);
   dsr::RenderSettings s;
   s.width = 1920;
   s.height = 1080;

@@ -17,8 +17,9 @@ enum class ExrCompression : uint8_t { None, Rle, Zips, Zip, Piz, Pxr24, B44, Dwa
 bool is_lossy(ExrCompression compression);
 
 // The deflate level of zip and zips (libdeflate's, as OpenEXR 3.2's), 1 (fastest) to 9 (smallest).
-// 2 by measurement: on 1080p images the fastest of the nine, or within 3 % of level 1 where that
-// is faster, and smaller than level 1 (bench/README.md).
+// 2 by measurement on 1080p images: level 1 takes up to 1.7x as long (its matcher is slow on an
+// empty background's long runs), level 4 -3 to +7 % of the time for 0-3 % fewer bytes
+// (bench/README.md).
 inline constexpr int kDefaultZipLevel = 2;
 
 struct ExrOptions {
