@@ -27,7 +27,8 @@ struct Slot {
   std::atomic<bool> used{false};
   char path[PATH_MAX];
 };
-std::array<Slot, kSlots> slots;
+// Constant-initialised: a dynamic initialiser would touch all 64 slots' pages (256 KB) at start-up.
+constinit std::array<Slot, kSlots> slots{};
 
 int claim_slot(const std::string &path) {
   if (path.size() >= PATH_MAX) return -1;
