@@ -57,6 +57,7 @@ dsr_test(gpu_fixtures_test compare/gpu_fixtures_test.cpp)
 dsr_test(html_report_test compare/html_report_test.cpp)
 target_link_libraries(verdict_test PRIVATE PkgConfig::OpenImageIO)
 dsr_test(sampling_test render/sampling_test.cpp)
+dsr_test(thread_arena_test util/thread_arena_test.cpp)
 dsr_test(numerical_stress_test render/numerical_stress_test.cpp)
 dsr_test(fast_settings_test render/fast_settings_test.cpp)
 # Images pinned by SHA-256 (OpenSSL's libcrypto), blessed by tools/bless-hashes.

@@ -12,8 +12,6 @@
 #include <sys/wait.h>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
-#include <tbb/task_arena.h>
 
 #include "dsr/camera.hpp"
 #include "dsr/geometry_pass.hpp"
@@ -22,6 +20,7 @@
 #include "dsr/scene.hpp"
 #include "dsr/settings.hpp"
 #include "scene_files.hpp"
+#include "util/thread_arena.hpp"
 
 namespace dsr::test {
 
@@ -133,18 +132,12 @@ inline int required_simd_targets() {
     GTEST_SKIP() << "this CPU supports one SIMD target only (" << (name) << ")";                                       \
   }
 
-// TBB caps every arena at the machine's hardware threads unless told otherwise: a test that asks
-// for 3 or 8 threads on a 2-core machine holds one of these so that they really run.
-inline tbb::global_control allow_threads(int threads) {
-  return tbb::global_control(tbb::global_control::max_allowed_parallelism, size_t(threads));
-}
-
 // The geometry pass alone, on s.threads worker threads (0: all).
 inline GBuffer rasterize(const Scene &scene, const Camera &camera, const RenderSettings &s, LayerSet layers,
                          GeometryCounters *counters_out = nullptr) {
   GBuffer gb;
   GeometryCounters counters;
-  tbb::task_arena arena(s.threads > 0 ? s.threads : tbb::task_arena::automatic);
+  ThreadArena arena(s.threads);
   arena.execute([&] { render_gbuffer(scene, camera, raster_params(s), layers, gb, counters); });
   if (counters_out) *counters_out = counters;
   return gb;

@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include <CLI/CLI.hpp>
-#include <tbb/task_arena.h>
 
 #include "app/commands.hpp"
 #include "app/post_options.hpp"
@@ -14,6 +13,7 @@
 #include "dsr/output.hpp"
 #include "output/atomic_file.hpp"
 #include "output/output_paths.hpp"
+#include "util/thread_arena.hpp"
 
 namespace dsr::app {
 namespace {
@@ -62,7 +62,7 @@ int run_post(const PostArgs &args) {
   MemoryBudget budget(args.max_memory_mib << 20, "--max-memory " + std::to_string(args.max_memory_mib) + " MiB");
   std::vector<float> alpha;
   const RgbImage image = read_linear_rgb(read_compare_image(args.input, budget), args.channels, alpha);
-  tbb::task_arena arena(args.threads > 0 ? args.threads : tbb::task_arena::automatic);
+  ThreadArena arena(args.threads);
   const PostResult post = arena.execute([&] { return apply_post_chain(chain, image); });
   const RgbImage &final_image = post.stages.back().second;
   std::array<Plane<float>, 3> display_values;

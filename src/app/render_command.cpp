@@ -9,7 +9,6 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/task_arena.h>
 #define XXH_INLINE_ALL // the header alone: no library to load at start-up
 #include <xxhash.h>
 
@@ -27,6 +26,7 @@
 #include "output/output_paths.hpp"
 #include "scene/file_access.hpp"
 #include "util/clock.hpp"
+#include "util/thread_arena.hpp"
 
 namespace dsr::app {
 
@@ -166,7 +166,7 @@ PostResult post_process(const PostChain &chain, const RenderOutput &out, int thr
   const bool blur = std::any_of(chain.stages.begin(), chain.stages.end(),
                                 [](const PostStage &s) { return std::holds_alternative<EdgeBlurStage>(s); });
   const std::optional<PostGBuffer> gbuffer = blur ? std::optional(post_gbuffer(out.gbuffer, out.camera)) : std::nullopt;
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  ThreadArena arena(threads);
   return arena.execute([&] { return apply_post_chain(chain, image, gbuffer ? &*gbuffer : nullptr); });
 }
 

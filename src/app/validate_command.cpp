@@ -3,7 +3,6 @@
 #include <memory>
 
 #include <CLI/CLI.hpp>
-#include <tbb/task_arena.h>
 
 #include "app/commands.hpp"
 #include "app/render_options.hpp"
@@ -13,6 +12,7 @@
 #include "dsr/validate.hpp"
 #include "output/atomic_file.hpp"
 #include "output/output_paths.hpp"
+#include "util/thread_arena.hpp"
 
 namespace dsr::app {
 namespace {
@@ -31,7 +31,7 @@ int run_validate(const ValidateArgs &args) {
   const RenderSettings &settings = parsed.settings;
   const Scene scene = load_gltf(args.render.scene_file, load_options(args.render));
   report_ignored_extensions(scene, std::cerr);
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  ThreadArena arena(settings.threads);
   ValidationReport report;
   arena.execute([&] {
     RaySceneStats ray_stats;

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
-#include <thread>
 #include <utility>
 
 #include <OpenEXR/ImfChannelList.h>
@@ -18,16 +17,14 @@
 #include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/openexr.h>
 #include <tbb/parallel_pipeline.h>
-#include <tbb/task_arena.h>
 
 #include "dsr/error.hpp"
 #include "output/atomic_file.hpp"
+#include "util/thread_arena.hpp"
 
 namespace dsr {
 
 namespace {
-
-int threads_for(int threads) { return threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency())); }
 
 // EXR stores channels sorted by name (strcmp's order, which std::string's is).
 std::vector<const ExrChannel *> sorted_channels(const ExrImage &image) {
@@ -138,8 +135,8 @@ void write_encoded(const std::filesystem::path &tmp, const std::filesystem::path
   // wait behind k to be written, and would make tokens + 1).
   const int chunk_lines = lines_per_chunk(encoding.compression);
   const int chunks = (image.height + chunk_lines - 1) / chunk_lines;
-  const int threads = threads_for(encoding.threads);
-  const size_t tokens = size_t(2 * threads);
+  ThreadArena arena(encoding.threads);
+  const size_t tokens = size_t(2 * arena.threads());
   const size_t chunk_bytes = max_chunk_bytes(image, encoding.compression);
   std::vector<ChunkScratch> scratch;
   for (size_t t = 0; t < tokens; ++t)
@@ -149,7 +146,6 @@ void write_encoded(const std::filesystem::path &tmp, const std::filesystem::path
     int chunk;
     std::span<const uint8_t> bytes;
   };
-  tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_pipeline(
         tokens, tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control &control) {
@@ -185,7 +181,7 @@ Imf::Compression to_imf(ExrCompression c) {
 // compressed alone and written in order, so the bytes do not depend on the thread count.
 void write_with_openexr(const std::filesystem::path &tmp, const std::filesystem::path &file, const ExrImage &image,
                         const ExrEncoding &encoding) {
-  const int threads = threads_for(encoding.threads);
+  const int threads = thread_count(encoding.threads);
   if (Imf::globalThreadCount() != threads) Imf::setGlobalThreadCount(threads);
   try {
     Imf::Header header(image.width, image.height);

@@ -4,9 +4,6 @@
 #include <cmath>
 #include <memory>
 #include <optional>
-#include <thread>
-
-#include <tbb/task_arena.h>
 
 #include "dsr/ambient_occlusion.hpp"
 #include "dsr/error.hpp"
@@ -18,6 +15,7 @@
 #include "dsr/shadow_maps.hpp"
 #include "limits/memory_budget.hpp"
 #include "util/clock.hpp"
+#include "util/thread_arena.hpp"
 
 namespace dsr {
 
@@ -204,9 +202,9 @@ RenderOutput render(const Scene &scene, const RenderSettings &settings, RenderSt
   check_ao_combination(settings.lighting.ao);
   std::unique_ptr<RayScene> *bvh = resources.bvh;
   RenderProgress *progress = resources.progress;
-  const int threads = settings.threads > 0 ? settings.threads : int(std::thread::hardware_concurrency());
+  ThreadArena arena(settings.threads);
+  const int threads = arena.threads();
   const std::vector<SamplePosition> samples = sample_pattern(settings.spp);
-  tbb::task_arena arena(std::max(threads, 1));
   RenderWorkspace own;
   RenderWorkspace &reused = resources.workspace ? *resources.workspace : own;
   RenderOutput out;

@@ -101,7 +101,6 @@ void expect_refused(std::initializer_list<std::pair<AoSettings, const char *>> c
 std::array<Plane<float>, 2> wedge_on_thread_counts(const AoSettings &ao) {
   std::array<Plane<float>, 2> layers;
   for (int k = 0; k < 2; ++k) {
-    const auto allowed = test::allow_threads(k == 0 ? 1 : 3);
     test::LitSettings s = test::settings(75, 41);
     s.threads = k == 0 ? 1 : 3;
     s.camera.eye = {3.0f, 2.0f, 3.0f};

@@ -42,7 +42,6 @@ TEST(Render, IdenticalPixelsForOneTwoThreeAndEightThreads) {
   for (const char *name : {"DamagedHelmet", "MetalRoughSpheresNoTextures", "AlphaBlendModeTest"}) {
     SCOPED_TRACE(name);
     const Scene scene = load_gltf(test::scene_file(name));
-    const auto allowed = test::allow_threads(8);
     const RenderOutput one = render_with_threads(scene, 1, 320, 180);
     for (int threads : {2, 3, 8}) {
       const RenderOutput many = render_with_threads(scene, threads, 320, 180);

@@ -399,7 +399,6 @@ TEST(Lighting, CullingWorksForReversedAndInfiniteProjections) {
 TEST(Lighting, IdenticalForOneThreeAndEightThreads) {
   const Scene scene = helmet();
   const std::vector<Light> lights = light_field(scene, 32, true);
-  const auto allowed = test::allow_threads(8);
   const RenderOutput a = render_with(scene, lights, true, 1);
   for (int threads : {3, 8}) {
     const RenderOutput b = render_with(scene, lights, true, threads);

@@ -13,7 +13,6 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "dsr/error.hpp"
 #include "dsr/post.hpp"
@@ -351,9 +350,8 @@ TEST(Post, TheChainGivesTheSameBytesForAnyThreadCount) {
                                            "test");
   const RgbImage image = noisy_scene(131);
   PostResult results[2];
-  const auto allowed = test::allow_threads(4);
   for (int k = 0; k < 2; ++k) {
-    tbb::task_arena arena(k == 0 ? 1 : 4);
+    ThreadArena arena(k == 0 ? 1 : 4);
     results[k] = arena.execute([&] { return apply_post_chain(chain, image); });
   }
   ASSERT_EQ(results[0].stages.size(), 4u);

@@ -129,7 +129,6 @@ std::map<std::string, std::filesystem::path> repository_scenes() {
 }
 
 TEST(PinnedImages, EveryRepositorySceneHashesAsCommitted) {
-  const auto allowed = test::allow_threads(2);
   std::map<std::string, std::string> hashes;
   for (const auto &[name, file] : repository_scenes()) {
     SCOPED_TRACE(name);

@@ -202,7 +202,6 @@ TEST(Sampling, FilteredCoverageOfAFullyCoveredRegionIsExact) {
 
 TEST(Sampling, MultiSampleRendersAreTheSameForAnyThreadCount) {
   const Scene scene = star(24);
-  const auto allowed = test::allow_threads(3);
   test::LitSettings one = star_settings(16, PixelFilter::Gaussian), three = one;
   one.threads = 1;
   three.threads = 3;

@@ -1080,7 +1080,6 @@ TEST(ShadowMap, TheImageIsTheSameForAnyThreadCount) {
   maps.normal_offset = 1.5f;
   maps.moments.format = MomentFormat::Float16;
   maps.moments.prefilter_sigma = 1.5f;
-  auto guard = test::allow_threads(3);
   for (ShadowFilter filter : {ShadowFilter::Pcf, ShadowFilter::Msm}) { // the moment maps' passes run in parallel
     maps.filter = filter;
     const RenderOutput one = render_lit(scene, light_beside(LightType::Point), ShadowMethod::ShadowMap, maps, 1);

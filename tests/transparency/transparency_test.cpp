@@ -198,7 +198,6 @@ TEST(Transparency, SameBytesForAnyThreadCount) {
   const Scene scene = load_gltf(test::scene_file("AlphaBlendModeTest"), {});
   test::LitSettings settings = test::settings(160, 90);
   settings.transparency.layers_layer = true;
-  const auto allowed = test::allow_threads(3);
   RenderStats stats;
   settings.threads = 1;
   const RenderOutput one = render(scene, settings, stats);
