@@ -132,7 +132,8 @@ void write_encoded(const std::filesystem::path &tmp, const std::filesystem::path
 
   // Chunks are encoded in parallel, at most `tokens` at once, and written in order. Chunk k uses
   // scratch k % tokens: while chunk k is in flight, k + tokens cannot be (the chunks between them
-  // wait behind k to be written, and would make tokens + 1).
+  // wait behind k to be written, and would make tokens + 1). Two a thread: with threads + 1 a 1080p
+  // write took 6-11 % longer (BM_WriteExr, 2 threads).
   const int chunk_lines = lines_per_chunk(encoding.compression);
   const int chunks = (image.height + chunk_lines - 1) / chunk_lines;
   ThreadArena arena(encoding.threads);
