@@ -40,15 +40,15 @@ uint64_t hash_bytes(const void *data, size_t size, uint64_t h) { return XXH3_64b
 uint64_t hash_file(const std::filesystem::path &file, uint64_t h) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw Error(file.string(), "cannot read");
-  const std::unique_ptr<XXH3_state_t, XXH_errorcode (*)(XXH3_state_t *)> state(XXH3_createState(), XXH3_freeState);
-  if (!state) throw std::bad_alloc();
-  XXH3_64bits_reset_withSeed(state.get(), h);
+  XXH3_state_t state; // on the stack, as the inlined header allows; its first reset has a seed
+  XXH3_INITSTATE(&state);
+  XXH3_64bits_reset_withSeed(&state, h);
   std::vector<char> buffer(1 << 16);
   while (in) {
     in.read(buffer.data(), std::streamsize(buffer.size()));
-    XXH3_64bits_update(state.get(), buffer.data(), size_t(in.gcount()));
+    XXH3_64bits_update(&state, buffer.data(), size_t(in.gcount()));
   }
-  return XXH3_64bits_digest(state.get());
+  return XXH3_64bits_digest(&state);
 }
 
 } // namespace

@@ -578,7 +578,8 @@ void add_output_options(CLI::App *cmd, RenderArgs *args) {
   add_named_option(cmd, "--compression", &args->compression, kExrCompressions,
                    "EXR compression: none, rle, zips, zip, piz; lossy, for a beauty without G-buffer layers: pxr24, "
                    "b44, dwaa (default zip)");
-  cmd->add_option("--zip-level", args->zip_level, "deflate level of zip and zips, 1 (fastest) to 9 (smallest); default 2")
+  cmd->add_option("--zip-level", args->zip_level,
+                  "deflate level of zip and zips, 1 (fastest) to 9 (smallest); default 2")
       ->check(CLI::Range(1, 9));
   cmd->add_option("--stats", args->stats_file, "write timings and counters as JSON");
   cmd->add_option("--png", args->png_file,

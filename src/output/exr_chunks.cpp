@@ -42,10 +42,11 @@ libdeflate_compressor *deflater_for(ChunkScratch &scratch, int level) {
   return scratch.deflater.get();
 }
 
-size_t line_bytes(const ExrImage &image, std::span<const ExrChannel *const> channels) {
+// The bytes of one scanline of every channel.
+size_t line_bytes(const ExrImage &image) {
   size_t bytes = 0;
-  for (const ExrChannel *channel : channels)
-    bytes += size_t(image.width) * value_bytes(channel->type);
+  for (const ExrChannel &channel : image.channels)
+    bytes += size_t(image.width) * value_bytes(channel.type);
   return bytes;
 }
 
@@ -58,10 +59,7 @@ void ChunkScratch::FreeDeflater::operator()(libdeflate_compressor *deflater) con
 ChunkScratch::ChunkScratch(size_t bytes) : chunk_bytes(bytes) { size_plane(memory, 3 * bytes); }
 
 size_t max_chunk_bytes(const ExrImage &image, ExrCompression compression) {
-  size_t bytes = 0;
-  for (const ExrChannel &channel : image.channels)
-    bytes += size_t(image.width) * value_bytes(channel.type);
-  return bytes * size_t(std::min(lines_per_chunk(compression), image.height));
+  return line_bytes(image) * size_t(std::min(lines_per_chunk(compression), image.height));
 }
 
 bool dsr_encodes(ExrCompression compression) {
@@ -69,24 +67,12 @@ bool dsr_encodes(ExrCompression compression) {
          compression == ExrCompression::Zip;
 }
 
-int lines_per_chunk(ExrCompression compression) {
-  switch (compression) {
-  case ExrCompression::None:
-  case ExrCompression::Rle:
-  case ExrCompression::Zips: return 1;
-  case ExrCompression::Zip:
-  case ExrCompression::Pxr24: return 16;
-  case ExrCompression::Piz:
-  case ExrCompression::B44:
-  case ExrCompression::Dwaa: return 32;
-  }
-  return 1;
-}
+int lines_per_chunk(ExrCompression compression) { return compression == ExrCompression::Zip ? 16 : 1; }
 
 std::span<const uint8_t> encode_chunk(const ExrImage &image, std::span<const ExrChannel *const> sorted, int y,
                                       const ExrEncoding &encoding, ChunkScratch &scratch) {
   const int lines = std::min(lines_per_chunk(encoding.compression), image.height - y);
-  const size_t raw = line_bytes(image, sorted) * size_t(lines);
+  const size_t raw = line_bytes(image) * size_t(lines);
   if (raw > scratch.chunk_bytes) throw std::logic_error("encode_chunk: a chunk larger than its scratch");
   uint8_t *const packed = scratch.memory.data(), *const shuffled = packed + raw, *const compressed = shuffled + raw;
   uint8_t *out = packed;

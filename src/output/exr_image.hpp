@@ -51,7 +51,8 @@ void write_exr_image(const std::filesystem::path &file, const ExrImage &image, c
 // The compressions whose chunks dsr encodes itself (exr_chunks.cpp); OpenEXR encodes the others.
 bool dsr_encodes(ExrCompression compression);
 
-// Scanlines in one chunk of a compression: OpenEXR's fixed numbers (ImfCompression.h).
+// Scanlines in one chunk of a compression dsr encodes: OpenEXR's fixed numbers (ImfCompression.h),
+// 16 for zip, 1 for none and zips.
 int lines_per_chunk(ExrCompression compression);
 
 // The bytes of the largest chunk of `image` with `compression`, unencoded.
